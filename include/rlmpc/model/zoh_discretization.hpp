@@ -1,0 +1,45 @@
+// Exact zero-order-hold discretization of a continuous LTI model:
+//   A = e^{A_s T},  B = int_0^T e^{A_s tau} d tau B_s,
+// both read off one matrix exponential of the augmented matrix [[A_s, B_s], [0, 0]] T, whose
+// exponential is [[A, B], [0, I]] (Van Loan, 1978). Paper: "Dynamic Model", last paragraph.
+#pragma once
+
+#include <cmath>
+#include <stdexcept>
+
+#include <Eigen/Core>
+#include <unsupported/Eigen/MatrixFunctions>
+
+#include "rlmpc/model/lti_model.hpp"
+
+namespace rlmpc {
+
+// Returns the ZOH discretization of `model` with sample time `sample_time` (> 0, finite).
+// The exponential is always evaluated in double (Eigen's Pade/scaling-and-squaring expm), then
+// cast to Scalar, so a float model gets correctly rounded float matrices.
+// Throws std::invalid_argument on a non-positive/non-finite sample time or non-finite matrices.
+// Set-up code: allocates nothing for fixed sizes but is not meant for the hot path.
+template <int NX, int NU, typename Scalar>
+[[nodiscard]] DiscreteLtiModel<NX, NU, Scalar> discretize_zoh(
+    const ContinuousLtiModel<NX, NU, Scalar>& model, Scalar sample_time) {
+  if (!(sample_time > Scalar(0)) || !std::isfinite(static_cast<double>(sample_time))) {
+    throw std::invalid_argument("discretize_zoh: sample time must be positive and finite");
+  }
+  if (!model.A.allFinite() || !model.B.allFinite()) {
+    throw std::invalid_argument("discretize_zoh: model matrices contain NaN or Inf");
+  }
+  constexpr int kAugmented = NX + NU;
+  using Augmented = Eigen::Matrix<double, kAugmented, kAugmented>;
+  const double T = static_cast<double>(sample_time);
+  Augmented m = Augmented::Zero();
+  m.template topLeftCorner<NX, NX>() = model.A.template cast<double>() * T;
+  m.template topRightCorner<NX, NU>() = model.B.template cast<double>() * T;
+  const Augmented e = m.exp();
+  DiscreteLtiModel<NX, NU, Scalar> discrete;
+  discrete.A = e.template topLeftCorner<NX, NX>().template cast<Scalar>();
+  discrete.B = e.template topRightCorner<NX, NU>().template cast<Scalar>();
+  discrete.sample_time = sample_time;
+  return discrete;
+}
+
+}  // namespace rlmpc

@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.20)
+project(rlmpc_find_package_consumer LANGUAGES CXX)
+find_package(rlmpc CONFIG REQUIRED)
+add_executable(consumer ../consumer.cpp)
+target_link_libraries(consumer PRIVATE rlmpc::rlmpc)
