@@ -7,3 +7,22 @@
 #include "rlmpc/model/qube_servo2.hpp"
 #include "rlmpc/model/rk4.hpp"
 #include "rlmpc/model/zoh_discretization.hpp"
+
+// qp: dense active-set QP solver
+
+// mpc: condensed linear MPC
+
+// reference: reference signals, horizon windows, downsampler / extrapolator (DRMPC)
+#include "rlmpc/reference/horizon_window.hpp"
+#include "rlmpc/reference/reference_signal.hpp"
+
+// nn: fixed-size MLP, training, weight files
+
+// rl: replay buffer, exploration noise, DDPG / TD3
+
+// control: the Policy concept and the controllers (MPC, DRMPC, NNMPC, RLMPC), supervisor
+#include "rlmpc/control/policy.hpp"
+
+// io: plant interface concept, state estimator, simulated QUBE-Servo 2, fixed-rate loop
+
+// eval: closed-loop simulation, average cost J_ac, CSV logs
