@@ -26,3 +26,4 @@
 // io: plant interface concept, state estimator, simulated QUBE-Servo 2, fixed-rate loop
 
 // eval: closed-loop simulation, average cost J_ac, CSV logs
+#include "rlmpc/eval/average_cost.hpp"

@@ -15,7 +15,7 @@ concept ReferenceSignal = requires(const R& r, Scalar t) {
   { r.value(t) } -> std::convertible_to<Scalar>;
 };
 
-// amplitude * sin(2 pi frequency_hz t + phase) + offset; angular frequency w = 2 pi f.
+// amplitude * sin(angular_frequency * t + phase) + offset.
 template <typename Scalar = double>
 struct SineReference {
   Scalar amplitude = Scalar(1);

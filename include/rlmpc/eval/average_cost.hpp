@@ -1,0 +1,68 @@
+// The paper's performance measure. Stage cost (also the negated RL reward, equation
+// "Reward function"):  l(x, u, w) = 5 (x1 - w1)^2 + 5 x2^2 + 0.5 u^2,
+// and the average cost (equation AverageCost)  J_ac = 1/(t_f - t_s) int_{t_s}^{t_f} l dt.
+#pragma once
+
+#include <Eigen/Core>
+
+namespace rlmpc {
+
+// Weights of the stage cost; defaults are the paper's (arm-angle tracking error, pendulum
+// angle, voltage). `tracked_state` and `regulated_state` index x (x1 = theta, x2 = alpha).
+template <typename Scalar = double>
+struct StageCostWeights {
+  Scalar tracking = Scalar(5);
+  Scalar regulation = Scalar(5);
+  Scalar input = Scalar(0.5);
+  int tracked_state = 0;
+  int regulated_state = 1;
+};
+
+// l(x, u, w1) for a state x, input u (first component used) and the tracked state's reference.
+template <typename Scalar, typename StateVector, typename InputVector>
+[[nodiscard]] Scalar stage_cost(const StateVector& x, const InputVector& u, Scalar reference,
+                                const StageCostWeights<Scalar>& w = {}) {
+  const Scalar e = x(w.tracked_state) - reference;
+  const Scalar a = x(w.regulated_state);
+  const Scalar v = u(0);
+  return w.tracking * e * e + w.regulation * a * a + w.input * v * v;
+}
+
+// Accumulates J_ac over the samples t_k in [t_s, t_f): each sample holds l(x_k, u_k, w_k) for
+// one sample period (u is held by the ZOH, x sampled at its start), so
+//   J_ac = (sum over t_s <= t_k < t_f of l_k Ts) / (t_f - t_s).
+// Allocation-free; add() ignores samples outside the window.
+template <typename Scalar = double>
+class AverageCost {
+ public:
+  AverageCost(Scalar window_start, Scalar window_end, Scalar sample_time,
+              StageCostWeights<Scalar> weights = {})
+      : start_(window_start), end_(window_end), sample_time_(sample_time), weights_(weights) {}
+
+  template <typename StateVector, typename InputVector>
+  void add(Scalar t, const StateVector& x, const InputVector& u, Scalar reference) {
+    // Half a sample of slack so that t_k computed as k * Ts in floating point is classified
+    // by the sample it is meant to be.
+    const Scalar half = sample_time_ / 2;
+    if (t < start_ - half || t >= end_ - half) return;
+    sum_ += stage_cost(x, u, reference, weights_);
+    ++samples_;
+  }
+
+  // J_ac over the window; 0 if no sample fell inside it.
+  [[nodiscard]] Scalar value() const {
+    return samples_ == 0 ? Scalar(0) : sum_ * sample_time_ / (end_ - start_);
+  }
+  [[nodiscard]] Scalar sum() const { return sum_; }  // sum of l_k, without Ts (paper scale)
+  [[nodiscard]] int samples() const { return samples_; }
+
+ private:
+  Scalar start_;
+  Scalar end_;
+  Scalar sample_time_;
+  StageCostWeights<Scalar> weights_;
+  Scalar sum_ = Scalar(0);
+  int samples_ = 0;
+};
+
+}  // namespace rlmpc
