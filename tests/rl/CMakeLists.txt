@@ -1,0 +1,3 @@
+rlmpc_add_test(rl_tests
+  SOURCES test_random.cpp test_replay_buffer.cpp test_exploration_noise.cpp
+  LABELS rl)
