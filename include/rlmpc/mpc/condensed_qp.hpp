@@ -1,0 +1,297 @@
+// Condensing of the linear MPC of the paper (equations (1)-(4)) into a dense QP in the stacked
+// inputs U = [u(0); ...; u(N-1)] plus one slack eps (when state bounds exist):
+//   X = [x(1); ...; x(N)] = Phi x0 + Gamma U,  Phi = [A; A^2; ...; A^N],
+//   Gamma(i, j) = A^(i-j) B for j <= i (block row i is x(i+1)), zero otherwise;
+//   J = (X - R)' W (X - R) + U' Rbar U + rho_1 eps + rho_2 eps^2 + const
+//     = 1/2 z' H z + f' z + const,   z = [U; eps],
+//   H = 2 [Gamma' W Gamma + Rbar, 0; 0, rho_2],   f = [2 Gamma' W (Phi x0 - R); rho_1],
+// with W = blkdiag(W_1..W_N) per the cost alignment (mpc_settings.hpp). Soft state bounds on
+// component c at step i = 1..N become two one-sided rows per (i, c):
+//   e_c' Gamma_i U - eps <= x_max - e_c' A^i x0,    e_c' Gamma_i U + eps >= x_min - e_c' A^i x0.
+// Everything but the x0/R dependent parts is built once here; per step only f and the row
+// offsets are formed (linear_term, row_bounds), allocation-free.
+#pragma once
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include "rlmpc/model/lti_model.hpp"
+#include "rlmpc/mpc/mpc_settings.hpp"
+
+namespace rlmpc {
+
+template <int NX, int NU, int N, typename Scalar = double, int NS = 1>
+class CondensedQp {
+  static_assert(NX >= 1 && NU >= 1 && N >= 1, "CondensedQp: sizes must be positive");
+  static_assert(NS >= 0, "CondensedQp: NS must be >= 0");
+
+ public:
+  static constexpr int kSlacks = NS > 0 ? 1 : 0;
+  static constexpr int kInputVariables = N * NU;
+  static constexpr int kVariables = kInputVariables + kSlacks;
+  static constexpr int kRows = 2 * N * NS;  // rows 2 (i-1) NS + 2 s + {0: upper, 1: lower}
+  static constexpr Scalar kInf = std::numeric_limits<Scalar>::infinity();
+
+  using Model = DiscreteLtiModel<NX, NU, Scalar>;
+  using Settings = MpcSettings<NX, NU, Scalar, NS>;
+  using State = Eigen::Matrix<Scalar, NX, 1>;
+  using ReferenceWindow = Eigen::Matrix<Scalar, NX, N + 1>;
+  using Vector = Eigen::Matrix<Scalar, kVariables, 1>;
+  using RowVector = Eigen::Matrix<Scalar, kRows, 1>;
+  using Hessian = Eigen::Matrix<Scalar, kVariables, kVariables>;
+  using ConstraintMatrix = Eigen::Matrix<Scalar, kRows, kVariables>;
+  using DynamicMatrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
+  using DynamicVector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+
+  // Builds every constant matrix. Throws std::invalid_argument on non-finite data, weights that
+  // are not symmetric PSD (Q, P) / PD (R), lower > upper bounds, a constrained state index out
+  // of range, or rho_1 < 0, rho_2 <= 0.
+  CondensedQp(const Model& model, const Settings& settings) : model_(model), settings_(settings) {
+    validate();
+    build();
+  }
+
+  [[nodiscard]] const Model& model() const { return model_; }
+  [[nodiscard]] const Settings& settings() const { return settings_; }
+  [[nodiscard]] const Hessian& hessian() const { return hessian_; }
+  [[nodiscard]] const ConstraintMatrix& constraint_matrix() const { return constraints_; }
+  [[nodiscard]] const Vector& lower_bounds() const { return lower_; }
+  [[nodiscard]] const Vector& upper_bounds() const { return upper_; }
+  // Phi (NX N x NX) and Gamma (NX N x N NU): X = Phi x0 + Gamma U.
+  [[nodiscard]] const DynamicMatrix& free_response() const { return phi_; }
+  [[nodiscard]] const DynamicMatrix& forced_response() const { return gamma_; }
+  // The state components whose reference enters the cost (nonzero column of some W_i).
+  [[nodiscard]] int referenced_states() const { return referenced_count_; }
+
+  // f for the state x0 and the window (column i = reference at t_k + i Ts). Allocation-free.
+  void linear_term(const State& x0, const ReferenceWindow& window, Vector& f) {
+    int index = 0;
+    for (int i = 1; i <= N; ++i) {
+      for (int c = 0; c < referenced_count_; ++c) reference_(index++) = window(referenced_[c], i);
+    }
+    f.template head<kInputVariables>().noalias() = state_gain_ * x0;
+    f.template head<kInputVariables>().noalias() += reference_gain_ * reference_;
+    if constexpr (kSlacks > 0) f(kInputVariables) = settings_.slack_linear_weight;
+  }
+
+  // lbA, ubA of the soft state rows for the state x0. Allocation-free.
+  void row_bounds(const State& x0, RowVector& lower, RowVector& upper) {
+    if constexpr (kRows > 0) {
+      constrained_offset_.noalias() = constrained_phi_ * x0;
+      for (int i = 0; i < N; ++i) {
+        for (int s = 0; s < NS; ++s) {
+          const int r = 2 * (i * NS + s);
+          const Scalar offset = constrained_offset_(i * NS + s);
+          lower(r) = -kInf;
+          upper(r) = settings_.state_upper(s) - offset;
+          lower(r + 1) = settings_.state_lower(s) - offset;
+          upper(r + 1) = kInf;
+        }
+      }
+    } else {
+      (void)x0;
+      (void)lower;
+      (void)upper;
+    }
+  }
+
+  // x(0..N) for x0 and the inputs z (slack ignored), by the model recursion. Allocation-free.
+  void predict(const State& x0, const Vector& z, Eigen::Matrix<Scalar, NX, N + 1>& states) const {
+    states.col(0) = x0;
+    for (int i = 0; i < N; ++i) {
+      states.col(i + 1).noalias() = model_.A * states.col(i);
+      states.col(i + 1).noalias() += model_.B * z.template segment<NU>(i * NU);
+    }
+  }
+
+  // The MPC cost J of equation (2) (with the alignment's x(i) terms, the terminal weight and
+  // the slack penalty) evaluated directly by simulation: an independent check of the
+  // condensing, 1/2 z'Hz + f'z = J(z) - J(0). Set-up/test helper.
+  [[nodiscard]] Scalar cost(const State& x0, const Vector& z, const ReferenceWindow& window) const {
+    Eigen::Matrix<Scalar, NX, N + 1> x;
+    predict(x0, z, x);
+    Scalar j = 0;
+    const int first = settings_.alignment == CostAlignment::PaperEquation ? 0 : 1;
+    const int last = settings_.alignment == CostAlignment::PaperEquation ? N - 1 : N;
+    for (int i = first; i <= last; ++i) {
+      const State e = x.col(i) - window.col(i);
+      j += e.dot(settings_.state_weight * e);
+    }
+    const State e = x.col(N) - window.col(N);
+    j += e.dot(settings_.terminal_weight * e);
+    for (int i = 0; i < N; ++i) {
+      const auto u = z.template segment<NU>(i * NU);
+      j += u.dot(settings_.input_weight * u);
+    }
+    if constexpr (kSlacks > 0) {
+      const Scalar eps = z(kInputVariables);
+      j += settings_.slack_linear_weight * eps + settings_.slack_quadratic_weight * eps * eps;
+    }
+    return j;
+  }
+
+ private:
+  static void require(bool ok, const std::string& what) {
+    if (!ok) throw std::invalid_argument("Mpc settings: " + what);
+  }
+
+  static bool symmetric(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& m) {
+    const Scalar scale = m.cwiseAbs().maxCoeff() + Scalar(1);
+    return (m - m.transpose()).cwiseAbs().maxCoeff() <=
+           Scalar(64) * std::numeric_limits<Scalar>::epsilon() * scale;
+  }
+
+  static bool positive_semidefinite(const DynamicMatrix& m) {
+    const Eigen::LDLT<DynamicMatrix> ldlt(m);
+    return ldlt.info() == Eigen::Success && ldlt.isPositive();
+  }
+
+  void validate() const {
+    const Settings& s = settings_;
+    require(model_.A.allFinite() && model_.B.allFinite(), "model matrices must be finite");
+    require(s.state_weight.allFinite() && s.terminal_weight.allFinite() &&
+                s.input_weight.allFinite(),
+            "weights must be finite");
+    require(symmetric(s.state_weight) && positive_semidefinite(s.state_weight),
+            "state weight Q must be symmetric positive semidefinite");
+    require(symmetric(s.terminal_weight) && positive_semidefinite(s.terminal_weight),
+            "terminal weight P must be symmetric positive semidefinite");
+    require(symmetric(s.input_weight) && Eigen::LLT<DynamicMatrix>(s.input_weight).info() ==
+                                             Eigen::Success,
+            "input weight R must be symmetric positive definite");
+    for (int i = 0; i < NU; ++i) {
+      require(!std::isnan(s.input_lower(i)) && !std::isnan(s.input_upper(i)) &&
+                  s.input_lower(i) <= s.input_upper(i) && s.input_lower(i) < kInf &&
+                  s.input_upper(i) > -kInf,
+              "input bounds must satisfy lower <= upper");
+    }
+    for (int i = 0; i < NS; ++i) {
+      require(s.constrained_states[i] >= 0 && s.constrained_states[i] < NX,
+              "constrained state index out of range");
+      require(!std::isnan(s.state_lower(i)) && !std::isnan(s.state_upper(i)) &&
+                  s.state_lower(i) <= s.state_upper(i) && s.state_lower(i) < kInf &&
+                  s.state_upper(i) > -kInf,
+              "state bounds must satisfy lower <= upper");
+    }
+    if constexpr (NS > 0) {
+      require(std::isfinite(s.slack_linear_weight) && s.slack_linear_weight >= 0,
+              "slack linear weight rho_1 must be finite and >= 0");
+      require(std::isfinite(s.slack_quadratic_weight) && s.slack_quadratic_weight > 0,
+              "slack quadratic weight rho_2 must be finite and > 0");
+    }
+    require(s.max_iterations >= 1, "max_iterations must be >= 1");
+  }
+
+  // W_i, i = 1..N, per the alignment convention.
+  [[nodiscard]] Eigen::Matrix<Scalar, NX, NX> step_weight(int i) const {
+    const bool paper = settings_.alignment == CostAlignment::PaperEquation;
+    Eigen::Matrix<Scalar, NX, NX> w = Eigen::Matrix<Scalar, NX, NX>::Zero();
+    if (i < N || !paper) w += settings_.state_weight;
+    if (i == N) w += settings_.terminal_weight;
+    return w;
+  }
+
+  void build() {
+    const auto& A = model_.A;
+    const auto& B = model_.B;
+    phi_.resize(NX * N, NX);
+    gamma_.setZero(NX * N, kInputVariables);
+    Eigen::Matrix<Scalar, NX, NX> power = A;  // A^(i+1)
+    for (int i = 0; i < N; ++i) {
+      phi_.template block<NX, NX>(i * NX, 0) = power;
+      power = (A * power).eval();
+    }
+    // Column block j: x(i+1) depends on u(j) through A^(i-j) B.
+    Eigen::Matrix<Scalar, NX, NU> column = B;
+    for (int d = 0; d < N; ++d) {  // d = i - j
+      for (int j = 0; j + d < N; ++j) gamma_.template block<NX, NU>((j + d) * NX, j * NU) = column;
+      column = (A * column).eval();
+    }
+
+    // Which reference components matter: nonzero columns of some W_i.
+    referenced_count_ = 0;
+    Eigen::Matrix<Scalar, NX, NX> any = settings_.state_weight.cwiseAbs() +
+                                        settings_.terminal_weight.cwiseAbs();
+    for (int c = 0; c < NX; ++c) {
+      if (any.col(c).maxCoeff() > Scalar(0)) referenced_[referenced_count_++] = c;
+    }
+
+    // W Gamma and W Phi, block row by block row.
+    DynamicMatrix w_gamma(NX * N, kInputVariables);
+    DynamicMatrix w_phi(NX * N, NX);
+    for (int i = 0; i < N; ++i) {
+      const auto w = step_weight(i + 1);
+      w_gamma.middleRows(i * NX, NX) = w * gamma_.middleRows(i * NX, NX);
+      w_phi.middleRows(i * NX, NX) = w * phi_.middleRows(i * NX, NX);
+    }
+    hessian_.setZero();
+    DynamicMatrix huu = Scalar(2) * (gamma_.transpose() * w_gamma);
+    for (int i = 0; i < N; ++i) {
+      huu.template block<NU, NU>(i * NU, i * NU) += Scalar(2) * settings_.input_weight;
+    }
+    huu = (Scalar(0.5) * (huu + huu.transpose())).eval();  // exactly symmetric
+    hessian_.template topLeftCorner<kInputVariables, kInputVariables>() = huu;
+    if constexpr (kSlacks > 0) {
+      hessian_(kInputVariables, kInputVariables) = Scalar(2) * settings_.slack_quadratic_weight;
+    }
+    state_gain_ = Scalar(2) * (gamma_.transpose() * w_phi);
+    // f_U = -2 Gamma' W R: keep only the columns of referenced components, ordered like
+    // reference_ (step-major).
+    reference_gain_.resize(kInputVariables, N * referenced_count_);
+    reference_.resize(N * referenced_count_);
+    for (int i = 0; i < N; ++i) {
+      for (int c = 0; c < referenced_count_; ++c) {
+        reference_gain_.col(i * referenced_count_ + c) =
+            Scalar(-2) * w_gamma.row(i * NX + referenced_[c]).transpose();
+      }
+    }
+
+    lower_.setZero();
+    upper_.setZero();
+    for (int i = 0; i < N; ++i) {
+      lower_.template segment<NU>(i * NU) = settings_.input_lower;
+      upper_.template segment<NU>(i * NU) = settings_.input_upper;
+    }
+    if constexpr (kSlacks > 0) {
+      lower_(kInputVariables) = Scalar(0);
+      upper_(kInputVariables) = kInf;
+    }
+
+    constraints_.setZero();
+    if constexpr (kRows > 0) {
+      for (int i = 0; i < N; ++i) {
+        for (int s = 0; s < NS; ++s) {
+          const int c = settings_.constrained_states[s];
+          const int r = 2 * (i * NS + s);
+          constraints_.row(r).template head<kInputVariables>() = gamma_.row(i * NX + c);
+          constraints_.row(r + 1).template head<kInputVariables>() = gamma_.row(i * NX + c);
+          constraints_(r, kInputVariables) = Scalar(-1);
+          constraints_(r + 1, kInputVariables) = Scalar(1);
+          constrained_phi_.row(i * NS + s) = phi_.row(i * NX + c);
+        }
+      }
+    }
+  }
+
+  Model model_;
+  Settings settings_;
+  DynamicMatrix phi_;
+  DynamicMatrix gamma_;
+  Hessian hessian_;
+  ConstraintMatrix constraints_;
+  Eigen::Matrix<Scalar, kInputVariables, NX> state_gain_;
+  DynamicMatrix reference_gain_;
+  DynamicVector reference_;  // gathered referenced components, scratch
+  Eigen::Matrix<Scalar, N * NS, NX> constrained_phi_;
+  Eigen::Matrix<Scalar, N * NS, 1> constrained_offset_;
+  Vector lower_;
+  Vector upper_;
+  std::array<int, NX> referenced_{};
+  int referenced_count_ = 0;
+};
+
+}  // namespace rlmpc

@@ -1,0 +1,64 @@
+// Settings of the condensed linear MPC (paper, "Model Predictive Control and Suboptimal
+// Performance", equations (2)-(5), and "MPC design and NNMPC training"): weights, the cost
+// alignment convention, hard input bounds, soft state bounds and the solver's iteration cap.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <limits>
+
+#include <Eigen/Core>
+
+namespace rlmpc {
+
+// Which predicted states enter the cost and which reference column each is compared with.
+// Window column i is the reference at t_k + i Ts (reference/horizon_window.hpp).
+enum class CostAlignment : std::uint8_t {
+  // Equation (2) of the paper: sum_{i=0}^{N-1} ||x(i) - r(i)||_Q^2 + ||u(i)||_R^2, x(i) against
+  // window column i. x(0) is the measured state, so its term is a constant; the terminal
+  // weight, if any, adds ||x(N) - r(N)||_P^2.
+  PaperEquation,
+  // The MATLAB MPC toolbox's convention: sum_{i=1}^{N} ||x(i) - r(i)||_Q^2 (column i, i.e. the
+  // reference at t_k + i Ts) + sum_{i=0}^{N-1} ||u(i)||_R^2; the terminal weight adds to x(N).
+  // With the toolbox's tuning weights w the matrices are Q = diag(w^2), R = w_u^2.
+  MatlabToolbox,
+};
+
+// NX states, NU inputs, NS soft-constrained state components (NS = 0: no state constraints and
+// no slack variable). Defaults are neutral (identity weights, no bounds); the paper's design is
+// in mpc/qube_paper_settings.hpp.
+template <int NX, int NU, typename Scalar = double, int NS = 1>
+struct MpcSettings {
+  using StateMatrix = Eigen::Matrix<Scalar, NX, NX>;
+  using InputMatrix = Eigen::Matrix<Scalar, NU, NU>;
+  using Input = Eigen::Matrix<Scalar, NU, 1>;
+  using SoftBounds = Eigen::Matrix<Scalar, NS, 1>;
+  static constexpr Scalar kInf = std::numeric_limits<Scalar>::infinity();
+
+  StateMatrix state_weight = StateMatrix::Identity();     // Q, symmetric positive semidefinite
+  InputMatrix input_weight = InputMatrix::Identity();     // R, symmetric positive definite
+  StateMatrix terminal_weight = StateMatrix::Zero();      // P on x(N) vs column N, PSD
+  CostAlignment alignment = CostAlignment::PaperEquation;
+
+  // Hard bounds u_min <= u(i) <= u_max, i = 0..N-1 (+-inf: none).
+  Input input_lower = Input::Constant(-kInf);
+  Input input_upper = Input::Constant(kInf);
+
+  // Soft bounds x_min <= x_c(i) <= x_max on the components c = constrained_states[s],
+  // i = 1..N (equation (4)). One slack eps >= 0 relaxes all of them,
+  //   x_min - eps <= x_c(i) <= x_max + eps,
+  // and costs rho_1 eps + rho_2 eps^2. The L1 term makes the penalty exact: when the bounds
+  // can be met, eps = 0 and the solution equals that of the hard-constrained MPC as long as
+  // rho_1 exceeds the sum of that problem's state-constraint multipliers. The quadratic term
+  // (rho_2 > 0) keeps the QP strictly convex.
+  std::array<int, NS> constrained_states{};
+  SoftBounds state_lower = SoftBounds::Constant(-kInf);
+  SoftBounds state_upper = SoftBounds::Constant(kInf);
+  Scalar slack_linear_weight = Scalar(1e3);    // rho_1
+  Scalar slack_quadratic_weight = Scalar(1e2);  // rho_2
+
+  int max_iterations = 100;  // QP iteration cap per control step
+  bool warm_start = true;    // start each solve from the previous, shifted working set
+};
+
+}  // namespace rlmpc
