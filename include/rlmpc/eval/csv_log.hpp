@@ -1,0 +1,37 @@
+// Writes a closed-loop log (eval/closed_loop.hpp) as CSV for plotting (the paper's Figure
+// "simulationMpc"). Columns: t, x1..xNX, u1..uNU, reference (f_ref of the tracked state at t),
+// status (to_string(PolicyStatus)); one row per sample, full double precision.
+#pragma once
+
+#include <cstdio>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+
+#include "rlmpc/eval/closed_loop.hpp"
+
+namespace rlmpc {
+
+// Throws std::runtime_error if the file cannot be written. Set-up/reporting code, not hot path.
+template <int NX, int NU, typename Scalar>
+void write_csv(const ClosedLoopLog<NX, NU, Scalar>& log, const std::filesystem::path& path) {
+  std::FILE* file = std::fopen(path.string().c_str(), "w");
+  if (file == nullptr) throw std::runtime_error("write_csv: cannot open " + path.string());
+  std::fprintf(file, "t");
+  for (int i = 0; i < NX; ++i) std::fprintf(file, ",x%d", i + 1);
+  for (int i = 0; i < NU; ++i) std::fprintf(file, ",u%d", i + 1);
+  std::fprintf(file, ",reference,status\n");
+  for (int k = 0; k < log.steps; ++k) {
+    std::fprintf(file, "%.17g", static_cast<double>(log.time(k)));
+    for (int i = 0; i < NX; ++i) std::fprintf(file, ",%.17g", static_cast<double>(log.state(i, k)));
+    for (int i = 0; i < NU; ++i) std::fprintf(file, ",%.17g", static_cast<double>(log.input(i, k)));
+    std::fprintf(file, ",%.17g,%s\n", static_cast<double>(log.reference(k)),
+                 to_string(log.status[static_cast<std::size_t>(k)]));
+  }
+  const bool ok = std::ferror(file) == 0;
+  if (std::fclose(file) != 0 || !ok) {
+    throw std::runtime_error("write_csv: error writing " + path.string());
+  }
+}
+
+}  // namespace rlmpc

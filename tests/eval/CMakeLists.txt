@@ -1,0 +1,3 @@
+rlmpc_add_test(eval_tests
+  SOURCES test_closed_loop.cpp test_csv_log.cpp
+  LABELS eval)
