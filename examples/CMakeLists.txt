@@ -1,7 +1,7 @@
 # Every example is one readable file, built with the project's optimisation flags (-O3, and
 # -march=native when RLMPC_NATIVE) because their timing and cost figures are quoted in docs/.
 set(RLMPC_EXAMPLES qube_model pendulum_compare train_nnmpc hardware_loop train_rlmpc
-                   double_integrator)
+                   double_integrator reference_downsampling)
 foreach(example ${RLMPC_EXAMPLES})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${example}.cpp)
     add_executable(${example} ${example}.cpp)
