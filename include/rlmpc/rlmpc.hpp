@@ -24,6 +24,15 @@
 #include "rlmpc/control/policy.hpp"
 
 // io: plant interface concept, state estimator, simulated QUBE-Servo 2, fixed-rate loop
+#include "rlmpc/io/fault_injection.hpp"
+#include "rlmpc/io/fixed_rate_loop.hpp"
+#include "rlmpc/io/lab_profile.hpp"
+#include "rlmpc/io/loop_clock.hpp"
+#include "rlmpc/io/plant_io.hpp"
+#include "rlmpc/io/quanser_qube_backend.hpp"
+#include "rlmpc/io/simulated_qube.hpp"
+#include "rlmpc/io/software_watchdog.hpp"
+#include "rlmpc/io/state_estimator.hpp"
 
 // eval: closed-loop simulation, average cost J_ac, CSV logs
 #include "rlmpc/eval/average_cost.hpp"

@@ -1,0 +1,283 @@
+// The fixed-rate control loop: every Ts it reads the encoders, estimates the state, fills the
+// reference window, asks the policy for u (paper: u_k = f(x_k, W_k), equation (5)), and writes
+// u, over any PlantIo backend and any Policy. It measures each step's compute time (read to
+// write), the start jitter and deadline misses, accumulates J_ac (eval/average_cost.hpp, from
+// the measured angles, which are all the stage cost needs) and enforces the safety rules
+// (docs/io.md, "Safety rules"; hard constraints from the paper's Table "Defined Constraints"):
+//
+//   missed / stale / non-finite / jumping measurement, |alpha| >= 0.5 or |theta| >= 2,
+//   a policy status other than Ok or a non-finite u, a write the backend refuses, a backend
+//   watchdog expiry, more than `max_deadline_misses` late steps
+//     -> 0 V written in the same step, amplifier disabled, run() returns the StopReason.
+//
+// A policy that never returns cannot be stopped from inside this (single-threaded) loop: the
+// backend's watchdog does it (the HIL card's watchdog on hardware, SoftwareWatchdog in
+// SimulatedQube) and the loop stops with StopReason::Watchdog once the policy comes back.
+// run() allocates nothing: the compute-time log is sized in the constructor.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <concepts>
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "rlmpc/control/policy.hpp"
+#include "rlmpc/eval/average_cost.hpp"
+#include "rlmpc/io/plant_io.hpp"
+#include "rlmpc/io/state_estimator.hpp"
+#include "rlmpc/reference/horizon_window.hpp"
+#include "rlmpc/reference/reference_signal.hpp"
+
+namespace rlmpc {
+
+// Defaults: the paper's Ts and hard constraints (alpha_3 = 0.5, beta_3 = 2 rad).
+template <typename Scalar = double>
+struct LoopSettings {
+  double sample_time = 0.01;     // Ts [s]
+  double deadline = 0.01;        // the write must happen within this of the step's start time [s]
+  int max_deadline_misses = 0;   // stop at the first late step beyond this many
+  Scalar theta_limit = Scalar(2);     // hard constraint on |theta| [rad]
+  Scalar alpha_limit = Scalar(0.5);   // hard constraint on |alpha| [rad]
+  Scalar max_angle_step = Scalar(0.5);  // a larger change between two samples is a glitch [rad]
+  Scalar voltage_limit = Scalar(15);    // commands are clamped to +-this [V]
+  double cost_window_start = 7.0;  // J_ac window [s], relative to the run's start (paper: 7-14 s)
+  double cost_window_end = 14.0;
+  int max_recorded_steps = 100000;  // steps whose compute time enters the median (1000 s at Ts)
+  DerivativeFilterSettings<Scalar> estimator{};
+};
+
+enum class StopReason : std::uint8_t {
+  Completed,           // the requested duration elapsed
+  MissedMeasurement,   // the backend reported a missed read
+  StaleMeasurement,    // the timestamp did not advance
+  InvalidMeasurement,  // NaN or Inf angle
+  EncoderGlitch,       // an angle jumped by more than max_angle_step in one sample
+  HardConstraint,      // |alpha| >= alpha_limit or |theta| >= theta_limit
+  PolicyError,         // status other than Ok, or a non-finite u
+  ActuatorFault,       // the backend refused the write or reported an amplifier fault
+  DeadlineMisses,      // more than max_deadline_misses late steps
+  Watchdog,            // the backend's watchdog expired (a step took far too long)
+  AmplifierError,      // the amplifier could not be enabled
+};
+
+[[nodiscard]] constexpr const char* to_string(StopReason reason) {
+  switch (reason) {
+    case StopReason::Completed: return "completed";
+    case StopReason::MissedMeasurement: return "missed measurement";
+    case StopReason::StaleMeasurement: return "stale measurement";
+    case StopReason::InvalidMeasurement: return "invalid measurement";
+    case StopReason::EncoderGlitch: return "encoder glitch";
+    case StopReason::HardConstraint: return "hard constraint";
+    case StopReason::PolicyError: return "policy error";
+    case StopReason::ActuatorFault: return "actuator fault";
+    case StopReason::DeadlineMisses: return "deadline misses";
+    case StopReason::Watchdog: return "watchdog";
+    case StopReason::AmplifierError: return "amplifier error";
+  }
+  return "unknown";
+}
+
+// Timing of a run [s]. compute = read to write of one step; jitter = start - scheduled start.
+struct LoopTiming {
+  double compute_median = 0.0;
+  double compute_max = 0.0;
+  double jitter_median = 0.0;
+  double jitter_max = 0.0;
+  int deadline_misses = 0;
+};
+
+template <typename Scalar = double>
+struct LoopResult {
+  StopReason reason = StopReason::Completed;
+  int steps = 0;               // steps whose command was applied
+  int stop_step = -1;          // the step at which a safety rule fired, -1 when Completed
+  double stop_time = 0.0;      // run time when 0 V was written [s]
+  PolicyStatus policy_status = PolicyStatus::Ok;  // of the last act()
+  LoopTiming timing{};
+  Scalar average_cost = Scalar(0);  // J_ac over the settings' window
+  Scalar max_abs_theta = Scalar(0);  // largest measured |theta| and |alpha| [rad]
+  Scalar max_abs_alpha = Scalar(0);
+};
+
+// What the observer sees after each applied step.
+template <typename Scalar = double>
+struct StepRecord {
+  int step = 0;
+  double time = 0.0;  // scheduled time relative to the run's start, k Ts [s]
+  Measurement<Scalar> measurement{};
+  Eigen::Matrix<Scalar, 4, 1> state = Eigen::Matrix<Scalar, 4, 1>::Zero();  // the estimate
+  Scalar voltage = Scalar(0);
+  Scalar reference = Scalar(0);
+  double compute_time = 0.0;
+  double jitter = 0.0;
+};
+
+struct NoStepObserver {
+  template <typename Record>
+  void operator()(const Record& /*record*/) const noexcept {}
+};
+
+// The loop for a 4-state, 1-input policy P (the QUBE-Servo 2 shape of PlantIo).
+template <typename P>
+  requires Policy<P> && (P::kStates == 4) && (P::kInputs == 1)
+class FixedRateLoop {
+ public:
+  using Scalar = typename P::Scalar;
+  using State = typename P::State;
+  using Window = typename P::ReferenceWindow;
+  using Result = LoopResult<Scalar>;
+  using Record = StepRecord<Scalar>;
+
+  // Throws std::invalid_argument on non-positive times, limits or log size.
+  explicit FixedRateLoop(const LoopSettings<Scalar>& settings = {})
+      : settings_(settings), estimator_(validated(settings).estimator) {
+    compute_times_.resize(static_cast<std::size_t>(settings.max_recorded_steps));
+    jitters_.resize(static_cast<std::size_t>(settings.max_recorded_steps));
+  }
+
+  // Runs `policy` on `plant` for `duration` seconds (rounded to whole samples) tracking
+  // `reference` (row 0 of the window, the arm angle), calling observer(StepRecord) after each
+  // applied step. Resets the policy and the estimator first. Allocation-free.
+  template <typename Plant, typename Signal, typename Observer = NoStepObserver>
+    requires PlantIo<Plant> && std::same_as<typename Plant::Scalar, Scalar> &&
+             ReferenceSignal<Signal, Scalar>
+  Result run(Plant& plant, P& policy, const Signal& reference, double duration,
+             Observer&& observer = {}) {
+    const LoopSettings<Scalar>& s = settings_;
+    Result result;
+    recorded_ = 0;
+    policy.reset();
+    AverageCost<Scalar> cost(static_cast<Scalar>(s.cost_window_start),
+                             static_cast<Scalar>(s.cost_window_end), static_cast<Scalar>(s.sample_time));
+    const int steps = static_cast<int>(std::llround(duration / s.sample_time));
+    const double t0 = plant.now();
+    if (plant.enable_amplifier() != IoStatus::Ok) {
+      return stop(plant, result, StopReason::AmplifierError, 0, t0);
+    }
+    double last_timestamp = -std::numeric_limits<double>::infinity();
+    Scalar last_theta = Scalar(0);
+    Scalar last_alpha = Scalar(0);
+    for (int k = 0; k < steps; ++k) {
+      const double scheduled = t0 + k * s.sample_time;
+      plant.sleep_until(scheduled);
+      const double start = plant.now();
+      const Measurement<Scalar> m = plant.read();
+
+      StopReason reason = check(m, k == 0, last_timestamp, last_theta, last_alpha);
+      if (reason != StopReason::Completed) return stop(plant, result, reason, k, t0);
+      last_timestamp = m.timestamp;
+      last_theta = m.theta;
+      last_alpha = m.alpha;
+      if (k == 0) estimator_.reset(m);
+      const State& x = estimator_.update(m);
+      result.max_abs_theta = std::max(result.max_abs_theta, std::abs(m.theta));
+      result.max_abs_alpha = std::max(result.max_abs_alpha, std::abs(m.alpha));
+      if (std::abs(m.theta) >= s.theta_limit || std::abs(m.alpha) >= s.alpha_limit) {
+        return stop(plant, result, StopReason::HardConstraint, k, t0);
+      }
+
+      const double t = k * s.sample_time;
+      fill_horizon_window(reference, static_cast<Scalar>(t), static_cast<Scalar>(s.sample_time), window_);
+      const PolicyAction<Scalar, 1> action = policy.act(x, window_);
+      result.policy_status = action.status;
+      if (action.status != PolicyStatus::Ok || !std::isfinite(static_cast<double>(action.u(0)))) {
+        return stop(plant, result, StopReason::PolicyError, k, t0);
+      }
+      const Scalar u = std::clamp(action.u(0), -s.voltage_limit, s.voltage_limit);
+      const IoStatus written = plant.write_voltage(u);
+      const double end = plant.now();
+      record(end - start, start - scheduled, result.timing);
+      if (written != IoStatus::Ok) {
+        reason = written == IoStatus::WatchdogExpired ? StopReason::Watchdog : StopReason::ActuatorFault;
+        return stop(plant, result, reason, k, t0);
+      }
+      if (end - scheduled > s.deadline && ++result.timing.deadline_misses > s.max_deadline_misses) {
+        return stop(plant, result, StopReason::DeadlineMisses, k, t0);
+      }
+      const Eigen::Matrix<Scalar, 1, 1> u_vector(u);
+      cost.add(static_cast<Scalar>(t), x, u_vector, window_(0, 0));
+      result.average_cost = cost.value();
+      observer(Record{k, t, m, x, u, window_(0, 0), end - start, start - scheduled});
+      ++result.steps;
+    }
+    return stop(plant, result, StopReason::Completed, -1, t0);
+  }
+
+  [[nodiscard]] const LoopSettings<Scalar>& settings() const noexcept { return settings_; }
+  [[nodiscard]] const StateEstimator<Scalar>& estimator() const noexcept { return estimator_; }
+
+ private:
+  static const LoopSettings<Scalar>& validated(const LoopSettings<Scalar>& s) {
+    if (!(s.sample_time > 0) || !(s.deadline > 0) || s.max_deadline_misses < 0 ||
+        !(s.theta_limit > 0) || !(s.alpha_limit > 0) || !(s.max_angle_step > 0) ||
+        !(s.voltage_limit > 0) || s.max_recorded_steps < 1 || !(s.cost_window_end > s.cost_window_start)) {
+      throw std::invalid_argument(
+          "FixedRateLoop: sample_time, deadline, limits and log size must be positive, "
+          "max_deadline_misses >= 0 and the cost window non-empty");
+    }
+    return s;
+  }
+
+  [[nodiscard]] StopReason check(const Measurement<Scalar>& m, bool first, double last_timestamp,
+                                 Scalar last_theta, Scalar last_alpha) const noexcept {
+    switch (m.status) {
+      case MeasurementStatus::Ok: break;
+      case MeasurementStatus::Missed: return StopReason::MissedMeasurement;
+      case MeasurementStatus::AmplifierFault: return StopReason::ActuatorFault;
+      case MeasurementStatus::WatchdogExpired: return StopReason::Watchdog;
+    }
+    if (!std::isfinite(static_cast<double>(m.theta)) || !std::isfinite(static_cast<double>(m.alpha))) {
+      return StopReason::InvalidMeasurement;
+    }
+    if (!(m.timestamp > last_timestamp)) return StopReason::StaleMeasurement;
+    if (!first && (std::abs(m.theta - last_theta) > settings_.max_angle_step ||
+                   std::abs(m.alpha - last_alpha) > settings_.max_angle_step)) {
+      return StopReason::EncoderGlitch;
+    }
+    return StopReason::Completed;
+  }
+
+  void record(double compute, double jitter, LoopTiming& timing) noexcept {
+    timing.compute_max = std::max(timing.compute_max, compute);
+    timing.jitter_max = std::max(timing.jitter_max, jitter);
+    if (recorded_ < settings_.max_recorded_steps) {
+      compute_times_[static_cast<std::size_t>(recorded_)] = compute;
+      jitters_[static_cast<std::size_t>(recorded_)] = jitter;
+      ++recorded_;
+    }
+  }
+
+  [[nodiscard]] double median(std::vector<double>& values) const noexcept {
+    if (recorded_ == 0) return 0.0;
+    const auto middle = values.begin() + recorded_ / 2;
+    std::nth_element(values.begin(), middle, values.begin() + recorded_);
+    return *middle;
+  }
+
+  // 0 V and amplifier off, in this order, then the statistics.
+  template <typename Plant>
+  Result stop(Plant& plant, Result& result, StopReason reason, int step, double t0) noexcept {
+    (void)plant.write_voltage(Scalar(0));
+    (void)plant.disable_amplifier();
+    result.reason = reason;
+    result.stop_step = reason == StopReason::Completed ? -1 : step;
+    result.stop_time = plant.now() - t0;
+    result.timing.compute_median = median(compute_times_);
+    result.timing.jitter_median = median(jitters_);
+    return result;
+  }
+
+  LoopSettings<Scalar> settings_;
+  StateEstimator<Scalar> estimator_;
+  Window window_ = Window::Zero();
+  std::vector<double> compute_times_;
+  std::vector<double> jitters_;
+  int recorded_ = 0;
+};
+
+}  // namespace rlmpc

@@ -1,0 +1,8 @@
+rlmpc_add_test(io_tests
+  SOURCES test_plant_io.cpp test_state_estimator.cpp test_simulated_qube.cpp
+          test_fixed_rate_loop.cpp test_faults.cpp
+  LABELS io)
+
+# Allocation-freedom of the loop: the counting operator new lives in this executable only.
+rlmpc_add_test(io_allocation_tests SOURCES test_loop_allocation.cpp LABELS io)
+target_compile_definitions(io_allocation_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
