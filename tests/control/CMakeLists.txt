@@ -2,3 +2,19 @@
 rlmpc_add_test(rlmpc_supervisor_tests
   SOURCES test_rlmpc_supervisor.cpp
   LABELS control)
+rlmpc_add_test(rlmpc_architecture_tests
+  SOURCES test_rlmpc_architectures.cpp
+  LABELS control)
+
+# NNMPC (policy, dataset generation, training, shipped weights)
+rlmpc_add_test(nnmpc_policy_tests
+  SOURCES test_nnmpc_policy.cpp
+  LABELS control nnmpc)
+rlmpc_add_test(nnmpc_dataset_tests
+  SOURCES test_nnmpc_dataset.cpp
+  LABELS control nnmpc)
+# allocation_counter.hpp replaces the global operator new: its own executable.
+rlmpc_add_test(nnmpc_allocation_tests
+  SOURCES test_nnmpc_allocation.cpp
+  LABELS control nnmpc allocation)
+target_compile_definitions(nnmpc_allocation_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
