@@ -23,10 +23,14 @@ template <typename Scalar = double>
 //   arm mass       +4 %   (the pendulum's magnetic mount on the arm)
 //   motor R_m      +8 %   (winding warmed up after a few minutes of running)
 //   k_m            -3 %   (manufacturing spread of the motor)
-//   arm friction   b_r x 2 (viscous) and 2 mN m Coulomb (about 0.4 V of dead zone)
+//   arm friction   b_r x 1.5 (viscous) and 0.6 mN m Coulomb (a 0.12 V dead zone)
 //   pendulum b_p   x 2
 //   encoders       2048 counts per turn, and one sample (10 ms) of actuation delay.
-// No measurement noise: the QUBE's optical encoders are exact up to their count.
+// No measurement noise: the QUBE's optical encoders are exact up to their count. Tuned with
+// the paper's nominal MPC (Q = diag(5, 5, 0, 0), R = 0.5, N = 50): J_ac on sin(t), 7-14 s,
+// rises about 7.6-fold while |alpha| < 0.1 and |theta| < 1.47 on 0.5..1.4 sin(t) (the
+// soft constraints are 0.4 and 1.5). Coulomb friction dominates the loss: with the MPC's
+// integrator-free tracking it leaves a stick-slip error around each reversal of the arm.
 template <typename Scalar = double>
 [[nodiscard]] SimulatedQubeSettings<Scalar> lab_profile(std::uint64_t seed = 0x5eedULL) {
   SimulatedQubeSettings<Scalar> s;
@@ -37,8 +41,8 @@ template <typename Scalar = double>
   p.back_emf_constant *= Scalar(0.97);
   p.torque_constant *= Scalar(0.97);
   p.pendulum_damping *= Scalar(2);
-  s.arm_viscous_friction = p.arm_damping;  // doubles b_r
-  s.arm_coulomb_friction = Scalar(0.002);
+  s.arm_viscous_friction = p.arm_damping / 2;  // b_r x 1.5
+  s.arm_coulomb_friction = Scalar(0.0006);
   s.encoder_resolution = kQubeEncoderResolution<Scalar>;
   s.actuation_delay = 1;
   s.seed = seed;
