@@ -1,0 +1,141 @@
+// The NNMPC of the paper ("Neural Network Approximated MPC", "MPC design and NNMPC training"):
+// a small MLP trained to imitate the DRMPC's first move, fed s = [x, C(1,:)], the NX states and
+// the C = N / Factor + 1 downsampled reference points of the tracked state x1 (paper: 4 + 6 = 10
+// features, 10-128-1 with ReLU and a tanh output scaled by the 12 V bound). One forward pass
+// replaces the online QP.
+//
+// Nnmpc<Network, NX, N, Factor, Scalar> satisfies the Policy concept (control/policy.hpp):
+// act(x, window) downsamples the tracked row of the N + 1 column window itself. The network may
+// run in another precision than the policy interface (the shipped network is float, the
+// simulator double); inputs and outputs are converted. act / act_from_points never allocate,
+// throw or print: NaN/Inf in x or the reference -> InvalidInput, no network -> NotReady, a
+// non-finite network output -> SolverFailure.
+#pragma once
+
+#include <stdexcept>
+
+#include <Eigen/Core>
+
+#include "rlmpc/control/policy.hpp"
+#include "rlmpc/nn/mlp.hpp"
+#include "rlmpc/reference/downsampler.hpp"
+
+namespace rlmpc {
+
+// The feature vector s = [x; points] the NNMPC network sees (raw, before the network's own
+// input normalisation). Shared by the policy and the dataset generator so they cannot disagree.
+template <typename Out, typename StateVec, typename PointVec>
+void nnmpc_features(const Eigen::MatrixBase<StateVec>& x, const Eigen::MatrixBase<PointVec>& points,
+                    Eigen::MatrixBase<Out>& features) noexcept {
+  constexpr int kNx = StateVec::RowsAtCompileTime;
+  constexpr int kC = PointVec::RowsAtCompileTime;
+  static_assert(Out::RowsAtCompileTime == kNx + kC, "nnmpc_features: features must have NX + C rows");
+  using S = typename Out::Scalar;
+  features.template head<kNx>() = x.template cast<S>();
+  features.template tail<kC>() = points.template cast<S>();
+}
+
+template <typename Network, int NX = 4, int N = 50, int Factor = 10, typename ScalarType = double>
+class Nnmpc {
+  static_assert(MlpNetwork<Network>, "Nnmpc: Network must be an rlmpc::Mlp");
+
+ public:
+  using Scalar = ScalarType;
+  using NetworkType = Network;
+  using NetworkScalar = typename Network::ScalarType;
+  using Sampler = Downsampler<N, Factor>;
+  static constexpr int kStates = NX;
+  static constexpr int kInputs = Network::kOutputs;
+  static constexpr int kHorizon = N;
+  static constexpr int kFactor = Factor;
+  static constexpr int kPoints = Sampler::kPoints;  // C
+  static constexpr int kFeatures = NX + kPoints;
+  static_assert(Network::kInputs == kFeatures, "Nnmpc: the network must take NX + C inputs");
+
+  using State = Eigen::Matrix<Scalar, NX, 1>;
+  using ReferenceWindow = Eigen::Matrix<Scalar, NX, N + 1>;
+  using Points = Eigen::Matrix<Scalar, kPoints, 1>;
+  using Features = typename Network::Input;
+  using Action = PolicyAction<Scalar, kInputs>;
+
+  // Not ready until a network is given (set_network) or loaded (load).
+  Nnmpc() = default;
+  explicit Nnmpc(const Network& network, int tracked_state = 0) : tracked_state_(tracked_state) {
+    check_tracked_state(tracked_state);
+    set_network(network);
+  }
+
+  // Replaces the network (parameters, input normalisation, output scale) and makes the policy
+  // ready. Throws std::invalid_argument if any of them is not finite.
+  void set_network(const Network& network) {
+    if (!network.parameters().allFinite() || !network.input_offset().allFinite() ||
+        !network.input_scale().allFinite() || !network.output_scale().allFinite()) {
+      throw std::invalid_argument("Nnmpc: the network has non-finite parameters");
+    }
+    network_ = network;
+    ready_ = true;
+  }
+
+  // The row of the reference window whose C points are fed (x1 = theta in the paper).
+  void set_tracked_state(int tracked_state) {
+    check_tracked_state(tracked_state);
+    tracked_state_ = tracked_state;
+  }
+
+  // Downsamples the tracked row of `window` to the C points and runs the network.
+  Action act(const State& x, const ReferenceWindow& window) noexcept {
+    Points points;
+    Sampler::downsample_row(window, tracked_state_, points);
+    return act_from_points(x, points);
+  }
+
+  // u = network([x; points]); the input the paper trains on, [x, C(1,:)].
+  Action act_from_points(const State& x, const Points& points) noexcept {
+    Action action;
+    if (!ready_) {
+      action.status = PolicyStatus::NotReady;
+      return action;
+    }
+    if (!x.allFinite() || !points.allFinite()) {
+      action.status = PolicyStatus::InvalidInput;
+      return action;
+    }
+    nnmpc_features(x, points, features_);
+    const typename Network::Output y = network_.forward(features_);
+    if (!y.allFinite()) {
+      action.status = PolicyStatus::SolverFailure;
+      return action;
+    }
+    action.u = y.template cast<Scalar>();
+    return action;
+  }
+
+  // Stateless: nothing to forget. Present for the Policy concept.
+  void reset() noexcept {}
+
+  [[nodiscard]] bool ready() const noexcept { return ready_; }
+  [[nodiscard]] const Network& network() const noexcept { return network_; }
+  [[nodiscard]] int tracked_state() const noexcept { return tracked_state_; }
+  // The features of the last act / act_from_points call (raw, before normalisation).
+  [[nodiscard]] const Features& last_features() const noexcept { return features_; }
+
+ private:
+  static void check_tracked_state(int tracked_state) {
+    if (tracked_state < 0 || tracked_state >= NX) {
+      throw std::invalid_argument("Nnmpc: tracked state out of range");
+    }
+  }
+
+  Network network_{};
+  Features features_ = Features::Zero();
+  int tracked_state_ = 0;
+  bool ready_ = false;
+};
+
+// The paper's NNMPC network: 10 inputs (4 states, 6 points of x1), 128 ReLU, 1 tanh output
+// scaled by the 12 V input bound (output_scale), float.
+using NnmpcNetwork = Mlp<float, Dense<10, 128, ReLU>, Dense<128, 1, Tanh>>;
+// The paper's NNMPC for the QUBE-Servo 2 (N = 50, factor 10), double interface.
+using QubeNnmpc = Nnmpc<NnmpcNetwork, 4, 50, 10, double>;
+
+}  // namespace rlmpc
