@@ -17,6 +17,11 @@
 #include "rlmpc/reference/reference_signal.hpp"
 
 // nn: fixed-size MLP, training, weight files
+#include "rlmpc/nn/activation.hpp"
+#include "rlmpc/nn/dense.hpp"
+#include "rlmpc/nn/mlp.hpp"
+#include "rlmpc/nn/optimizer.hpp"
+#include "rlmpc/nn/parameter_transfer.hpp"
 
 // rl: replay buffer, exploration noise, DDPG / TD3
 

@@ -1,0 +1,101 @@
+// Activation functions of the fixed-size MLP (paper, "Neural Network Approximated MPC": ReLU
+// hidden layer, tanh output). Each activation is a tag type with static functions, so a layer
+// names it as a template argument and the compiler inlines and vectorizes it:
+//   template <class S> static S apply(S x);                  y = f(x)
+//   template <class S> static S derivative_from_output(S y); f'(x) written in terms of y = f(x)
+// plus kCode (stored in weight files) and kName (used in exported headers and messages).
+//
+// Tanh is a rational minimax-style approximation, not std::tanh: glibc's tanhf costs about 44 ns
+// while this costs a few ns and vectorizes. Measured maximum absolute error against std::tanh
+// over the whole real line (tests/nn/test_activation.cpp checks these bounds):
+//   float  <= 4e-7   (a few ulp of 1; float rounding dominates)
+//   double <= 1e-8   (the approximation error itself)
+// NaN propagates. TanhExact calls std::tanh, for users who need the last bits in double.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+namespace rlmpc {
+
+struct Identity {
+  static constexpr std::uint32_t kCode = 0;
+  static constexpr const char* kName = "Identity";
+  template <class S>
+  static S apply(S x) noexcept {
+    return x;
+  }
+  template <class S>
+  static S derivative_from_output(S /*y*/) noexcept {
+    return S(1);
+  }
+};
+
+struct ReLU {
+  static constexpr std::uint32_t kCode = 1;
+  static constexpr const char* kName = "ReLU";
+  template <class S>
+  static S apply(S x) noexcept {
+    return x > S(0) ? x : S(0);
+  }
+  // The subgradient at 0 is taken as 0 (y = 0 for every x <= 0).
+  template <class S>
+  static S derivative_from_output(S y) noexcept {
+    return y > S(0) ? S(1) : S(0);
+  }
+};
+
+// tanh(x) ~ x P(x^2) / Q(x^2) on |x| <= 10, deg P = 5, deg Q = 4, fitted to tanh by an iterated
+// weighted least-squares (Sanathanan-Koerner + Lawson) fit in long double; beyond |x| = 10 the
+// argument is clamped (1 - tanh(10) = 4e-9, inside the bound). The derivative uses the exact identity 1 - y^2; it
+// differs from the derivative of the approximation by about 1e-7 (float) / 1e-8 (double).
+struct Tanh {
+  static constexpr std::uint32_t kCode = 2;
+  static constexpr const char* kName = "Tanh";
+  template <class S>
+  static S apply(S x) noexcept {
+    constexpr S kClamp = S(10);
+    // Written with comparisons (not std::fmin) so that NaN stays NaN and the loop vectorizes.
+    const S xc = x > kClamp ? kClamp : (x < -kClamp ? -kClamp : x);
+    const S t = xc * xc;
+    const S t2 = t * t;
+    // Estrin-style grouping: shorter dependency chains than Horner for the latency path.
+    const S p01 = S(0.999999981371904648705L) + S(0.13626925892861532495L) * t;
+    const S p23 = S(0.00380238747747466710984L) + S(2.67067118038678554576e-05L) * t;
+    const S p45 = S(2.75875327187103013597e-08L) + S(-1.01104841344371600196e-11L) * t;
+    const S p = p01 + t2 * (p23 + t2 * p45);
+    const S q01 = S(1) + S(0.469602516391999162183L) * t;
+    const S q23 = S(0.0270033164562360970717L) + S(0.000382340348628826427599L) * t;
+    const S q = q01 + t2 * (q23 + t2 * S(1.19817850333015256009e-06L));
+    const S y = xc * p / q;
+    return y > S(1) ? S(1) : (y < S(-1) ? S(-1) : y);
+  }
+  template <class S>
+  static S derivative_from_output(S y) noexcept {
+    return S(1) - y * y;
+  }
+};
+
+struct TanhExact {
+  static constexpr std::uint32_t kCode = 3;
+  static constexpr const char* kName = "TanhExact";
+  template <class S>
+  static S apply(S x) noexcept {
+    return std::tanh(x);
+  }
+  template <class S>
+  static S derivative_from_output(S y) noexcept {
+    return S(1) - y * y;
+  }
+};
+
+// What a layer needs from an activation tag.
+template <class A>
+concept Activation = requires(float f, double d) {
+  { A::template apply<float>(f) };
+  { A::template derivative_from_output<double>(d) };
+  { A::kCode };
+  { A::kName };
+};
+
+}  // namespace rlmpc

@@ -1,0 +1,390 @@
+// Fixed-size multilayer perceptron: the network of the paper's NNMPC ("Neural Network
+// Approximated MPC": 10 inputs, 128 ReLU, 1 tanh output scaled by the 12 V bound) and of the
+// DDPG actor and critic. Layer sizes and activations are template parameters, e.g.
+//   Mlp<float, Dense<10, 128, ReLU>, Dense<128, 1, Tanh>>
+// Everything lives inside the object (no heap): the trainable parameters in one contiguous
+// 64-byte aligned std::array, plus two non-trainable affine stages saved with the weights:
+//   input normalisation  x_n = (x - input_offset) .* input_scale
+//   output scaling       y   = output_scale .* net(x_n)
+// Parameter layout (documented in docs/nn.md and docs/file-format.md): layer by layer, the
+// weight matrix W (Out x In, column-major) followed by the bias b (Out).
+//
+// forward(x) (one sample), forward(X, tape) (a batch, keeping activations) and backward(tape, ...)
+// (gradients w.r.t. parameters and raw inputs) never allocate, throw or print.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+#include <tuple>
+#include <type_traits>
+#include <utility>
+
+#include <Eigen/Core>
+
+#include "rlmpc/nn/activation.hpp"
+#include "rlmpc/nn/dense.hpp"
+
+namespace rlmpc {
+
+// Weight initialisation (biases are always 0):
+//   He            W ~ N(0, 2 / In)                       (suits ReLU layers)
+//   Xavier        W ~ U(-sqrt(6 / (In + Out)), +sqrt(6 / (In + Out)))   (Glorot, suits tanh)
+//   PerActivation He for ReLU layers, Xavier for the others
+enum class Initialization { He, Xavier, PerActivation };
+
+namespace detail {
+
+// SplitMix64: a tiny portable generator, so a seed gives the same network on every platform
+// (std::normal_distribution is implementation-defined).
+class SplitMix64 {
+ public:
+  explicit SplitMix64(std::uint64_t seed) noexcept : state_(seed) {}
+  std::uint64_t next() noexcept {
+    std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return z ^ (z >> 31);
+  }
+  // Uniform in [0, 1) with 53 random bits.
+  double uniform() noexcept { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
+  // Standard normal by Box-Muller (one of the pair is dropped: simplicity over speed, set-up only).
+  double normal() noexcept {
+    const double u1 = 1.0 - uniform();  // (0, 1]
+    const double u2 = uniform();
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+  }
+
+ private:
+  std::uint64_t state_;
+};
+
+template <typename Act, typename Scalar>
+inline void apply_activation(Scalar* values, int count) noexcept {
+  if constexpr (!std::is_same_v<Act, Identity>) {
+    for (int i = 0; i < count; ++i) values[i] = Act::apply(values[i]);
+  }
+}
+
+// delta[i] *= f'(y[i]).
+template <typename Act, typename Scalar>
+inline void multiply_activation_derivative(Scalar* delta, const Scalar* outputs, int count) noexcept {
+  if constexpr (!std::is_same_v<Act, Identity>) {
+    for (int i = 0; i < count; ++i) delta[i] *= Act::derivative_from_output(outputs[i]);
+  }
+}
+
+}  // namespace detail
+
+template <typename Scalar, typename... Layers>
+class Mlp {
+  static_assert(std::is_floating_point_v<Scalar>, "Mlp Scalar must be float or double");
+  static_assert(sizeof...(Layers) >= 1, "Mlp needs at least one layer");
+
+ public:
+  using ScalarType = Scalar;
+  // The same architecture in another precision (e.g. Rebind<double> as a reference in tests).
+  template <typename NewScalar>
+  using Rebind = Mlp<NewScalar, Layers...>;
+  using LayerTuple = std::tuple<Layers...>;
+  template <int L>
+  using Layer = std::tuple_element_t<L, LayerTuple>;
+
+  static constexpr int kLayerCount = static_cast<int>(sizeof...(Layers));
+  static constexpr std::array<int, kLayerCount> kLayerInputs{Layers::kInputs...};
+  static constexpr std::array<int, kLayerCount> kLayerOutputs{Layers::kOutputs...};
+  static constexpr std::array<std::uint32_t, kLayerCount> kLayerActivationCodes{
+      Layers::ActivationType::kCode...};
+  static constexpr int kInputs = kLayerInputs.front();
+  static constexpr int kOutputs = kLayerOutputs.back();
+  static constexpr int kParameterCount = (Layers::kParameterCount + ...);
+  static constexpr int kMaxWidth = std::max({Layers::kOutputs...});
+
+ private:
+  static constexpr bool chained() {
+    for (int l = 0; l + 1 < kLayerCount; ++l) {
+      if (kLayerOutputs[l] != kLayerInputs[l + 1]) return false;
+    }
+    return true;
+  }
+  static_assert(chained(), "Mlp: each layer's In must equal the previous layer's Out");
+
+  static constexpr std::array<int, kLayerCount + 1> parameter_offsets() {
+    std::array<int, kLayerCount + 1> offsets{};
+    constexpr std::array<int, kLayerCount> counts{Layers::kParameterCount...};
+    for (int l = 0; l < kLayerCount; ++l) offsets[l + 1] = offsets[l] + counts[l];
+    return offsets;
+  }
+
+ public:
+  // Offset of layer L's W in parameters(); its b starts at kLayerOffsets[L] + In * Out.
+  static constexpr std::array<int, kLayerCount + 1> kLayerOffsets = parameter_offsets();
+
+  using Input = Eigen::Matrix<Scalar, kInputs, 1>;
+  using Output = Eigen::Matrix<Scalar, kOutputs, 1>;
+  using VectorX = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+  using ParameterMap = Eigen::Map<VectorX, Eigen::Aligned64>;
+  using ConstParameterMap = Eigen::Map<const VectorX, Eigen::Aligned64>;
+  template <int L>
+  using WeightMap = Eigen::Map<Eigen::Matrix<Scalar, Layer<L>::kOutputs, Layer<L>::kInputs>>;
+  template <int L>
+  using ConstWeightMap =
+      Eigen::Map<const Eigen::Matrix<Scalar, Layer<L>::kOutputs, Layer<L>::kInputs>>;
+  template <int L>
+  using BiasMap = Eigen::Map<Eigen::Matrix<Scalar, Layer<L>::kOutputs, 1>>;
+  template <int L>
+  using ConstBiasMap = Eigen::Map<const Eigen::Matrix<Scalar, Layer<L>::kOutputs, 1>>;
+
+  // Per-sample activations of a batch of Batch samples, written by forward(X, tape) and read by
+  // backward. Large (for the 11-128-128-1 critic, batch 64, double: ~135 KiB): create it once
+  // (as a member or with std::make_unique), never as a temporary in a loop. Holds mutable
+  // scratch for backward, so one tape must not be used by two threads at once.
+  template <int Batch>
+  class Tape {
+    static_assert(Batch > 0, "Tape batch size must be positive");
+    friend class Mlp;
+
+    static constexpr std::array<int, kLayerCount + 2> slot_offsets() {
+      std::array<int, kLayerCount + 2> offsets{};
+      offsets[1] = kInputs * Batch;
+      for (int l = 0; l < kLayerCount; ++l) offsets[l + 2] = offsets[l + 1] + kLayerOutputs[l] * Batch;
+      return offsets;
+    }
+    // Slot 0: normalised input; slot l + 1: output of layer l (after its activation).
+    static constexpr std::array<int, kLayerCount + 2> kSlotOffsets = slot_offsets();
+    static constexpr int kValueCount = kSlotOffsets.back() + kOutputs * Batch;
+
+   public:
+    static constexpr int kBatch = Batch;
+    using OutputBatch = Eigen::Matrix<Scalar, kOutputs, Batch>;
+
+    // Scaled network outputs (kOutputs x Batch) of the last forward pass.
+    [[nodiscard]] Eigen::Map<const OutputBatch> output() const noexcept {
+      return Eigen::Map<const OutputBatch>(values_.data() + kSlotOffsets.back());
+    }
+    // Normalised inputs (kInputs x Batch) of the last forward pass.
+    [[nodiscard]] Eigen::Map<const Eigen::Matrix<Scalar, kInputs, Batch>> normalized_input() const noexcept {
+      return Eigen::Map<const Eigen::Matrix<Scalar, kInputs, Batch>>(values_.data());
+    }
+    // Output of layer L after its activation, before output scaling (Out_L x Batch).
+    template <int L>
+    [[nodiscard]] Eigen::Map<const Eigen::Matrix<Scalar, Layer<L>::kOutputs, Batch>> layer_output() const noexcept {
+      return Eigen::Map<const Eigen::Matrix<Scalar, Layer<L>::kOutputs, Batch>>(values_.data() +
+                                                                               kSlotOffsets[L + 1]);
+    }
+
+   private:
+    template <int Rows>
+    Eigen::Map<Eigen::Matrix<Scalar, Rows, Batch>> slot(int index) noexcept {
+      return Eigen::Map<Eigen::Matrix<Scalar, Rows, Batch>>(values_.data() + kSlotOffsets[index]);
+    }
+    template <int Rows>
+    Eigen::Map<const Eigen::Matrix<Scalar, Rows, Batch>> slot(int index) const noexcept {
+      return Eigen::Map<const Eigen::Matrix<Scalar, Rows, Batch>>(values_.data() + kSlotOffsets[index]);
+    }
+    template <int Rows>
+    Eigen::Map<Eigen::Matrix<Scalar, Rows, Batch>> delta(int which) const noexcept {
+      return Eigen::Map<Eigen::Matrix<Scalar, Rows, Batch>>(delta_.data() + which * kMaxWidth * Batch);
+    }
+
+    alignas(64) std::array<Scalar, kValueCount> values_{};
+    alignas(64) mutable std::array<Scalar, 2 * kMaxWidth * Batch> delta_{};
+  };
+
+  // Parameters are zero, input_offset 0, input_scale 1, output_scale 1: call initialize().
+  Mlp() noexcept {
+    parameters_.fill(Scalar(0));
+    input_offset_.setZero();
+    input_scale_.setOnes();
+    output_scale_.setOnes();
+  }
+
+  // All trainable parameters (kParameterCount), layout above.
+  [[nodiscard]] ParameterMap parameters() noexcept { return ParameterMap(parameters_.data(), kParameterCount); }
+  [[nodiscard]] ConstParameterMap parameters() const noexcept {
+    return ConstParameterMap(parameters_.data(), kParameterCount);
+  }
+  [[nodiscard]] Scalar* parameter_data() noexcept { return parameters_.data(); }
+  [[nodiscard]] const Scalar* parameter_data() const noexcept { return parameters_.data(); }
+
+  template <int L>
+  [[nodiscard]] WeightMap<L> weights() noexcept {
+    return WeightMap<L>(parameters_.data() + kLayerOffsets[L]);
+  }
+  template <int L>
+  [[nodiscard]] ConstWeightMap<L> weights() const noexcept {
+    return ConstWeightMap<L>(parameters_.data() + kLayerOffsets[L]);
+  }
+  template <int L>
+  [[nodiscard]] BiasMap<L> bias() noexcept {
+    return BiasMap<L>(parameters_.data() + kLayerOffsets[L] + Layer<L>::kWeightCount);
+  }
+  template <int L>
+  [[nodiscard]] ConstBiasMap<L> bias() const noexcept {
+    return ConstBiasMap<L>(parameters_.data() + kLayerOffsets[L] + Layer<L>::kWeightCount);
+  }
+
+  [[nodiscard]] Input& input_offset() noexcept { return input_offset_; }
+  [[nodiscard]] const Input& input_offset() const noexcept { return input_offset_; }
+  [[nodiscard]] Input& input_scale() noexcept { return input_scale_; }
+  [[nodiscard]] const Input& input_scale() const noexcept { return input_scale_; }
+  [[nodiscard]] Output& output_scale() noexcept { return output_scale_; }
+  [[nodiscard]] const Output& output_scale() const noexcept { return output_scale_; }
+
+  // Seeded initialisation of all weights; biases 0. Leaves the affine stages alone.
+  void initialize(std::uint64_t seed, Initialization scheme = Initialization::He) noexcept {
+    detail::SplitMix64 rng(seed);
+    initialize_layers(rng, scheme, std::make_integer_sequence<int, kLayerCount>{});
+  }
+
+  // One sample: y = output_scale .* net((x - input_offset) .* input_scale).
+  [[nodiscard]] Output forward(const Input& x) const noexcept {
+    const Input normalized = (x - input_offset_).cwiseProduct(input_scale_);
+    return forward_layer<0>(normalized);
+  }
+
+  // A batch (one sample per column), keeping every layer's activations in the tape for backward.
+  // X: any Eigen expression of size kInputs x Batch.
+  template <int Batch, typename Derived>
+  void forward(const Eigen::MatrixBase<Derived>& x, Tape<Batch>& tape) const noexcept {
+    static_assert(Derived::RowsAtCompileTime == kInputs && Derived::ColsAtCompileTime == Batch,
+                  "Mlp::forward: the input batch must be kInputs x Batch");
+    auto normalized = tape.template slot<kInputs>(0);
+    normalized.noalias() = ((x.derived().colwise() - input_offset_).array().colwise() * input_scale_.array()).matrix();
+    forward_batch_layer<0>(tape);
+    auto out = tape.template slot<kOutputs>(kLayerCount + 1);
+    out.noalias() = (tape.template slot<kOutputs>(kLayerCount).array().colwise() * output_scale_.array()).matrix();
+  }
+
+  // Backpropagates dLoss/dy (kOutputs x Batch, w.r.t. the SCALED outputs of the tape's forward
+  // pass) and writes:
+  //   parameter_gradient (size kParameterCount, same layout as parameters()): dLoss/dparameters
+  //     summed over the batch (overwritten, not accumulated);
+  //   *input_gradient (if not null): dLoss/dx w.r.t. the RAW inputs, per sample.
+  // parameter_gradient is any contiguous writable Eigen vector (Map, Map<..., Aligned64>, VectorX).
+  template <int Batch, typename GradDerived, typename ParameterGradient>
+  void backward(const Tape<Batch>& tape, const Eigen::MatrixBase<GradDerived>& output_gradient,
+                ParameterGradient&& parameter_gradient,
+                std::type_identity_t<Eigen::Matrix<Scalar, kInputs, Batch>>* input_gradient) const noexcept {
+    static_assert(GradDerived::RowsAtCompileTime == kOutputs && GradDerived::ColsAtCompileTime == Batch,
+                  "Mlp::backward: the output gradient must be kOutputs x Batch");
+    eigen_assert(parameter_gradient.size() == kParameterCount && parameter_gradient.innerStride() == 1);
+    Scalar* gradient = parameter_gradient.data();
+    constexpr int kLast = kLayerCount - 1;
+    auto delta = tape.template delta<Layer<kLast>::kOutputs>(kLast % 2);
+    delta.noalias() = (output_gradient.derived().array().colwise() * output_scale_.array()).matrix();
+    backward_layer<kLast>(tape, gradient, input_gradient);
+  }
+
+  friend bool operator==(const Mlp& a, const Mlp& b) noexcept {
+    return a.parameters_ == b.parameters_ && a.input_offset_ == b.input_offset_ &&
+           a.input_scale_ == b.input_scale_ && a.output_scale_ == b.output_scale_;
+  }
+
+ private:
+  template <int L, typename Rng>
+  void initialize_layer(Rng& rng, Initialization scheme) noexcept {
+    using LayerL = Layer<L>;
+    const bool he = scheme == Initialization::He ||
+                    (scheme == Initialization::PerActivation &&
+                     std::is_same_v<typename LayerL::ActivationType, ReLU>);
+    Scalar* w = parameters_.data() + kLayerOffsets[L];
+    const double in = LayerL::kInputs;
+    const double out = LayerL::kOutputs;
+    const double he_std = std::sqrt(2.0 / in);
+    const double xavier_limit = std::sqrt(6.0 / (in + out));
+    for (int i = 0; i < LayerL::kWeightCount; ++i) {
+      w[i] = static_cast<Scalar>(he ? he_std * rng.normal() : xavier_limit * (2.0 * rng.uniform() - 1.0));
+    }
+    std::fill(w + LayerL::kWeightCount, w + LayerL::kParameterCount, Scalar(0));
+  }
+  template <typename Rng, int... L>
+  void initialize_layers(Rng& rng, Initialization scheme, std::integer_sequence<int, L...>) noexcept {
+    (initialize_layer<L>(rng, scheme), ...);
+  }
+
+  // z = W a + b for one sample, written to vectorize along the output dimension.
+  template <int L, typename InVec>
+  Eigen::Matrix<Scalar, Layer<L>::kOutputs, 1> affine(const InVec& a) const noexcept {
+    constexpr int kIn = Layer<L>::kInputs;
+    constexpr int kOut = Layer<L>::kOutputs;
+    Eigen::Matrix<Scalar, kOut, 1> z;
+    const Scalar* w = parameters_.data() + kLayerOffsets[L];
+    const Eigen::Map<const Eigen::Matrix<Scalar, kOut, 1>> b(w + kIn * kOut);
+    if constexpr (kOut == 1) {
+      // A single output row is contiguous: a vectorized dot product (tree-reduced).
+      z(0) = Eigen::Map<const Eigen::Matrix<Scalar, kIn, 1>>(w).dot(a) + b(0);
+    } else {
+      // Column by column: kOut-wide FMAs, the accumulator stays in registers.
+      z = b;
+      for (int j = 0; j < kIn; ++j) z += Eigen::Map<const Eigen::Matrix<Scalar, kOut, 1>>(w + j * kOut) * a(j);
+    }
+    return z;
+  }
+
+  template <int L, typename InVec>
+  Output forward_layer(const InVec& a) const noexcept {
+    auto z = affine<L>(a);
+    detail::apply_activation<typename Layer<L>::ActivationType>(z.data(), Layer<L>::kOutputs);
+    if constexpr (L + 1 == kLayerCount) {
+      return z.cwiseProduct(output_scale_);
+    } else {
+      return forward_layer<L + 1>(z);
+    }
+  }
+
+  template <int L, int Batch>
+  void forward_batch_layer(Tape<Batch>& tape) const noexcept {
+    using LayerL = Layer<L>;
+    auto in = tape.template slot<LayerL::kInputs>(L);
+    auto out = tape.template slot<LayerL::kOutputs>(L + 1);
+    out.noalias() = weights<L>() * in;
+    out.colwise() += bias<L>();
+    detail::apply_activation<typename LayerL::ActivationType>(out.data(), LayerL::kOutputs * Batch);
+    if constexpr (L + 1 < kLayerCount) forward_batch_layer<L + 1>(tape);
+  }
+
+  // On entry tape.delta(L % 2) holds dLoss/d(output of layer L).
+  template <int L, int Batch>
+  void backward_layer(const Tape<Batch>& tape, Scalar* gradient,
+                      Eigen::Matrix<Scalar, kInputs, Batch>* input_gradient) const noexcept {
+    using LayerL = Layer<L>;
+    constexpr int kIn = LayerL::kInputs;
+    constexpr int kOut = LayerL::kOutputs;
+    auto delta = tape.template delta<kOut>(L % 2);
+    detail::multiply_activation_derivative<typename LayerL::ActivationType>(
+        delta.data(), tape.template slot<kOut>(L + 1).data(), kOut * Batch);
+    const auto in = tape.template slot<kIn>(L);
+    Eigen::Map<Eigen::Matrix<Scalar, kOut, kIn>> grad_w(gradient + kLayerOffsets[L]);
+    Eigen::Map<Eigen::Matrix<Scalar, kOut, 1>> grad_b(gradient + kLayerOffsets[L] + LayerL::kWeightCount);
+    grad_w.noalias() = delta * in.transpose();
+    grad_b.noalias() = delta.rowwise().sum();
+    if constexpr (L > 0) {
+      auto previous = tape.template delta<kIn>((L - 1) % 2);
+      previous.noalias() = weights<L>().transpose() * delta;
+      backward_layer<L - 1>(tape, gradient, input_gradient);
+    } else {
+      if (input_gradient != nullptr) {
+        input_gradient->noalias() = weights<0>().transpose() * delta;
+        input_gradient->array().colwise() *= input_scale_.array();
+      }
+    }
+  }
+
+  alignas(64) std::array<Scalar, kParameterCount> parameters_;
+  Input input_offset_;
+  Input input_scale_;
+  Output output_scale_;
+};
+
+// True for any rlmpc::Mlp specialisation.
+template <typename T>
+struct IsMlp : std::false_type {};
+template <typename Scalar, typename... Layers>
+struct IsMlp<Mlp<Scalar, Layers...>> : std::true_type {};
+template <typename T>
+concept MlpNetwork = IsMlp<std::remove_cvref_t<T>>::value;
+
+}  // namespace rlmpc
