@@ -9,6 +9,10 @@
 #include "rlmpc/model/zoh_discretization.hpp"
 
 // qp: dense active-set QP solver
+#include "rlmpc/qp/active_set_solver.hpp"
+#include "rlmpc/qp/constraint_state.hpp"
+#include "rlmpc/qp/qp_settings.hpp"
+#include "rlmpc/qp/qp_status.hpp"
 
 // mpc: condensed linear MPC
 

@@ -1,0 +1,620 @@
+// Dense dual active-set QP solver (Goldfarb-Idnani) for the MPC's online QP (paper: "Model
+// Predictive Control and Suboptimal Performance", the QP behind equations (2)-(4)):
+//
+//   minimize 1/2 z'Hz + f'z   subject to   lb <= z <= ub,   lbA <= A z <= ubA,
+//
+// with H symmetric positive definite and constant between solves (as in a linear MPC), while
+// f and all bounds change every solve. Entries may be +-inf; lb == ub and lbA == ubA are
+// equalities. Sizes are compile-time (NV variables, NC general rows) or Eigen::Dynamic.
+//
+// Method (details and the reasoning in docs/qp.md). Every constraint is written as n'z >= b
+// (a lower bound has n = a, an upper bound n = -a). Goldfarb and Idnani (1983) start from the
+// unconstrained minimum z0 = -H^{-1} f, keep the working set W dual feasible (multipliers
+// u >= 0 with H z + f = N_W u), and repeatedly add the most violated constraint, taking a dual
+// step and dropping working-set members whose multipliers would turn negative. Their
+// factorization is J'N_W = [R; 0] with J J' = H^{-1}; R is the Cholesky factor of the working
+// set's dual Hessian N_W' H^{-1} N_W. Because H and A are constant, set-up precomputes the
+// Gram matrix G = N' H^{-1} N of ALL bounds and rows once; then every quantity of a GI
+// iteration (the d1 = R^{-T} N_W' H^{-1} n_p of the entering constraint, the squared length of
+// the primal step direction, the dual direction r = R^{-1} d1, and the new constraint values)
+// is read from G, and a working-set change costs O(q^2) (append a column to R, or delete one
+// and restore the triangle with Givens rotations) instead of the O(n^2) rotations of J.
+// Bounds are unit normals: their columns of G are columns of H^{-1}, nothing else is formed.
+// A solve with an empty working set whose unconstrained minimum is feasible costs one
+// (NV + NC) x NV mat-vec [z0; A z0] = -G(:, bounds) f plus the feasibility scan.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include "rlmpc/qp/constraint_state.hpp"
+#include "rlmpc/qp/qp_settings.hpp"
+#include "rlmpc/qp/qp_status.hpp"
+
+namespace rlmpc {
+namespace detail {
+
+// Fixed-size Eigen storage when it fits Eigen's limit for fixed-size objects, otherwise heap
+// storage that the solver's constructor sizes once (so large fixed problems still compile).
+template <typename Scalar, int Rows, int Cols>
+using QpMatrixStorage = std::conditional_t<
+    (Rows != Eigen::Dynamic && Cols != Eigen::Dynamic &&
+     static_cast<long long>(Rows) * Cols * static_cast<long long>(sizeof(Scalar)) <=
+         EIGEN_STACK_ALLOCATION_LIMIT),
+    Eigen::Matrix<Scalar, Rows, Cols>, Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>>;
+
+template <typename T, int N>
+using QpArray =
+    std::conditional_t<N == Eigen::Dynamic, std::vector<T>, std::array<T, (N == Eigen::Dynamic ? 0 : N)>>;
+
+template <typename T, std::size_t N>
+void qp_array_init(std::array<T, N>& a, int /*size*/, T value) {
+  a.fill(value);
+}
+template <typename T>
+void qp_array_init(std::vector<T>& a, int size, T value) {
+  a.assign(static_cast<std::size_t>(size), value);
+}
+
+}  // namespace detail
+
+template <int NV, int NC, typename Scalar = double>
+class ActiveSetSolver {
+  static_assert(std::is_floating_point_v<Scalar>, "ActiveSetSolver needs a floating-point Scalar");
+  static_assert(NV == Eigen::Dynamic || NV >= 1, "NV must be positive or Eigen::Dynamic");
+  static_assert(NC == Eigen::Dynamic || NC >= 0, "NC must be non-negative or Eigen::Dynamic");
+
+ public:
+  static constexpr bool kDynamic = NV == Eigen::Dynamic || NC == Eigen::Dynamic;
+  // Bounds and rows together: item c < NV is the bound on z_c, item NV + i is row i of A.
+  static constexpr int kItems = kDynamic ? Eigen::Dynamic : NV + NC;
+
+  using Vector = Eigen::Matrix<Scalar, NV, 1>;
+  using RowVector = Eigen::Matrix<Scalar, NC, 1>;
+  using Hessian = Eigen::Matrix<Scalar, NV, NV>;
+  using ConstraintMatrix = Eigen::Matrix<Scalar, NC, NV>;
+  using Settings = QpSettings<Scalar>;
+  using Result = QpResult<Scalar>;
+
+  // Fixed sizes. All storage lives in the object (the Gram matrix goes to the heap, allocated
+  // here, when (NV + NC)^2 scalars exceed Eigen's fixed-size limit).
+  ActiveSetSolver()
+    requires(!kDynamic)
+      : ActiveSetSolver(NV, NC) {}
+
+  // Run-time sizes (also accepted for fixed sizes if they match). Reserves all memory; throws
+  // std::invalid_argument on negative sizes or a mismatch with a fixed size.
+  ActiveSetSolver(int num_variables, int num_constraints)
+      : n_(num_variables), m_(num_constraints) {
+    if (n_ < 1 || m_ < 0) {
+      throw std::invalid_argument("ActiveSetSolver: need num_variables >= 1 and num_constraints >= 0");
+    }
+    if ((NV != Eigen::Dynamic && n_ != NV) || (NC != Eigen::Dynamic && m_ != NC)) {
+      throw std::invalid_argument("ActiveSetSolver: sizes " + std::to_string(n_) + ", " +
+                                  std::to_string(m_) + " differ from the compile-time sizes");
+    }
+    const int items = n_ + m_;
+    L_.setZero(n_, n_);
+    J0_.setZero(n_, n_);
+    A_.setZero(m_, n_);
+    G_.setZero(items, items);
+    R_.setZero(n_, n_);
+    inv_norm_.setOnes(items);
+    g_.setZero(items);
+    y_.setZero(items);
+    u_.setZero(n_);
+    b_.setZero(n_);
+    work_.setZero(n_);
+    dir_.setZero(n_);
+    x_.setZero(n_);
+    y_b_.setZero(n_);
+    y_c_.setZero(m_);
+    detail::qp_array_init(active_, n_, 0);
+    detail::qp_array_init(sign_, n_, Scalar(1));
+    detail::qp_array_init(equality_, n_, std::uint8_t{0});
+    detail::qp_array_init(in_set_, items, std::uint8_t{0});
+    detail::qp_array_init(bound_states_, n_, ConstraintState::Inactive);
+    detail::qp_array_init(row_states_, m_, ConstraintState::Inactive);
+    constraints_ready_ = (m_ == 0);
+  }
+
+  [[nodiscard]] int num_variables() const { return n_; }
+  [[nodiscard]] int num_constraints() const { return m_; }
+
+  // Set-up: factorizes H = L L' once and keeps what every later solve needs (H^{-1} inside the
+  // Gram matrix). H must be finite (else InvalidInput), symmetric to 1e4 eps relative to its
+  // largest entry, and numerically positive definite (else NotPositiveDefinite). Returns
+  // Optimal on success. Keeps the working set, so a changed H still warm-starts.
+  QpStatus set_hessian(const Hessian& H) {
+    hessian_status_ = check_and_factorize(H);
+    if (hessian_status_ == QpStatus::Optimal && constraints_ready_) update_gram();
+    return hessian_status_;
+  }
+
+  // Set-up: the general rows A (NC x NV). InvalidInput if A has NaN/Inf entries.
+  QpStatus set_constraints(const ConstraintMatrix& A) {
+    if (A.rows() != m_ || A.cols() != n_ || !A.allFinite()) {
+      constraints_ready_ = (m_ == 0);
+      return QpStatus::InvalidInput;
+    }
+    A_ = A;
+    for (int i = 0; i < m_; ++i) {
+      const Scalar norm = A_.row(i).norm();
+      inv_norm_(n_ + i) = norm > Scalar(0) ? Scalar(1) / norm : Scalar(1);
+    }
+    constraints_ready_ = true;
+    if (hessian_status_ == QpStatus::Optimal) update_gram();
+    return QpStatus::Optimal;
+  }
+
+  [[nodiscard]] Settings& settings() { return settings_; }
+  [[nodiscard]] const Settings& settings() const { return settings_; }
+
+  // Hot path: solves the QP for this f and these bounds, warm-started from the current working
+  // set (left by the previous solve or given by set_working_set). noexcept and allocation-free.
+  // Every status but InvalidInput / NotPositiveDefinite updates solution(), the multipliers and
+  // the working set; those two leave them as they were.
+  Result solve(const Vector& f, const Vector& lb, const Vector& ub, const RowVector& lbA,
+               const RowVector& ubA) noexcept {
+    Result result;
+    if (hessian_status_ != QpStatus::Optimal) {
+      result.status = hessian_status_ == QpStatus::NotPositiveDefinite ? QpStatus::NotPositiveDefinite
+                                                                       : QpStatus::InvalidInput;
+      return result;
+    }
+    if (!constraints_ready_ || !inputs_valid(f, lb, ub, lbA, ubA)) {
+      result.status = QpStatus::InvalidInput;
+      return result;
+    }
+    const Bounds bounds{lb, ub, lbA, ubA, n_};
+
+    // [z0; A z0] for the unconstrained minimum z0 = -H^{-1} f: the first NV columns of G are
+    // [H^{-1}; A H^{-1}].
+    g_.noalias() = G_.leftCols(n_) * (-f);
+
+    int iterations = build_working_set(bounds);
+    QpStatus status = QpStatus::Optimal;
+    bool multipliers_exact = true;  // u solves the working set's equations from scratch
+    Violation violation;
+    for (;;) {
+      update_constraint_values();
+      violation = most_violated(bounds);
+      if (violation.item < 0) {
+        // Optimal up to the drift of the incremental dual steps: re-solve the working set's
+        // equations once from the factor (O(q^2)) and re-check before declaring optimality.
+        if (multipliers_exact || q_ == 0) break;
+        iterations += restore_dual_feasibility();
+        multipliers_exact = true;
+        continue;
+      }
+      if (iterations >= settings_.max_iterations) {
+        status = QpStatus::IterationLimit;
+        break;
+      }
+      multipliers_exact = false;
+      if (!add_constraint(violation, bounds, iterations)) {
+        status = QpStatus::Infeasible;
+        update_constraint_values();
+        violation = most_violated(bounds);
+        break;
+      }
+    }
+    finish(f, violation, status, iterations, result);
+    return result;
+  }
+
+  // z* of the last solve (the last dual iterate's primal point if it was not Optimal).
+  [[nodiscard]] const Vector& solution() const { return x_; }
+  // Multipliers with the sign convention  H z + f + y_b + A' y_c = 0,  y >= 0 where an upper
+  // bound is active, y <= 0 where a lower bound is active, 0 for inactive constraints
+  // (equalities: either sign).
+  [[nodiscard]] const Vector& bound_multipliers() const { return y_b_; }
+  [[nodiscard]] const RowVector& constraint_multipliers() const { return y_c_; }
+  // The working set after the last solve (or as set by set_working_set), NV and NC entries.
+  [[nodiscard]] std::span<const ConstraintState> bound_states() const {
+    return {bound_states_.data(), static_cast<std::size_t>(n_)};
+  }
+  [[nodiscard]] std::span<const ConstraintState> constraint_states() const {
+    return {row_states_.data(), static_cast<std::size_t>(m_)};
+  }
+
+  // Explicit warm start for the next solve (e.g. the MPC's shifted active set). Members that
+  // are linearly dependent, whose bound is infinite, or whose multiplier comes out negative are
+  // dropped by the next solve. Returns false (and changes nothing) if the sizes are wrong.
+  bool set_working_set(std::span<const ConstraintState> bounds,
+                       std::span<const ConstraintState> rows) noexcept {
+    if (bounds.size() != static_cast<std::size_t>(n_) || rows.size() != static_cast<std::size_t>(m_)) {
+      return false;
+    }
+    std::copy(bounds.begin(), bounds.end(), bound_states_.begin());
+    std::copy(rows.begin(), rows.end(), row_states_.begin());
+    return true;
+  }
+
+  // The next solve starts cold, from the unconstrained minimum.
+  void reset_working_set() noexcept {
+    std::fill(bound_states_.begin(), bound_states_.end(), ConstraintState::Inactive);
+    std::fill(row_states_.begin(), row_states_.end(), ConstraintState::Inactive);
+  }
+
+ private:
+  using Square = detail::QpMatrixStorage<Scalar, NV, NV>;
+  using Gram = detail::QpMatrixStorage<Scalar, kItems, kItems>;
+  using Rows = detail::QpMatrixStorage<Scalar, NC, NV>;
+  using ItemVector = Eigen::Matrix<Scalar, kItems, 1>;
+  using ActiveVector = Eigen::Matrix<Scalar, NV, 1>;  // at most NV independent constraints
+
+  static constexpr Scalar kInf = std::numeric_limits<Scalar>::infinity();
+
+  // Lower and upper bound of item c (a bound on z or a row of A).
+  struct Bounds {
+    const Vector& lb;
+    const Vector& ub;
+    const RowVector& lbA;
+    const RowVector& ubA;
+    int n;
+    [[nodiscard]] Scalar lower(int c) const { return c < n ? lb(c) : lbA(c - n); }
+    [[nodiscard]] Scalar upper(int c) const { return c < n ? ub(c) : ubA(c - n); }
+  };
+
+  struct Violation {
+    int item = -1;           // most violated item outside the working set, -1 if none
+    Scalar side = Scalar(1);  // +1: below its lower bound, -1: above its upper bound
+    Scalar max = Scalar(0);   // largest scaled violation outside the working set
+  };
+
+  QpStatus check_and_factorize(const Hessian& H) {
+    if (H.rows() != n_ || H.cols() != n_ || !H.allFinite()) return QpStatus::InvalidInput;
+    const Scalar eps = std::numeric_limits<Scalar>::epsilon();
+    const Scalar scale = H.cwiseAbs().maxCoeff();
+    if (!(scale > Scalar(0))) return QpStatus::NotPositiveDefinite;
+    const Scalar symmetry_tolerance = Scalar(1e4) * eps * scale;
+    for (int j = 0; j < n_; ++j) {
+      for (int i = j + 1; i < n_; ++i) {
+        if (std::abs(H(i, j) - H(j, i)) > symmetry_tolerance) return QpStatus::NotPositiveDefinite;
+      }
+    }
+    // Cholesky H = L L' from the lower triangle; a pivot below n eps max|H| means H is not
+    // positive definite in floating point.
+    const Scalar pivot_floor = Scalar(n_) * eps * scale;
+    L_.setZero();
+    for (int j = 0; j < n_; ++j) {
+      const Scalar d = H(j, j) - L_.row(j).head(j).squaredNorm();
+      if (!(d > pivot_floor)) return QpStatus::NotPositiveDefinite;
+      L_(j, j) = std::sqrt(d);
+      for (int i = j + 1; i < n_; ++i) {
+        L_(i, j) = (H(i, j) - L_.row(i).head(j).dot(L_.row(j).head(j))) / L_(j, j);
+      }
+    }
+    // J0 = L^{-T}, so H^{-1} = J0 J0'.
+    J0_.setIdentity();
+    L_.template triangularView<Eigen::Lower>().transpose().solveInPlace(J0_);
+    return QpStatus::Optimal;
+  }
+
+  // G = M M' with M = [J0; A J0]: G(i, j) = n_i' H^{-1} n_j for the unit normals of the bounds
+  // and the rows of A. Copied to exact symmetry so that its columns and rows agree.
+  void update_gram() {
+    using Dense = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
+    const int items = n_ + m_;
+    const Dense J0 = J0_;
+    Dense M(items, n_);
+    M.topRows(n_) = J0;
+    if (m_ > 0) M.bottomRows(m_).noalias() = Dense(A_) * J0;
+    Dense full(items, items);
+    full.noalias() = M * M.transpose();
+    for (int j = 0; j < items; ++j) {
+      for (int i = j; i < items; ++i) {
+        G_(i, j) = full(i, j);
+        G_(j, i) = full(i, j);
+      }
+    }
+  }
+
+  bool inputs_valid(const Vector& f, const Vector& lb, const Vector& ub, const RowVector& lbA,
+                    const RowVector& ubA) const noexcept {
+    if (f.size() != n_ || lb.size() != n_ || ub.size() != n_ || lbA.size() != m_ || ubA.size() != m_) {
+      return false;
+    }
+    if (!f.allFinite()) return false;
+    const auto bad = [](Scalar lo, Scalar up) {
+      // NaN fails every comparison, so `!(lo <= up)` also catches it.
+      return !(lo <= up) || lo == kInf || up == -kInf;
+    };
+    for (int i = 0; i < n_; ++i) {
+      if (bad(lb(i), ub(i))) return false;
+    }
+    for (int i = 0; i < m_; ++i) {
+      if (bad(lbA(i), ubA(i))) return false;
+    }
+    return true;
+  }
+
+  // Appends item c on side sign (n = sign a_c, b = sign * bound) to the working set if it is
+  // linearly independent of it: GI's d1 = R^{-T} N_W' H^{-1} n solves R' d1 = (G column), and
+  // the squared length of the primal direction is G(c, c) - |d1|^2.
+  bool append_if_independent(int c, Scalar sign, Scalar bound, bool equality) {
+    const Scalar squared = fill_direction(c, sign);
+    if (!independent(c, squared)) return false;
+    push(c, sign, bound, equality, squared, Scalar(0));
+    return true;
+  }
+
+  // work_ = d1 = R^{-T} w with w_j = sign_j * sign * G(active_j, c); returns G(c,c) - |d1|^2.
+  Scalar fill_direction(int c, Scalar sign) {
+    Scalar squared = G_(c, c);
+    for (int i = 0; i < q_; ++i) {
+      const Scalar w = sign_[i] * sign * G_(active_[i], c);
+      const Scalar d = (w - R_.col(i).head(i).dot(work_.head(i))) / R_(i, i);
+      work_(i) = d;
+      squared -= d * d;
+    }
+    return squared;
+  }
+
+  [[nodiscard]] bool independent(int c, Scalar squared) const {
+    return q_ < n_ && squared > settings_.dependency_tolerance * G_(c, c);
+  }
+
+  // Appends the column [work_(0..q-1); sqrt(squared)] to R.
+  void push(int c, Scalar sign, Scalar bound, bool equality, Scalar squared, Scalar multiplier) {
+    R_.col(q_).head(q_) = work_.head(q_);
+    R_(q_, q_) = std::sqrt(squared);
+    active_[q_] = c;
+    sign_[q_] = sign;
+    b_(q_) = sign * bound;
+    equality_[q_] = equality ? 1 : 0;
+    u_(q_) = multiplier;
+    in_set_[c] = 1;
+    ++q_;
+  }
+
+  // Removes working-set member k: delete column k of R and restore the triangle with Givens
+  // rotations on rows k..q-1 (R'R, the dual Hessian of the remaining set, is unchanged by them).
+  void remove(int k) {
+    in_set_[active_[k]] = 0;
+    for (int l = k; l + 1 < q_; ++l) {
+      R_.col(l).head(l + 2) = R_.col(l + 1).head(l + 2);
+      active_[l] = active_[l + 1];
+      sign_[l] = sign_[l + 1];
+      equality_[l] = equality_[l + 1];
+      b_(l) = b_(l + 1);
+      u_(l) = u_(l + 1);
+    }
+    --q_;
+    for (int j = k; j < q_; ++j) {
+      const Scalar a = R_(j, j);
+      const Scalar b = R_(j + 1, j);
+      if (b == Scalar(0)) continue;
+      const Scalar h = std::hypot(a, b);
+      const Scalar c = a / h;
+      const Scalar s = b / h;
+      R_(j, j) = h;
+      R_(j + 1, j) = Scalar(0);
+      for (int l = j + 1; l < q_; ++l) {
+        const Scalar t1 = R_(j, l);
+        const Scalar t2 = R_(j + 1, l);
+        R_(j, l) = c * t1 + s * t2;
+        R_(j + 1, l) = c * t2 - s * t1;
+      }
+    }
+  }
+
+  // Solves R'R v = rhs in place (v = rhs on entry, first q entries).
+  template <typename V>
+  void solve_dual_hessian(V& v) const {
+    for (int i = 0; i < q_; ++i) v(i) = (v(i) - R_.col(i).head(i).dot(v.head(i))) / R_(i, i);
+    back_substitute(v);
+  }
+  // Solves R v = rhs in place.
+  template <typename V>
+  void back_substitute(V& v) const {
+    for (int i = q_ - 1; i >= 0; --i) {
+      v(i) /= R_(i, i);
+      v.head(i) -= v(i) * R_.col(i).head(i);
+    }
+  }
+
+  // u = the working set's multipliers from scratch: N_W' z = b_W with z = z0 + H^{-1} N_W u,
+  // i.e. (N_W' H^{-1} N_W) u = b_W - N_W' z0.
+  void solve_multipliers() {
+    for (int j = 0; j < q_; ++j) u_(j) = b_(j) - sign_[j] * g_(active_[j]);
+    solve_dual_hessian(u_);
+  }
+
+  // Re-solves the multipliers and drops the most negative inequality multiplier until all are
+  // >= 0 (GI needs a dual feasible start). Returns the number of members dropped.
+  int restore_dual_feasibility() {
+    int dropped = 0;
+    for (;;) {
+      solve_multipliers();
+      int worst = -1;
+      Scalar most_negative = Scalar(0);
+      for (int j = 0; j < q_; ++j) {
+        if (!equality_[j] && u_(j) < most_negative) {
+          most_negative = u_(j);
+          worst = j;
+        }
+      }
+      if (worst < 0) return dropped;
+      remove(worst);
+      ++dropped;
+    }
+  }
+
+  // The start of a solve: equalities first, then the requested working set, each kept only if
+  // independent of those before it; then multipliers from scratch. Returns the members dropped.
+  int build_working_set(const Bounds& bounds) {
+    q_ = 0;
+    std::fill(in_set_.begin(), in_set_.end(), std::uint8_t{0});
+    const int items = n_ + m_;
+    bool any_state = false;
+    for (int c = 0; c < items; ++c) {
+      const Scalar lo = bounds.lower(c);
+      if (lo == bounds.upper(c)) append_if_independent(c, Scalar(1), lo, true);
+      any_state = any_state || state(c) != ConstraintState::Inactive;
+    }
+    if (any_state) {
+      for (int c = 0; c < items; ++c) {
+        const ConstraintState s = state(c);
+        if (s == ConstraintState::Inactive || in_set_[c]) continue;
+        const Scalar sign = s == ConstraintState::AtLower ? Scalar(1) : Scalar(-1);
+        const Scalar bound = sign > 0 ? bounds.lower(c) : bounds.upper(c);
+        if (!std::isfinite(bound)) continue;
+        append_if_independent(c, sign, bound, false);
+      }
+    }
+    return q_ > 0 ? restore_dual_feasibility() : 0;
+  }
+
+  [[nodiscard]] ConstraintState state(int c) const {
+    return c < n_ ? bound_states_[c] : row_states_[c - n_];
+  }
+
+  // y = N'z for all items at z = z0 + H^{-1} N_W u: y = g + G(:, W) (sign .* u).
+  void update_constraint_values() {
+    y_ = g_;
+    for (int j = 0; j < q_; ++j) y_.noalias() += (sign_[j] * u_(j)) * G_.col(active_[j]);
+  }
+
+  Violation most_violated(const Bounds& bounds) const {
+    Violation v;
+    Scalar best = Scalar(0);
+    const Scalar tol = settings_.feasibility_tolerance;
+    const int items = n_ + m_;
+    for (int c = 0; c < items; ++c) {
+      if (in_set_[c]) continue;
+      const Scalar lo = bounds.lower(c);
+      const Scalar up = bounds.upper(c);
+      const Scalar inv = inv_norm_(c);
+      // -inf / +inf bounds give -inf here, never a violation.
+      const Scalar below = (lo - y_(c)) * inv;
+      const Scalar above = (y_(c) - up) * inv;
+      if (below > v.max) v.max = below;
+      if (above > v.max) v.max = above;
+      if (below > best && below > tol * (Scalar(1) + std::abs(lo) * inv)) {
+        best = below;
+        v.item = c;
+        v.side = Scalar(1);
+      }
+      if (above > best && above > tol * (Scalar(1) + std::abs(up) * inv)) {
+        best = above;
+        v.item = c;
+        v.side = Scalar(-1);
+      }
+    }
+    return v;
+  }
+
+  // One GI addition of the violated item p: dual steps that drop blocking members (partial
+  // steps) until p can enter with a full step. Returns false if p cannot enter: the QP is
+  // infeasible (no blocking member and no primal step direction).
+  bool add_constraint(const Violation& violation, const Bounds& bounds, int& iterations) {
+    const int p = violation.item;
+    const Scalar sign = violation.side;
+    const Scalar bound = sign > 0 ? bounds.lower(p) : bounds.upper(p);
+    const bool equality = bounds.lower(p) == bounds.upper(p);
+    Scalar slack = sign * y_(p) - sign * bound;  // < 0
+    Scalar entering = Scalar(0);                 // multiplier of p
+    for (;;) {
+      const Scalar squared = fill_direction(p, sign);
+      dir_.head(q_) = work_.head(q_);
+      back_substitute(dir_);  // r = R^{-1} d1: how u_W changes per unit of p's multiplier
+      Scalar t_dual = kInf;
+      int blocking = -1;
+      for (int j = 0; j < q_; ++j) {
+        if (equality_[j] || !(dir_(j) > settings_.dual_tolerance)) continue;
+        const Scalar ratio = u_(j) / dir_(j);
+        if (ratio < t_dual) {
+          t_dual = ratio;
+          blocking = j;
+        }
+      }
+      const Scalar t_primal = independent(p, squared) ? -slack / squared : kInf;
+      const Scalar t = std::min(t_dual, t_primal);
+      if (!(t < kInf)) return false;
+      u_.head(q_) -= t * dir_.head(q_);
+      entering += t;
+      ++iterations;
+      if (t_primal <= t_dual) {
+        push(p, sign, bound, equality, squared, entering);
+        return true;
+      }
+      if (t_primal < kInf) slack += t * squared;  // no primal step when p is dependent
+      remove(blocking);
+    }
+  }
+
+  void finish(const Vector& f, const Violation& violation, QpStatus status, int iterations,
+              Result& result) {
+    x_ = y_.head(n_);
+    y_b_.setZero();
+    y_c_.setZero();
+    std::fill(bound_states_.begin(), bound_states_.end(), ConstraintState::Inactive);
+    std::fill(row_states_.begin(), row_states_.end(), ConstraintState::Inactive);
+    // H z + f = N_W u, so z'Hz = -f'z + sum u_j n_j'z.
+    Scalar curvature = -f.dot(x_);
+    for (int j = 0; j < q_; ++j) {
+      const int c = active_[j];
+      const Scalar y = -sign_[j] * u_(j);
+      const ConstraintState s =
+          (equality_[j] || sign_[j] > 0) ? ConstraintState::AtLower : ConstraintState::AtUpper;
+      curvature += u_(j) * sign_[j] * y_(c);
+      if (c < n_) {
+        y_b_(c) = y;
+        bound_states_[c] = s;
+        ++result.active_bounds;
+      } else {
+        y_c_(c - n_) = y;
+        row_states_[c - n_] = s;
+        ++result.active_constraints;
+      }
+    }
+    result.status = status;
+    result.iterations = iterations;
+    result.objective = Scalar(0.5) * curvature + f.dot(x_);
+    result.max_violation = violation.max;
+    result.primal_feasible = violation.item < 0;
+  }
+
+  int n_;
+  int m_;
+  Settings settings_{};
+  QpStatus hessian_status_ = QpStatus::InvalidInput;
+  bool constraints_ready_ = false;
+
+  Square L_;   // Cholesky factor of H
+  Square J0_;  // L^{-T}
+  Rows A_;
+  Gram G_;     // N' H^{-1} N over all items
+  Square R_;   // upper triangular, R'R = N_W' H^{-1} N_W, q x q used
+  ItemVector inv_norm_;  // 1 / ||a_c|| (1 for bounds and zero rows)
+  ItemVector g_;         // N' z0
+  ItemVector y_;         // N' z at the current iterate
+  ActiveVector u_;       // working-set multipliers (GI sign: >= 0 for inequalities)
+  ActiveVector b_;       // working-set right-hand sides sign * bound
+  ActiveVector work_;    // d1 of the entering constraint
+  ActiveVector dir_;     // dual direction r
+  int q_ = 0;
+  detail::QpArray<int, NV> active_{};
+  detail::QpArray<Scalar, NV> sign_{};
+  detail::QpArray<std::uint8_t, NV> equality_{};
+  detail::QpArray<std::uint8_t, kItems> in_set_{};
+  detail::QpArray<ConstraintState, NV> bound_states_{};
+  detail::QpArray<ConstraintState, NC> row_states_{};
+  Vector x_;
+  Vector y_b_;
+  RowVector y_c_;
+};
+
+}  // namespace rlmpc
