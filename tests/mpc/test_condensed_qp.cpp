@@ -88,36 +88,6 @@ TEST(CondensedQp, ConstraintRowsAreTheSoftStateBounds) {
   EXPECT_EQ(qp.lower_bounds()(kN), 0.0);
 }
 
-// Finite-horizon LQ tracking by dynamic programming, independent of the condensing:
-// V_i(x) = x'P_i x + 2 p_i'x + const, V_N from the last stage weight, and
-// u(i) = -(R + B'P B)^{-1} (B'P A x + B'p) with P, p of step i + 1.
-Eigen::Matrix<double, 1, 1> riccati_first_move(const DiscreteLtiModel<4, 1>& m,
-                                               const Qp::Settings& s, const Qp::State& x0,
-                                               const Qp::ReferenceWindow& window) {
-  auto weight = [&](int i) {
-    const bool paper = s.alignment == CostAlignment::PaperEquation;
-    Eigen::Matrix4d w = Eigen::Matrix4d::Zero();
-    if (i < kN || !paper) w += s.state_weight;
-    if (i == kN) w += s.terminal_weight;
-    return w;
-  };
-  Eigen::Matrix4d P = weight(kN);
-  Eigen::Vector4d p = -P * window.col(kN);
-  Eigen::Matrix<double, 1, 4> K;
-  double k = 0;
-  for (int i = kN - 1; i >= 0; --i) {
-    const Eigen::Matrix<double, 1, 1> S = s.input_weight + m.B.transpose() * P * m.B;
-    K = S.inverse() * m.B.transpose() * P * m.A;
-    k = (S.inverse() * m.B.transpose() * p)(0);
-    const Eigen::Matrix4d closed = m.A - m.B * K;
-    const Eigen::Matrix4d W = i >= 1 ? weight(i) : Eigen::Matrix4d::Zero();
-    const Eigen::Matrix4d P_next = W + m.A.transpose() * P * closed;
-    p = -W * window.col(i) + closed.transpose() * p;
-    P = 0.5 * (P_next + P_next.transpose());
-  }
-  return -(K * x0) - Eigen::Matrix<double, 1, 1>(k);
-}
-
 TEST(CondensedQp, UnconstrainedMinimizerFirstMoveEqualsRiccati) {
   std::mt19937 rng(4);
   const auto model = test::qube_discrete_model();
@@ -133,7 +103,7 @@ TEST(CondensedQp, UnconstrainedMinimizerFirstMoveEqualsRiccati) {
         Qp::Vector f;
         qp.linear_term(x0, window, f);
         const Eigen::VectorXd u = -llt.solve(f.head<Qp::kInputVariables>());
-        const double expected = riccati_first_move(model, s, x0, window)(0);
+        const double expected = test::riccati_first_move<kN>(model, s, x0, window)(0);
         EXPECT_NEAR(u(0), expected, 1e-7 * (1 + std::abs(expected)));
       }
     }

@@ -1,0 +1,202 @@
+// Condensed linear MPC of the paper ("Model Predictive Control and Suboptimal Performance",
+// equations (1)-(5)): at every control step minimise the quadratic tracking cost over the
+// horizon N subject to the linear model, hard input bounds and soft state bounds, apply u(0).
+// The QP (mpc/condensed_qp.hpp) is built once; a step forms only its linear term and the row
+// offsets, warm-starts the dense active-set solver (qp/active_set_solver.hpp) from the previous
+// solution's working set shifted by one step, and returns u(0) with diagnostics. Satisfies the
+// Policy concept (control/policy.hpp). See docs/mpc.md.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include <Eigen/Core>
+
+#include "rlmpc/control/policy.hpp"
+#include "rlmpc/model/lti_model.hpp"
+#include "rlmpc/mpc/condensed_qp.hpp"
+#include "rlmpc/mpc/mpc_settings.hpp"
+#include "rlmpc/qp/active_set_solver.hpp"
+
+namespace rlmpc {
+
+enum class MpcStatus : std::uint8_t {
+  Optimal,         // the QP was solved; u(0) is its first move
+  IterationLimit,  // the QP hit the iteration cap; u(0) is the last iterate clipped to the
+                   // input bounds (the dual active-set iterate is not primal feasible)
+  InvalidInput,    // NaN/Inf in the state or the reference window (or data overflowing)
+  SolverFailure,   // the QP reported infeasible or not positive definite
+};
+
+[[nodiscard]] constexpr const char* to_string(MpcStatus status) {
+  switch (status) {
+    case MpcStatus::Optimal: return "optimal";
+    case MpcStatus::IterationLimit: return "iteration limit";
+    case MpcStatus::InvalidInput: return "invalid input";
+    case MpcStatus::SolverFailure: return "solver failure";
+  }
+  return "unknown";
+}
+
+[[nodiscard]] constexpr PolicyStatus to_policy_status(MpcStatus status) {
+  switch (status) {
+    case MpcStatus::Optimal: return PolicyStatus::Ok;
+    case MpcStatus::IterationLimit: return PolicyStatus::IterationLimit;
+    case MpcStatus::InvalidInput: return PolicyStatus::InvalidInput;
+    case MpcStatus::SolverFailure: return PolicyStatus::SolverFailure;
+  }
+  return PolicyStatus::SolverFailure;
+}
+
+// Diagnostics of one control step. u is zero unless status is Optimal or IterationLimit.
+template <typename Scalar, int NU>
+struct MpcStep {
+  Eigen::Matrix<Scalar, NU, 1> u = Eigen::Matrix<Scalar, NU, 1>::Zero();
+  MpcStatus status = MpcStatus::InvalidInput;
+  QpStatus qp_status = QpStatus::InvalidInput;
+  int iterations = 0;          // QP working-set changes
+  int active_bounds = 0;       // active input bounds (and slack bound) at the solution
+  int active_constraints = 0;  // active soft state rows
+  Scalar slack = Scalar(0);    // eps: how far the predicted states exceed their bounds
+  Scalar objective = Scalar(0);  // 1/2 z'Hz + f'z (the cost J up to a constant)
+};
+
+template <int NX, int NU, int N, typename ScalarType = double, int NS = 1>
+class Mpc {
+ public:
+  using Scalar = ScalarType;
+  using Problem = CondensedQp<NX, NU, N, Scalar, NS>;
+  using Solver = ActiveSetSolver<Problem::kVariables, Problem::kRows, Scalar>;
+  using Model = DiscreteLtiModel<NX, NU, Scalar>;
+  using Settings = MpcSettings<NX, NU, Scalar, NS>;
+  using State = Eigen::Matrix<Scalar, NX, 1>;
+  using Input = Eigen::Matrix<Scalar, NU, 1>;
+  using ReferenceWindow = Eigen::Matrix<Scalar, NX, N + 1>;
+  using Trajectory = Eigen::Matrix<Scalar, NX, N + 1>;
+  using Vector = typename Problem::Vector;
+  using RowVector = typename Problem::RowVector;
+  using Step = MpcStep<Scalar, NU>;
+  static constexpr int kStates = NX;
+  static constexpr int kInputs = NU;
+  static constexpr int kHorizon = N;
+  static constexpr int kVariables = Problem::kVariables;
+  static constexpr int kRows = Problem::kRows;
+  static constexpr int kBounds = Problem::kVariables;
+
+  // Condenses the problem and factorizes H inside the solver. Throws std::invalid_argument on
+  // invalid settings (see CondensedQp) and std::runtime_error if the solver rejects H or A.
+  Mpc(const Model& model, const Settings& settings) : problem_(model, settings) {
+    if (solver_.set_hessian(problem_.hessian()) != QpStatus::Optimal) {
+      throw std::runtime_error("Mpc: the condensed Hessian is not positive definite");
+    }
+    if constexpr (kRows > 0) {
+      if (solver_.set_constraints(problem_.constraint_matrix()) != QpStatus::Optimal) {
+        throw std::runtime_error("Mpc: the solver rejected the constraint matrix");
+      }
+    }
+    solver_.settings().max_iterations = settings.max_iterations;
+    reset();
+  }
+
+  // One control step: u(0) of the MPC for the state x and the reference window (column i =
+  // reference at t_k + i Ts). Never allocates or throws.
+  Step step(const State& x, const ReferenceWindow& window) noexcept {
+    Step out;
+    if (!x.allFinite() || !window.allFinite()) {
+      out.status = MpcStatus::InvalidInput;
+      has_solution_ = false;
+      return out;
+    }
+    problem_.linear_term(x, window, f_);
+    problem_.row_bounds(x, lower_rows_, upper_rows_);
+    if (problem_.settings().warm_start && has_solution_) {
+      shift_working_set();
+    } else {
+      solver_.reset_working_set();
+    }
+    const QpResult<Scalar> r = solver_.solve(f_, problem_.lower_bounds(), problem_.upper_bounds(),
+                                             lower_rows_, upper_rows_);
+    out.qp_status = r.status;
+    out.iterations = r.iterations;
+    out.active_bounds = r.active_bounds;
+    out.active_constraints = r.active_constraints;
+    out.objective = r.objective;
+    last_state_ = x;
+    switch (r.status) {
+      case QpStatus::Optimal: out.status = MpcStatus::Optimal; break;
+      case QpStatus::IterationLimit: out.status = MpcStatus::IterationLimit; break;
+      case QpStatus::InvalidInput: out.status = MpcStatus::InvalidInput; break;
+      default: out.status = MpcStatus::SolverFailure; break;
+    }
+    if (out.status == MpcStatus::Optimal || out.status == MpcStatus::IterationLimit) {
+      solution_ = solver_.solution();
+      out.u = solution_.template head<NU>()
+                  .cwiseMax(problem_.settings().input_lower)
+                  .cwiseMin(problem_.settings().input_upper);
+      if constexpr (Problem::kSlacks > 0) out.slack = solution_(Problem::kInputVariables);
+      has_solution_ = out.status == MpcStatus::Optimal;
+    } else {
+      has_solution_ = false;
+    }
+    return out;
+  }
+
+  // The Policy entry point: step() reduced to u and a PolicyStatus.
+  PolicyAction<Scalar, NU> act(const State& x, const ReferenceWindow& window) noexcept {
+    const Step s = step(x, window);
+    return {s.u, to_policy_status(s.status)};
+  }
+
+  // Forgets the warm start (start of a new run).
+  void reset() noexcept {
+    has_solution_ = false;
+    solution_.setZero();
+    last_state_.setZero();
+    solver_.reset_working_set();
+  }
+
+  [[nodiscard]] const Problem& problem() const { return problem_; }
+  [[nodiscard]] const Settings& settings() const { return problem_.settings(); }
+  [[nodiscard]] const Solver& solver() const { return solver_; }
+  // z = [u(0); ...; u(N-1); eps] of the last successful step.
+  [[nodiscard]] const Vector& solution() const { return solution_; }
+  // The last step's predicted states x(0..N) (x(0) = the measured state). Allocation-free.
+  void predicted_trajectory(Trajectory& states) const {
+    problem_.predict(last_state_, solution_, states);
+  }
+
+ private:
+  // The previous step's working set, one step later: the constraint on u(i + 1) (or on
+  // x(i + 2)) becomes the guess for u(i) (x(i + 1)); the new last step starts inactive.
+  void shift_working_set() noexcept {
+    const auto bounds = solver_.bound_states();
+    for (int i = 0; i + 1 < N; ++i) {
+      for (int j = 0; j < NU; ++j) bound_guess_[i * NU + j] = bounds[(i + 1) * NU + j];
+    }
+    for (int j = 0; j < NU; ++j) bound_guess_[(N - 1) * NU + j] = ConstraintState::Inactive;
+    if constexpr (Problem::kSlacks > 0) {
+      bound_guess_[Problem::kInputVariables] = bounds[Problem::kInputVariables];
+    }
+    if constexpr (kRows > 0) {
+      const auto rows = solver_.constraint_states();
+      constexpr int kBlock = 2 * NS;  // rows of one prediction step
+      for (int r = 0; r + kBlock < kRows; ++r) row_guess_[r] = rows[r + kBlock];
+      for (int r = kRows - kBlock; r < kRows; ++r) row_guess_[r] = ConstraintState::Inactive;
+    }
+    solver_.set_working_set(std::span<const ConstraintState>(bound_guess_),
+                            std::span<const ConstraintState>(row_guess_));
+  }
+
+  Problem problem_;
+  Solver solver_{};
+  Vector f_ = Vector::Zero();
+  RowVector lower_rows_ = RowVector::Zero();
+  RowVector upper_rows_ = RowVector::Zero();
+  Vector solution_ = Vector::Zero();
+  State last_state_ = State::Zero();
+  std::array<ConstraintState, kBounds> bound_guess_{};
+  std::array<ConstraintState, kRows> row_guess_{};
+  bool has_solution_ = false;
+};
+
+}  // namespace rlmpc

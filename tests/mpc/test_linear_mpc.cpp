@@ -1,0 +1,238 @@
+// The MPC controller: unconstrained first move vs an independent Riccati recursion; closed
+// loops with active constraints checked through the QP's KKT conditions at every step; the
+// soft constraint's slack; NaN/Inf rejection; warm start vs cold start.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <random>
+
+#include "qube_fixture.hpp"
+#include "rlmpc/mpc/linear_mpc.hpp"
+#include "rlmpc/mpc/qube_paper_settings.hpp"
+#include "rlmpc/reference/horizon_window.hpp"
+#include "rlmpc/reference/reference_signal.hpp"
+
+namespace rlmpc {
+namespace {
+
+constexpr int kN = 50;
+using PaperMpc = Mpc<4, 1, kN, double, 1>;
+static_assert(Policy<PaperMpc>);
+
+struct Kkt {
+  double stationarity = 0;  // ||H z + f + y_b + A' y_c||_inf / (1 + ||f||_inf)
+  double primal = 0;        // largest bound or row violation
+  double dual = 0;          // largest multiplier of the wrong sign
+  double complementarity = 0;  // largest |y_i| * distance of constraint i from its bound
+};
+
+// KKT residuals of the MPC's last QP from its data (H, f, bounds, A) and the solver's z and
+// multipliers (convention H z + f + y_b + A' y_c = 0, y >= 0 at an upper, <= 0 at a lower).
+template <typename M>
+Kkt kkt_residuals(M& mpc, const typename M::State& x, const typename M::ReferenceWindow& w) {
+  using Problem = typename M::Problem;
+  Problem problem = mpc.problem();  // a copy, to form f and the row bounds independently
+  typename Problem::Vector f;
+  typename Problem::RowVector lbA;
+  typename Problem::RowVector ubA;
+  problem.linear_term(x, w, f);
+  problem.row_bounds(x, lbA, ubA);
+  const auto& z = mpc.solver().solution();
+  const auto& yb = mpc.solver().bound_multipliers();
+  const auto& yc = mpc.solver().constraint_multipliers();
+  const auto& A = problem.constraint_matrix();
+  const auto& lb = problem.lower_bounds();
+  const auto& ub = problem.upper_bounds();
+  Kkt k;
+  const typename Problem::Vector g = problem.hessian() * z + f + yb + A.transpose() * yc;
+  k.stationarity = g.cwiseAbs().maxCoeff() / (1 + f.cwiseAbs().maxCoeff());
+  auto check = [&](double value, double lo, double hi, double y) {
+    k.primal = std::max({k.primal, lo - value, value - hi});
+    if (y > 0) {
+      k.complementarity = std::max(k.complementarity, y * std::abs(hi - value));
+    } else if (y < 0) {
+      k.complementarity = std::max(k.complementarity, -y * std::abs(value - lo));
+    }
+    if (y > 0 && hi == std::numeric_limits<double>::infinity()) k.dual = std::max(k.dual, y);
+    if (y < 0 && lo == -std::numeric_limits<double>::infinity()) k.dual = std::max(k.dual, -y);
+  };
+  for (int i = 0; i < Problem::kVariables; ++i) check(z(i), lb(i), ub(i), yb(i));
+  const typename Problem::RowVector az = A * z;
+  for (int i = 0; i < Problem::kRows; ++i) check(az(i), lbA(i), ubA(i), yc(i));
+  return k;
+}
+
+TEST(Mpc, UnconstrainedFirstMoveEqualsRiccati) {
+  std::mt19937 rng(11);
+  const auto model = test::qube_discrete_model();
+  for (auto alignment : {CostAlignment::PaperEquation, CostAlignment::MatlabToolbox}) {
+    auto s = alignment == CostAlignment::PaperEquation ? qube_paper_mpc_settings<double>()
+                                                       : qube_paper_scale_mpc_settings<double>();
+    s.terminal_weight.diagonal() << 10, 1, 0.1, 0.1;
+    auto mpc = std::make_unique<PaperMpc>(model, s);
+    for (int trial = 0; trial < 10; ++trial) {
+      // Small states and references: no bound becomes active.
+      const auto x = test::random_matrix<Eigen::Vector4d>(rng, 0.02);
+      const auto w = test::random_matrix<PaperMpc::ReferenceWindow>(rng, 0.05);
+      const auto step = mpc->step(x, w);
+      ASSERT_EQ(step.status, MpcStatus::Optimal);
+      EXPECT_EQ(step.active_bounds + step.active_constraints, 1);  // only eps >= 0
+      EXPECT_NEAR(step.slack, 0.0, 1e-12);  // eps >= 0 active, to rounding
+      const double expected = test::riccati_first_move<kN>(model, s, x, w)(0);
+      EXPECT_NEAR(step.u(0), expected, 1e-8 * (1 + std::abs(expected)));
+    }
+  }
+}
+
+// A closed loop on the linear plant; every step checked through the QP's KKT conditions.
+template <typename Signal, typename Disturbance>
+void closed_loop_kkt(const Signal& signal, Disturbance disturb, int steps, bool expect_rows,
+                     bool expect_input_bound) {
+  const auto model = test::qube_discrete_model();
+  const auto settings = qube_paper_mpc_settings<double>();
+  auto mpc = std::make_unique<PaperMpc>(model, settings);
+  Eigen::Vector4d x = Eigen::Vector4d::Zero();
+  PaperMpc::ReferenceWindow w;
+  int with_rows = 0;
+  int at_input_bound = 0;
+  for (int k = 0; k < steps; ++k) {
+    fill_horizon_window(signal, k * 0.01, 0.01, w);
+    const auto step = mpc->step(x, w);
+    ASSERT_EQ(step.status, MpcStatus::Optimal) << "step " << k;
+    EXPECT_LE(std::abs(step.u(0)), 12.0) << "step " << k;
+    const Kkt kkt = kkt_residuals(*mpc, x, w);
+    EXPECT_LT(kkt.stationarity, 1e-9) << "step " << k;
+    EXPECT_LT(kkt.primal, 1e-8) << "step " << k;
+    EXPECT_EQ(kkt.dual, 0.0) << "step " << k;
+    EXPECT_LT(kkt.complementarity, 1e-8) << "step " << k;
+    if (step.active_constraints > 0) ++with_rows;
+    if (std::abs(std::abs(step.u(0)) - 12.0) < 1e-12) ++at_input_bound;
+    disturb(k, x);
+    x = model.next(x, step.u);
+  }
+  if (expect_rows) {
+    EXPECT_GT(with_rows, 0);
+  }
+  if (expect_input_bound) {
+    EXPECT_GT(at_input_bound, 0);
+  }
+}
+
+TEST(Mpc, SquareWaveClosedLoopSatisfiesKktEveryStep) {
+  closed_loop_kkt(SquareReference<double>{1.9, 2.0, 0.0, 0.0}, [](int, Eigen::Vector4d&) {}, 600,
+                  true, false);
+}
+
+TEST(Mpc, KickedSineClosedLoopSatisfiesKktEveryStep) {
+  auto kick = [](int k, Eigen::Vector4d& x) {
+    if (k > 0 && k % 100 == 0) x(3) += (k / 100) % 2 == 1 ? 8.0 : -8.0;
+  };
+  closed_loop_kkt(SineReference<double>{0.5, 1.0, 0.0, 0.0}, kick, 600, false, true);
+}
+
+TEST(Mpc, SlackIsZeroWhileTheStateBoundCanBeMet) {
+  const auto model = test::qube_discrete_model();
+  auto mpc = std::make_unique<PaperMpc>(model, qube_paper_mpc_settings<double>());
+  Eigen::Vector4d x = Eigen::Vector4d::Zero();
+  PaperMpc::ReferenceWindow w;
+  PaperMpc::Trajectory predicted;
+  int active = 0;
+  const SquareReference<double> square{1.9, 2.0, 0.0, 0.0};
+  for (int k = 0; k < 600; ++k) {
+    fill_horizon_window(square, k * 0.01, 0.01, w);
+    const auto step = mpc->step(x, w);
+    ASSERT_EQ(step.status, MpcStatus::Optimal);
+    EXPECT_NEAR(step.slack, 0.0, 1e-12) << "step " << k;
+    mpc->predicted_trajectory(predicted);
+    EXPECT_LE(predicted.row(0).tail<kN>().cwiseAbs().maxCoeff(), 2.0 + 1e-8) << "step " << k;
+    EXPECT_NEAR((predicted.col(0) - x).norm(), 0.0, 0.0);
+    active += step.active_constraints > 0;
+    x = model.next(x, step.u);
+  }
+  EXPECT_GT(active, 50);  // the bound was really in play
+}
+
+TEST(Mpc, StateOutsideTheBoundStillGetsASolution) {
+  const auto model = test::qube_discrete_model();
+  auto mpc = std::make_unique<PaperMpc>(model, qube_paper_mpc_settings<double>());
+  PaperMpc::ReferenceWindow w = PaperMpc::ReferenceWindow::Zero();
+  w.row(0).setConstant(2.0);
+  // Arm at 2.3 rad moving outwards at 3 rad/s: x1(1) > 2 cannot be avoided.
+  const Eigen::Vector4d x(2.3, 0.0, 3.0, 0.0);
+  const auto step = mpc->step(x, w);
+  ASSERT_EQ(step.status, MpcStatus::Optimal);
+  EXPECT_GT(step.slack, 0.0);
+  const Kkt kkt = kkt_residuals(*mpc, x, w);
+  EXPECT_LT(kkt.stationarity, 1e-9);
+  EXPECT_LT(kkt.primal, 1e-8);
+  // eps is the predicted excess: max_i x1(i) - 2.
+  PaperMpc::Trajectory predicted;
+  mpc->predicted_trajectory(predicted);
+  EXPECT_NEAR(step.slack, predicted.row(0).tail<kN>().maxCoeff() - 2.0, 1e-8);
+}
+
+TEST(Mpc, RejectsNanAndInf) {
+  const auto model = test::qube_discrete_model();
+  auto mpc = std::make_unique<PaperMpc>(model, qube_paper_mpc_settings<double>());
+  PaperMpc::ReferenceWindow w = PaperMpc::ReferenceWindow::Zero();
+  Eigen::Vector4d x = Eigen::Vector4d::Zero();
+  x(2) = std::numeric_limits<double>::quiet_NaN();
+  auto step = mpc->step(x, w);
+  EXPECT_EQ(step.status, MpcStatus::InvalidInput);
+  EXPECT_EQ(step.u(0), 0.0);
+  EXPECT_EQ(mpc->act(x, w).status, PolicyStatus::InvalidInput);
+  x.setZero();
+  w(0, 17) = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(mpc->step(x, w).status, MpcStatus::InvalidInput);
+  w(0, 17) = -std::numeric_limits<double>::infinity();
+  EXPECT_EQ(mpc->act(x, w).status, PolicyStatus::InvalidInput);
+  w.setZero();
+  w(0, 3) = 0.1;
+  step = mpc->step(x, w);
+  EXPECT_EQ(step.status, MpcStatus::Optimal);
+  EXPECT_TRUE(step.u.allFinite());
+}
+
+TEST(Mpc, WarmStartGivesTheColdSolutionInFewerIterations) {
+  const auto model = test::qube_discrete_model();
+  auto warm_settings = qube_paper_mpc_settings<double>();
+  auto cold_settings = warm_settings;
+  cold_settings.warm_start = false;
+  auto warm = std::make_unique<PaperMpc>(model, warm_settings);
+  auto cold = std::make_unique<PaperMpc>(model, cold_settings);
+  const SquareReference<double> square{1.9, 2.0, 0.0, 0.0};
+  Eigen::Vector4d x = Eigen::Vector4d::Zero();
+  PaperMpc::ReferenceWindow w;
+  long warm_iterations = 0;
+  long cold_iterations = 0;
+  for (int k = 0; k < 600; ++k) {
+    fill_horizon_window(square, k * 0.01, 0.01, w);
+    const auto a = warm->step(x, w);
+    const auto b = cold->step(x, w);
+    ASSERT_EQ(a.status, MpcStatus::Optimal);
+    ASSERT_EQ(b.status, MpcStatus::Optimal);
+    EXPECT_NEAR(a.u(0), b.u(0), 1e-9 * (1 + std::abs(b.u(0)))) << "step " << k;
+    warm_iterations += a.iterations;
+    cold_iterations += b.iterations;
+    x = model.next(x, a.u);
+  }
+  EXPECT_LT(warm_iterations, cold_iterations);
+}
+
+TEST(Mpc, ResetForgetsTheWarmStart) {
+  const auto model = test::qube_discrete_model();
+  auto mpc = std::make_unique<PaperMpc>(model, qube_paper_mpc_settings<double>());
+  PaperMpc::ReferenceWindow w = PaperMpc::ReferenceWindow::Zero();
+  w.row(0).setConstant(1.99);
+  const Eigen::Vector4d x(1.9, 0.0, 2.0, 0.0);
+  const auto first = mpc->step(x, w);
+  mpc->reset();
+  const auto again = mpc->step(x, w);
+  EXPECT_EQ(first.iterations, again.iterations);
+  EXPECT_EQ(first.u(0), again.u(0));
+}
+
+}  // namespace
+}  // namespace rlmpc
