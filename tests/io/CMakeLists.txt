@@ -6,3 +6,6 @@ rlmpc_add_test(io_tests
 # Allocation-freedom of the loop: the counting operator new lives in this executable only.
 rlmpc_add_test(io_allocation_tests SOURCES test_loop_allocation.cpp LABELS io)
 target_compile_definitions(io_allocation_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+
+# The lab profile against the paper's MPC (its own executable: the MPC is slow to compile).
+rlmpc_add_test(io_lab_tests SOURCES test_lab_profile.cpp LABELS io)

@@ -1,0 +1,145 @@
+// hardware_loop: runs a controller through the PlantIo concept against the simulated
+// QUBE-Servo 2 in real time (steady_clock + sleep_until, Ts = 10 ms), exactly as it would run
+// on the rig, and prints the step timing (compute time read-to-write, start jitter, deadline
+// misses), the stop reason and J_ac. The plant has a 50 ms software watchdog.
+//
+//   ./hardware_loop                          MPC, lab profile, 0.5 sin(t)... see --help
+//   ./hardware_loop --seconds 14             the paper's evaluation run (J_ac over 7-14 s)
+//   ./hardware_loop --policy drmpc --profile nominal --amplitude 1.4
+//
+// Adding a policy (NNMPC, RL + MPC): construct it in main() next to "mpc" and call
+// run_policy() with it; anything satisfying the Policy concept with 4 states and 1 input works.
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <string>
+
+#include <rlmpc/io/fixed_rate_loop.hpp>
+#include <rlmpc/io/lab_profile.hpp>
+#include <rlmpc/io/loop_clock.hpp>
+#include <rlmpc/io/simulated_qube.hpp>
+#include <rlmpc/model/qube_servo2.hpp>
+#include <rlmpc/model/zoh_discretization.hpp>
+#include <rlmpc/mpc/drmpc.hpp>
+#include <rlmpc/mpc/linear_mpc.hpp>
+#include <rlmpc/mpc/qube_paper_settings.hpp>
+#include <rlmpc/reference/reference_signal.hpp>
+
+namespace {
+
+struct Options {
+  double seconds = 3.0;
+  std::string policy = "mpc";
+  std::string profile = "lab";
+  double amplitude = 1.0;
+  int max_misses = 10;
+  double spin_us = 0.0;
+};
+
+void usage() {
+  std::printf(
+      "usage: hardware_loop [--seconds S] [--policy mpc|drmpc] [--profile lab|nominal]\n"
+      "                     [--amplitude A] [--max-misses K] [--spin-us US]\n"
+      "  --seconds     run length (default 3; 14 gives the paper's 7-14 s J_ac window)\n"
+      "  --policy      controller (mpc: the paper's MPC, drmpc: downsampled-reference MPC)\n"
+      "  --profile     simulated plant (lab: mismatch profile, nominal: the model itself)\n"
+      "  --amplitude   reference A sin(t) (default 1)\n"
+      "  --max-misses  deadline misses tolerated before the safe stop (default 10)\n"
+      "  --spin-us     busy-wait the last US microseconds of each period (less jitter)\n");
+}
+
+bool parse(int argc, char** argv, Options& o) {
+  for (int i = 1; i < argc; ++i) {
+    const char* a = argv[i];
+    const bool has_value = i + 1 < argc;
+    if (std::strcmp(a, "--help") == 0 || std::strcmp(a, "-h") == 0) return false;
+    if (!has_value) {
+      std::fprintf(stderr, "missing value after %s\n", a);
+      return false;
+    }
+    const char* v = argv[++i];
+    if (std::strcmp(a, "--seconds") == 0) {
+      o.seconds = std::atof(v);
+    } else if (std::strcmp(a, "--policy") == 0) {
+      o.policy = v;
+    } else if (std::strcmp(a, "--profile") == 0) {
+      o.profile = v;
+    } else if (std::strcmp(a, "--amplitude") == 0) {
+      o.amplitude = std::atof(v);
+    } else if (std::strcmp(a, "--max-misses") == 0) {
+      o.max_misses = std::atoi(v);
+    } else if (std::strcmp(a, "--spin-us") == 0) {
+      o.spin_us = std::atof(v);
+    } else {
+      std::fprintf(stderr, "unknown option %s\n", a);
+      return false;
+    }
+  }
+  if (!(o.seconds > 0) || o.max_misses < 0 || o.spin_us < 0) {
+    std::fprintf(stderr, "--seconds must be > 0, --max-misses and --spin-us >= 0\n");
+    return false;
+  }
+  return true;
+}
+
+using RealTimeQube = rlmpc::SimulatedQube<double, rlmpc::SteadyClock>;
+
+template <typename P>
+int run_policy(P& policy, const Options& o) {
+  using namespace rlmpc;
+  const SimulatedQubeSettings<double> profile =
+      o.profile == "nominal" ? nominal_profile<double>() : lab_profile<double>();
+  RealTimeQube plant(profile, SteadyClock(o.spin_us * 1e-6));
+  plant.start_watchdog(std::chrono::milliseconds(50));
+
+  LoopSettings<double> settings;  // Ts = 10 ms, deadline 10 ms, hard limits 0.5 / 2 rad
+  settings.max_deadline_misses = o.max_misses;
+  // The paper's window when the run is long enough, else the second half of the run.
+  settings.cost_window_start = o.seconds >= 14.0 ? 7.0 : o.seconds / 2;
+  settings.cost_window_end = o.seconds >= 14.0 ? 14.0 : o.seconds;
+  auto loop = std::make_unique<FixedRateLoop<P>>(settings);
+
+  std::printf("policy %s, %s profile, reference %.2f sin(t), %.1f s in real time (Ts = 10 ms)\n",
+              o.policy.c_str(), o.profile.c_str(), o.amplitude, o.seconds);
+  const SineReference<double> reference{o.amplitude};
+  const LoopResult<double> r = loop->run(plant, policy, reference, o.seconds);
+
+  std::printf("stop reason          %s", to_string(r.reason));
+  if (r.stop_step >= 0) std::printf(" (step %d, policy status %s)", r.stop_step, to_string(r.policy_status));
+  std::printf("\nsteps applied        %d\n", r.steps);
+  std::printf("compute time         median %.1f us, worst %.1f us (read to write)\n",
+              r.timing.compute_median * 1e6, r.timing.compute_max * 1e6);
+  std::printf("start jitter         median %.1f us, worst %.1f us\n", r.timing.jitter_median * 1e6,
+              r.timing.jitter_max * 1e6);
+  std::printf("deadline misses      %d (allowed %d)\n", r.timing.deadline_misses, o.max_misses);
+  std::printf("J_ac %4.1f-%4.1f s     %.4f (measured angles)\n", settings.cost_window_start,
+              settings.cost_window_end, static_cast<double>(r.average_cost));
+  std::printf("max |theta|, |alpha| %.3f, %.3f rad (soft limits 1.5, 0.4)\n", r.max_abs_theta, r.max_abs_alpha);
+  return r.reason == StopReason::Completed ? 0 : 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  if (!parse(argc, argv, o)) {
+    usage();
+    return 1;
+  }
+  using namespace rlmpc;
+  // The controllers use the nominal model (Table I), whatever the simulated plant is.
+  const auto model = discretize_zoh(QubeServo2<double>().linearized(), kQubePaperSampleTime);
+  const auto mpc_settings = qube_paper_mpc_settings<double>();
+  if (o.policy == "mpc") {
+    auto mpc = std::make_unique<Mpc<4, 1, kQubePaperHorizon, double>>(model, mpc_settings);
+    return run_policy(*mpc, o);
+  }
+  if (o.policy == "drmpc") {
+    auto drmpc = std::make_unique<Drmpc<4, 1, kQubePaperHorizon, 10, double>>(model, mpc_settings);
+    return run_policy(*drmpc, o);
+  }
+  std::fprintf(stderr, "unknown policy %s\n", o.policy.c_str());
+  usage();
+  return 1;
+}
