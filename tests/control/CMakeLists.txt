@@ -18,3 +18,11 @@ rlmpc_add_test(nnmpc_allocation_tests
   SOURCES test_nnmpc_allocation.cpp
   LABELS control nnmpc allocation)
 target_compile_definitions(nnmpc_allocation_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+rlmpc_add_test(rlmpc_trainer_tests
+  SOURCES test_rlmpc_trainer.cpp
+  LABELS control)
+# allocation_counter.hpp replaces the global operator new: its own executable.
+rlmpc_add_test(rlmpc_allocation_tests
+  SOURCES test_rlmpc_allocation.cpp
+  LABELS control allocation)
+target_compile_definitions(rlmpc_allocation_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)

@@ -1,0 +1,286 @@
+// The RLMPC training loop of the paper (Algorithm 1 "RLMPC Training", with the real-world
+// modifications of "RLMPC Design": reset by the NNMPC, soft/hard constraints, penalty), for
+// both architectures, on any plant that is read through encoders (io/simulated_qube.hpp: the
+// nominal profile is the paper's "simulation", the lab profile its "real world").
+//
+// One control step (step(), allocation-free, noexcept):
+//   m = plant.read(); x_k = estimator(m)                        (the controllers never see the truth)
+//   d = supervisor.update(x_k)                                  (control/safety_supervisor.hpp)
+//   finish the previous training transition (s, a) -> s_k:    r = -stage_cost(x_k, u, c1(t_k)),
+//       or -penalty and done on a soft violation; nothing is stored on a hard violation/NaN;
+//       the time limit of an episode is NOT terminal (done = false, the target bootstraps);
+//       then updates_per_step learner updates (one, as in the paper)
+//   Fault:       u = 0 V (and the loop stops)
+//   Training:    s_k = [x_k, C_k], a = mu(s_k) + N (learner.explore), u = a (Warm Start RL) or
+//                u = sat_15(f_nnmpc(s_k) + a) (RL + MPC)
+//   Recovering/Settling: u = f_nnmpc([x_k, 0]) drives the plant back to the origin, no learning
+//   plant.step(u)
+// Each episode draws its reference (default sin(t) of amplitude 1, random phase) and starts at
+// episode time 0 when the supervisor has seen the plant settled in the reset range.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+
+#include <Eigen/Core>
+
+#include "rlmpc/control/reward.hpp"
+#include "rlmpc/control/rlmpc_observation.hpp"
+#include "rlmpc/control/safety_supervisor.hpp"
+#include "rlmpc/eval/average_cost.hpp"
+#include "rlmpc/io/plant_io.hpp"
+#include "rlmpc/io/state_estimator.hpp"
+#include "rlmpc/nn/mlp.hpp"
+#include "rlmpc/reference/reference_signal.hpp"
+#include "rlmpc/rl/random.hpp"
+
+namespace rlmpc {
+
+enum class RlmpcArchitecture : std::uint8_t {
+  WarmStartRl,  // u = mu(s), actor bound 15 V, actor initialised from the NNMPC
+  RlPlusMpc,    // u = sat_15(NNMPC(s) + mu(s)), actor bound 3 V
+};
+
+[[nodiscard]] constexpr const char* to_string(RlmpcArchitecture a) {
+  return a == RlmpcArchitecture::WarmStartRl ? "Warm Start RL" : "RL + MPC";
+}
+
+// The per-episode reference A sin(w t + phi) + offset with A, phi drawn per episode.
+template <typename Scalar = double>
+struct EpisodeReferenceSettings {
+  Scalar amplitude = Scalar(1);          // paper: sin(t) of amplitude 1 only
+  Scalar amplitude_spread = Scalar(0);   // A ~ U[amplitude - spread, amplitude + spread]
+  Scalar angular_frequency = Scalar(1);  // [rad/s]
+  Scalar offset = Scalar(0);
+  bool random_phase = true;              // phi ~ U[0, 2 pi), else 0
+};
+
+template <typename Scalar = double>
+struct RlmpcTrainerSettings {
+  RlmpcArchitecture architecture = RlmpcArchitecture::RlPlusMpc;
+  Scalar sample_time = Scalar(0.01);               // Ts [s] (paper)
+  SupervisorSettings<Scalar> supervisor{};         // constraint table, 700-step episodes
+  EpisodeReferenceSettings<Scalar> reference{};
+  Scalar saturation = Scalar(15);                  // amplifier limit for RL + MPC's sum [V]
+  int updates_per_step = 1;                        // learner updates per training step (paper: 1)
+  // Rewards are multiplied by this before they are stored (the critic's scale); returns and
+  // logs use the unscaled reward. 1 keeps the paper's values.
+  Scalar reward_scale = Scalar(1);
+  DerivativeFilterSettings<Scalar> estimator{};    // velocity estimation from the encoders
+  std::uint64_t seed = 1;                          // reference draws
+};
+
+// One finished episode.
+template <typename Scalar = double>
+struct EpisodeSummary {
+  long index = 0;             // 0-based episode number
+  int steps = 0;              // transitions stored
+  Scalar episode_return = 0;  // sum of unscaled rewards, including the penalty
+  bool soft_violation = false;
+  Scalar amplitude = 0;
+  Scalar phase = 0;
+  Scalar critic_loss = std::numeric_limits<Scalar>::quiet_NaN();  // mean over the episode's updates
+  int updates = 0;
+};
+
+template <typename Scalar = double>
+struct TrainerStep {
+  SupervisorDecision decision{};
+  Scalar voltage = 0;               // what was written to the plant
+  bool episode_finished = false;    // summary() holds the episode that ended at this step
+};
+
+// Learner: rl/ddpg.hpp Ddpg (or anything with its State, explore, observe, update,
+// reset_episode). Network: the NNMPC's rlmpc::Mlp on the same observation (12 V bound).
+// Plant: read() -> Measurement, step(u) (io/simulated_qube.hpp). N, Factor: the horizon and
+// the downsampling factor of the observation (paper: 50, 10).
+template <typename Learner, typename Network, int N = 50, int Factor = 10>
+  requires MlpNetwork<Network>
+class RlmpcTrainer {
+ public:
+  using Scalar = typename Network::ScalarType;
+  using Obs = RlmpcObservation<Scalar, N, Factor, 4>;
+  using Observation = typename Obs::Vector;
+  using State = typename Obs::State;
+  using Points = typename Obs::Points;
+  using Settings = RlmpcTrainerSettings<Scalar>;
+  using Input = Eigen::Matrix<Scalar, 1, 1>;
+  static_assert(Learner::kStateDim == Obs::kSize && Learner::kActionDim == 1,
+                "RlmpcTrainer: the learner's state is the RLMPC observation, its action one voltage");
+
+  // The learner must outlive the trainer (it is large: create it with std::make_unique). Validates
+  // the settings (std::invalid_argument).
+  RlmpcTrainer(const Settings& settings, const Network& nnmpc, Learner& learner)
+      : settings_(checked(settings)),
+        nnmpc_(nnmpc),
+        learner_(&learner),
+        supervisor_(settings.supervisor),
+        estimator_(settings.estimator),
+        rng_(settings.seed) {}
+
+  // Starts a run on a plant that was just reset: the estimator restarts at the plant's angles,
+  // the supervisor in Recovering (the NNMPC must first settle the plant).
+  template <typename PlantT>
+  void begin(PlantT& plant) noexcept {
+    const auto m = plant.read();
+    estimator_.reset(static_cast<Scalar>(m.theta), static_cast<Scalar>(m.alpha));
+    supervisor_.reset();
+    pending_ = false;
+  }
+
+  // One control step (header comment). Never allocates or throws. After a Fault, keeps writing 0 V.
+  template <typename PlantT>
+  TrainerStep<Scalar> step(PlantT& plant) noexcept {
+    TrainerStep<Scalar> out;
+    const auto m = plant.read();
+    State x = estimator_.update(static_cast<Scalar>(m.theta), static_cast<Scalar>(m.alpha));
+    if (m.status != MeasurementStatus::Ok) x.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
+    out.decision = supervisor_.update(x);
+    const SupervisorDecision& d = out.decision;
+    const Scalar t = static_cast<Scalar>(episode_k_) * settings_.sample_time;
+
+    if (pending_) {
+      pending_ = false;
+      if (d.event != SupervisorEvent::HardViolation && d.event != SupervisorEvent::NonFinite) {
+        Points points;
+        reference_points(t, points);
+        Obs::from_points(x, points, next_);
+        const bool terminal = d.event == SupervisorEvent::SoftViolation;
+        const Scalar reward = terminal ? -settings_.supervisor.constraints.penalty
+                                       : -stage_cost(x, last_u_, points(0));
+        learner_->observe(last_s_, last_a_, reward * settings_.reward_scale, next_, terminal);
+        ++summary_.steps;
+        summary_.episode_return += reward;
+        for (int i = 0; i < settings_.updates_per_step; ++i) {
+          const auto diag = learner_->update();
+          if (diag.status == decltype(diag.status)::Updated) {
+            loss_sum_ += diag.critic_loss;
+            ++summary_.updates;
+          }
+        }
+        if (terminal || d.event == SupervisorEvent::EpisodeComplete) {
+          summary_.soft_violation = terminal;
+          summary_.critic_loss = summary_.updates > 0 ? loss_sum_ / Scalar(summary_.updates)
+                                                      : std::numeric_limits<Scalar>::quiet_NaN();
+          out.episode_finished = true;
+          ++episodes_finished_;
+        }
+      }
+    }
+
+    Input u = Input::Zero();
+    switch (d.mode) {
+      case SupervisorMode::Fault: break;
+      case SupervisorMode::Training: {
+        if (d.event == SupervisorEvent::EpisodeStarted) start_episode();
+        Points points;
+        reference_points(static_cast<Scalar>(episode_k_) * settings_.sample_time, points);
+        Obs::from_points(x, points, last_s_);
+        last_a_ = learner_->explore(last_s_);
+        u = settings_.architecture == RlmpcArchitecture::WarmStartRl
+                ? Input(last_a_)
+                : (nnmpc_.forward(last_s_) + last_a_).cwiseMax(-settings_.saturation).cwiseMin(settings_.saturation);
+        if (!u.allFinite()) {
+          u.setZero();
+        } else {
+          last_u_ = u;
+          pending_ = true;
+        }
+        ++episode_k_;
+        break;
+      }
+      case SupervisorMode::Recovering:
+      case SupervisorMode::Settling: {
+        Observation s;
+        Obs::from_points(x, Points::Zero(), s);
+        u = nnmpc_.forward(s);
+        if (!u.allFinite()) u.setZero();
+        break;
+      }
+    }
+    out.voltage = u(0);
+    plant.step(static_cast<decltype(m.theta)>(u(0)));
+    return out;
+  }
+
+  // The episode that ended at the step whose TrainerStep said episode_finished.
+  [[nodiscard]] const EpisodeSummary<Scalar>& summary() const noexcept { return summary_; }
+  [[nodiscard]] const SafetySupervisor<Scalar>& supervisor() const noexcept { return supervisor_; }
+  [[nodiscard]] long episodes_finished() const noexcept { return episodes_finished_; }
+  [[nodiscard]] const Settings& settings() const noexcept { return settings_; }
+  [[nodiscard]] Learner& learner() noexcept { return *learner_; }
+  [[nodiscard]] const Network& nnmpc() const noexcept { return nnmpc_; }
+
+  // Runs begin(plant) and then steps until `episodes` episodes have finished, a fault, or
+  // max_steps control steps. `on_episode(const EpisodeSummary&)` is called after each episode
+  // (set-up side: may print). Returns the final supervisor mode (Fault = the run stopped).
+  template <typename PlantT, typename Callback>
+  SupervisorMode run(PlantT& plant, long episodes, long max_steps, Callback&& on_episode) {
+    begin(plant);
+    const long target = episodes_finished_ + episodes;
+    for (long k = 0; k < max_steps && episodes_finished_ < target; ++k) {
+      const TrainerStep<Scalar> s = step(plant);
+      if (s.episode_finished) on_episode(summary_);
+      if (s.decision.fault()) return SupervisorMode::Fault;
+    }
+    return supervisor_.mode();
+  }
+
+ private:
+  static Settings checked(const Settings& s) {
+    validate(s.supervisor);
+    if (!(s.sample_time > 0)) throw std::invalid_argument("RlmpcTrainerSettings: sample_time must be > 0");
+    if (s.updates_per_step < 0) throw std::invalid_argument("RlmpcTrainerSettings: updates_per_step must be >= 0");
+    if (!(s.saturation > 0)) throw std::invalid_argument("RlmpcTrainerSettings: saturation must be > 0");
+    if (!(s.reward_scale > 0)) throw std::invalid_argument("RlmpcTrainerSettings: reward_scale must be > 0");
+    if (!(s.reference.amplitude_spread >= 0)) {
+      throw std::invalid_argument("RlmpcTrainerSettings: reference.amplitude_spread must be >= 0");
+    }
+    return s;
+  }
+
+  void start_episode() noexcept {
+    const auto& r = settings_.reference;
+    signal_.amplitude = r.amplitude + r.amplitude_spread * Scalar(2 * rng_.uniform() - 1);
+    signal_.angular_frequency = r.angular_frequency;
+    signal_.offset = r.offset;
+    signal_.phase = r.random_phase ? Scalar(2 * std::numbers::pi * rng_.uniform()) : Scalar(0);
+    episode_k_ = 0;
+    loss_sum_ = 0;
+    summary_ = {};
+    summary_.index = episodes_finished_;
+    summary_.amplitude = signal_.amplitude;
+    summary_.phase = signal_.phase;
+    learner_->reset_episode();
+  }
+
+  // The C points f_ref(t + j Factor Ts), j = 0..C-1, of the episode's reference.
+  void reference_points(Scalar t, Points& points) const noexcept {
+    for (int j = 0; j < Obs::kPoints; ++j) {
+      points(j) = signal_.value(t + Scalar(j * Factor) * settings_.sample_time);
+    }
+  }
+
+  Settings settings_;
+  Network nnmpc_;
+  Learner* learner_;
+  SafetySupervisor<Scalar> supervisor_;
+  StateEstimator<Scalar> estimator_;
+  RandomEngine rng_;
+  SineReference<Scalar> signal_{};
+  long episode_k_ = 0;
+  long episodes_finished_ = 0;
+  bool pending_ = false;
+  Observation last_s_ = Observation::Zero();
+  Observation next_ = Observation::Zero();
+  Input last_a_ = Input::Zero();
+  Input last_u_ = Input::Zero();
+  Scalar loss_sum_ = 0;
+  EpisodeSummary<Scalar> summary_{};
+};
+
+}  // namespace rlmpc

@@ -1,0 +1,70 @@
+// The RLMPC hot paths allocate nothing: act() of Warm Start RL and RL + MPC (float, the paper's
+// 10-128-1 networks) and whole trainer steps (read, estimate, supervisor, act with exploration,
+// observe, DDPG update, plant step) through training, an episode end, recovery and settling,
+// under ScopedNoAllocation (counting operator new, Eigen asserting on heap use).
+#include <gtest/gtest.h>
+
+#include <memory>
+
+#include "control/rlmpc_trainer_fixture.hpp"
+#include "rlmpc/control/rl_plus_mpc.hpp"
+#include "rlmpc/control/warm_start_rl.hpp"
+#include "rlmpc/reference/horizon_window.hpp"
+#include "support/allocation_counter.hpp"
+
+namespace rlmpc {
+namespace {
+
+using Net = DdpgActor<float, 10>;
+
+TEST(RlmpcAllocation, ActOfBothArchitecturesAllocatesNothing) {
+  Net nnmpc;
+  nnmpc.initialize(1, Initialization::PerActivation);
+  nnmpc.output_scale().setConstant(12.0f);
+  Net actor;
+  actor.initialize(2, Initialization::PerActivation);
+  actor.output_scale().setConstant(3.0f);
+  auto warm = std::make_unique<WarmStartRl<Net>>(nnmpc);
+  auto plus = std::make_unique<RlPlusMpc<Net, Net>>(nnmpc, actor);
+  Eigen::Matrix<float, 4, 51> window;
+  fill_horizon_window(SineReference<float>{}, 0.5f, 0.01f, window);
+  Eigen::Vector4f x(0.1f, 0.02f, -0.3f, 0.1f);
+  float sum = 0;
+  {
+    test::ScopedNoAllocation guard;
+    for (int k = 0; k < 100; ++k) {
+      x(0) = 0.001f * static_cast<float>(k);
+      sum += warm->act(x, window).u(0) + plus->act(x, window).u(0);
+    }
+    EXPECT_EQ(guard.allocations(), 0u);
+  }
+  EXPECT_TRUE(std::isfinite(sum));
+}
+
+TEST(RlmpcAllocation, TrainerStepsAllocateNothing) {
+  for (auto arch : {RlmpcArchitecture::RlPlusMpc, RlmpcArchitecture::WarmStartRl}) {
+    auto learner = test::make_learner(arch, 9);
+    auto trainer = std::make_unique<test::SmallTrainer>(test::short_trainer_settings(arch),
+                                                        test::lqr_network<float, 32>(12.0f), *learner);
+    auto plant = std::make_unique<test::CorruptiblePlant>();
+    trainer->begin(*plant);
+    int training = 0, finished = 0, recovery = 0;
+    {
+      test::ScopedNoAllocation guard;
+      for (int k = 0; k < 400; ++k) {
+        const auto s = trainer->step(*plant);
+        training += s.decision.training();
+        recovery += !s.decision.training();
+        finished += s.episode_finished;
+      }
+      EXPECT_EQ(guard.allocations(), 0u);
+    }
+    EXPECT_GT(training, 100);
+    EXPECT_GE(finished, 2);
+    EXPECT_GT(recovery, 0);
+    EXPECT_GT(learner->critic_updates(), 0);
+  }
+}
+
+}  // namespace
+}  // namespace rlmpc
