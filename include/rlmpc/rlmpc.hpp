@@ -15,10 +15,17 @@
 #include "rlmpc/qp/qp_status.hpp"
 
 // mpc: condensed linear MPC
+#include "rlmpc/mpc/condensed_qp.hpp"
+#include "rlmpc/mpc/drmpc.hpp"
+#include "rlmpc/mpc/linear_mpc.hpp"
+#include "rlmpc/mpc/mpc_settings.hpp"
+#include "rlmpc/mpc/qube_paper_settings.hpp"
 
 // reference: reference signals, horizon windows, downsampler / extrapolator (DRMPC)
+#include "rlmpc/reference/downsampler.hpp"
 #include "rlmpc/reference/horizon_window.hpp"
 #include "rlmpc/reference/reference_signal.hpp"
+#include "rlmpc/reference/window_extrapolator.hpp"
 
 // nn: fixed-size MLP, training, weight files
 #include "rlmpc/nn/activation.hpp"
@@ -45,3 +52,6 @@
 
 // eval: closed-loop simulation, average cost J_ac, CSV logs
 #include "rlmpc/eval/average_cost.hpp"
+#include "rlmpc/eval/closed_loop.hpp"
+#include "rlmpc/eval/csv_log.hpp"
+#include "rlmpc/eval/plant.hpp"
