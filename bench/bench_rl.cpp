@@ -1,0 +1,79 @@
+// DDPG costs (Table IV analog, learner part): one update step (sample a minibatch, TD targets,
+// critic step, actor step, soft target updates) for batch 64 and 128 in float, with the default
+// two-hidden-layer critic 11-128-128-1 and the one-hidden-layer critic 11-128-1, the actor
+// 10-128-1 of the paper; plus the latency of act() and explore(), and the TD3 variant.
+#include <benchmark/benchmark.h>
+
+#include <memory>
+
+#include <rlmpc/rl/ddpg.hpp>
+
+namespace {
+
+constexpr int kStates = 10;  // [x (4), downsampled reference C(1,:) (6)]
+constexpr int kCapacity = 100000;
+
+using Actor = rlmpc::DdpgActor<float, kStates>;
+using Critic2 = rlmpc::DdpgCritic<float, kStates>;
+using Critic1 = rlmpc::DdpgCriticOneHidden<float, kStates>;
+
+// A learner with a full buffer of random transitions, created once per benchmark.
+template <typename Critic, int Batch>
+auto make_learner(bool td3) {
+  rlmpc::DdpgSettings<float> s;
+  s.action_bound = 15.0f;
+  s.warmup_steps = 0;
+  s.twin_delayed = td3;
+  s.gradient_clip_norm = 10.0f;
+  s.seed = 1;
+  using Learner = rlmpc::Ddpg<float, Actor, Critic, kCapacity, Batch>;
+  auto learner = std::make_unique<Learner>(s);
+  rlmpc::RandomEngine rng(2);
+  typename Learner::State x, next;
+  for (int k = 0; k < kCapacity; ++k) {
+    for (int i = 0; i < kStates; ++i) {
+      x(i) = static_cast<float>(rng.normal());
+      next(i) = static_cast<float>(rng.normal());
+    }
+    const auto a = learner->explore(x);
+    learner->observe(x, a, static_cast<float>(-rng.uniform()), next, k % 700 == 699);
+  }
+  return learner;
+}
+
+template <typename Critic, int Batch, bool Td3 = false>
+void BM_DdpgUpdate(benchmark::State& state) {
+  auto learner = make_learner<Critic, Batch>(Td3);
+  for (auto _ : state) {
+    auto d = learner->update();
+    benchmark::DoNotOptimize(d);
+  }
+  state.counters["critic_params"] = Critic::kParameterCount;
+}
+BENCHMARK(BM_DdpgUpdate<Critic2, 64>)->Name("BM_DdpgUpdate/critic_2x128/batch_64")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_DdpgUpdate<Critic2, 128>)->Name("BM_DdpgUpdate/critic_2x128/batch_128")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_DdpgUpdate<Critic1, 64>)->Name("BM_DdpgUpdate/critic_1x128/batch_64")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_DdpgUpdate<Critic1, 128>)->Name("BM_DdpgUpdate/critic_1x128/batch_128")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_DdpgUpdate<Critic2, 64, true>)->Name("BM_Td3Update/critic_2x128/batch_64")->Unit(benchmark::kMicrosecond);
+
+void BM_DdpgAct(benchmark::State& state) {
+  auto learner = make_learner<Critic1, 64>(false);
+  Actor::Input x = Actor::Input::Constant(0.1f);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(x);
+    benchmark::DoNotOptimize(learner->act(x));
+  }
+}
+BENCHMARK(BM_DdpgAct);
+
+void BM_DdpgExplore(benchmark::State& state) {
+  auto learner = make_learner<Critic1, 64>(false);
+  Actor::Input x = Actor::Input::Constant(0.1f);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(x);
+    benchmark::DoNotOptimize(learner->explore(x));
+  }
+}
+BENCHMARK(BM_DdpgExplore);
+
+}  // namespace

@@ -1,0 +1,427 @@
+// DDPG (Lillicrap et al. 2015) with static memory, and TD3 (Fujimoto et al. 2018) behind a
+// switch: the learner of the paper's RLMPC ("Neural Network Approximated MPC (NNMPC) and
+// Reinforcement Learning", equation of grad_theta J; "RLMPC Design", Algorithm 1).
+//
+//   critic:  minimise  L(theta^Q) = 1/M sum_i (Q(s_i, a_i) - y_i)^2,
+//            y_i = r_i + gamma (1 - done_i) Q'(s'_i, mu'(s'_i))
+//   actor:   ascend    J(theta^mu) = 1/M sum_i Q(s_i, mu(s_i)),
+//            grad J = 1/M sum_i dQ/da(s_i, mu(s_i)) dmu/dtheta(s_i)
+//   targets: theta' <- tau theta + (1 - tau) theta'
+// TD3: two critics, y uses min(Q'_1, Q'_2) at a' = clip(mu'(s') + clip(eps, -c, c), -b, b),
+// eps ~ N(0, sigma^2); the actor (on Q_1) and all targets are updated every policy_delay steps.
+//
+// The critic is a plain Mlp whose input is [s; a] (the action joined at the input, as in TD3):
+// dQ/da is then the critic's input gradient restricted to the action rows. Lillicrap et al.
+// joined the action at the second layer; see docs/rl.md for the comparison.
+//
+// Everything (networks, target copies, Adam moments, replay buffer, batch matrices, tapes) is a
+// member: create the learner once at set-up with std::make_unique. act(), explore(), observe()
+// and update() never allocate, throw or print.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+
+#include <Eigen/Core>
+
+#include "rlmpc/nn/activation.hpp"
+#include "rlmpc/nn/dense.hpp"
+#include "rlmpc/nn/mlp.hpp"
+#include "rlmpc/nn/optimizer.hpp"
+#include "rlmpc/rl/ddpg_settings.hpp"
+#include "rlmpc/rl/exploration_noise.hpp"
+#include "rlmpc/rl/random.hpp"
+#include "rlmpc/rl/replay_buffer.hpp"
+
+namespace rlmpc {
+
+// The paper's actor: StateDim-Hidden(ReLU)-ActionDim(tanh), scaled by the action bound.
+template <typename Scalar, int StateDim, int ActionDim = 1, int Hidden = 128>
+using DdpgActor = Mlp<Scalar, Dense<StateDim, Hidden, ReLU>, Dense<Hidden, ActionDim, Tanh>>;
+
+// Default critic: Q([s; a]) with two ReLU hidden layers.
+template <typename Scalar, int StateDim, int ActionDim = 1, int Hidden = 128>
+using DdpgCritic = Mlp<Scalar, Dense<StateDim + ActionDim, Hidden, ReLU>,
+                       Dense<Hidden, Hidden, ReLU>, Dense<Hidden, 1, Identity>>;
+
+// The cheaper critic: one ReLU hidden layer.
+template <typename Scalar, int StateDim, int ActionDim = 1, int Hidden = 128>
+using DdpgCriticOneHidden =
+    Mlp<Scalar, Dense<StateDim + ActionDim, Hidden, ReLU>, Dense<Hidden, 1, Identity>>;
+
+enum class DdpgStatus : std::uint8_t {
+  Updated,    // the critic(s) took a step; see actor_updated for the actor and targets
+  WarmingUp,  // too few transitions yet: nothing changed
+  NonFinite,  // a target, loss or gradient was NaN/Inf: the step was skipped, nothing changed
+};
+
+[[nodiscard]] constexpr const char* to_string(DdpgStatus status) {
+  switch (status) {
+    case DdpgStatus::Updated: return "updated";
+    case DdpgStatus::WarmingUp: return "warming up";
+    case DdpgStatus::NonFinite: return "non-finite";
+  }
+  return "unknown";
+}
+
+// What one update() did. Losses and means are over the sampled batch; NaN when not computed.
+template <typename Scalar>
+struct DdpgDiagnostics {
+  DdpgStatus status = DdpgStatus::WarmingUp;
+  bool actor_updated = false;
+  Scalar critic_loss = std::numeric_limits<Scalar>::quiet_NaN();      // MSE of critic 1 before its step
+  Scalar mean_q = std::numeric_limits<Scalar>::quiet_NaN();           // mean Q_1(s, a) before the step
+  Scalar mean_target = std::numeric_limits<Scalar>::quiet_NaN();      // mean TD target y
+  Scalar actor_objective = std::numeric_limits<Scalar>::quiet_NaN();  // mean Q_1(s, mu(s)) before the actor step
+  Scalar critic_gradient_norm = std::numeric_limits<Scalar>::quiet_NaN();  // before clipping
+  Scalar actor_gradient_norm = std::numeric_limits<Scalar>::quiet_NaN();   // before clipping
+};
+
+// Actor: an Mlp with kInputs = state dimension, kOutputs = action dimension, whose last layer
+// is tanh (so that output_scale = action_bound bounds it). Critic: an Mlp with
+// kInputs = state + action dimension and one output. Capacity: replay buffer size. Batch: the
+// minibatch size M.
+template <typename Scalar, typename Actor, typename Critic, int Capacity, int Batch>
+class Ddpg {
+  static_assert(MlpNetwork<Actor> && MlpNetwork<Critic>, "Ddpg: actor and critic must be rlmpc::Mlp");
+  static_assert(std::is_same_v<typename Actor::ScalarType, Scalar> &&
+                    std::is_same_v<typename Critic::ScalarType, Scalar>,
+                "Ddpg: the networks must use the learner's Scalar");
+  static_assert(Critic::kInputs == Actor::kInputs + Actor::kOutputs,
+                "Ddpg: the critic's input is [state; action]");
+  static_assert(Critic::kOutputs == 1, "Ddpg: the critic has one output, Q(s, a)");
+  static_assert(std::is_same_v<typename Actor::template Layer<Actor::kLayerCount - 1>::ActivationType, Tanh> ||
+                    std::is_same_v<typename Actor::template Layer<Actor::kLayerCount - 1>::ActivationType, TanhExact>,
+                "Ddpg: the actor's last layer must be tanh (the output is bound * tanh)");
+  static_assert(Batch > 0, "Ddpg: the batch size must be positive");
+
+ public:
+  static constexpr int kStateDim = Actor::kInputs;
+  static constexpr int kActionDim = Actor::kOutputs;
+  static constexpr int kCriticInputs = Critic::kInputs;
+  static constexpr int kBatch = Batch;
+  static constexpr int kCapacity = Capacity;
+
+  using ActorNetwork = Actor;
+  using CriticNetwork = Critic;
+  using State = Eigen::Matrix<Scalar, kStateDim, 1>;
+  using Action = Eigen::Matrix<Scalar, kActionDim, 1>;
+  using Buffer = ReplayBuffer<Scalar, kStateDim, kActionDim, Capacity>;
+  using Item = typename Buffer::Item;
+  using Sample = typename Buffer::template Sample<Batch>;
+  using Row = Eigen::Matrix<Scalar, 1, Batch>;
+  using StateBatch = Eigen::Matrix<Scalar, kStateDim, Batch>;
+  using ActionBatch = Eigen::Matrix<Scalar, kActionDim, Batch>;
+  using CriticInputBatch = Eigen::Matrix<Scalar, kCriticInputs, Batch>;
+  using Gradient = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+  using Settings = DdpgSettings<Scalar>;
+
+  // Validates the settings (std::invalid_argument), initializes the networks from the seed
+  // (He for ReLU layers, then the last layers as settings.final_layer_init says), sets the
+  // actor's output scale to the bound and copies every network into its target.
+  explicit Ddpg(const Settings& settings = {})
+      : settings_(checked(settings)),
+        noise_(scaled_noise(settings), mix(settings.seed, 1)),
+        sample_rng_(mix(settings.seed, 2)),
+        target_noise_rng_(mix(settings.seed, 3)),
+        critic_gradient_{Gradient::Zero(Critic::kParameterCount), Gradient::Zero(Critic::kParameterCount)},
+        actor_gradient_(Gradient::Zero(Actor::kParameterCount)),
+        scratch_gradient_(Gradient::Zero(Critic::kParameterCount)) {
+    RandomEngine init_rng(mix(settings.seed, 4));
+    actor_.initialize(mix(settings.seed, 5), Initialization::PerActivation);
+    reinitialize_last_layer(actor_, init_rng);
+    for (int i = 0; i < 2; ++i) {
+      critic_[i].initialize(mix(settings.seed, 6 + static_cast<std::uint64_t>(i)), Initialization::PerActivation);
+      reinitialize_last_layer(critic_[i], init_rng);
+    }
+    actor_.output_scale().setConstant(settings_.action_bound);
+    const Scalar inverse_bound = Scalar(1) / settings_.action_bound;
+    for (auto& c : critic_) c.input_scale().template tail<kActionDim>().setConstant(inverse_bound);
+    actor_optimizer_.settings.learning_rate = settings_.actor_learning_rate;
+    for (auto& o : critic_optimizer_) o.settings.learning_rate = settings_.critic_learning_rate;
+    sync_targets();
+  }
+
+  // ---- acting (hot path) ----
+
+  // The deterministic policy mu(s), within +-action_bound.
+  [[nodiscard]] Action act(const State& s) const noexcept { return actor_.forward(s); }
+
+  // mu(s) plus exploration noise, clipped to +-action_bound.
+  [[nodiscard]] Action explore(const State& s) noexcept {
+    const Scalar b = settings_.action_bound;
+    return (actor_.forward(s) + noise_.sample()).cwiseMax(-b).cwiseMin(b);
+  }
+
+  // Start of an episode: restarts the OU process and decays the noise scale per episode.
+  void reset_episode() noexcept { noise_.reset(); }
+
+  // Stores a transition. `action` must be the action the learner's actor is trained for (with
+  // RL + MPC: the actor's correction, not the summed voltage); done = terminal s'.
+  template <typename S, typename A, typename S2>
+  void observe(const Eigen::MatrixBase<S>& state, const Eigen::MatrixBase<A>& action, Scalar reward,
+               const Eigen::MatrixBase<S2>& next_state, bool done) noexcept {
+    buffer_.push(state, action, reward, next_state, done);
+  }
+  void observe(const Item& t) noexcept { buffer_.push(t); }
+
+  // ---- learning (hot path) ----
+
+  // One DDPG/TD3 step on a minibatch sampled from the buffer. Does nothing (WarmingUp) until the
+  // buffer holds max(warmup_steps, Batch) transitions.
+  DdpgDiagnostics<Scalar> update() noexcept {
+    if (buffer_.size() < std::max(settings_.warmup_steps, Batch)) return {};
+    buffer_.sample(sample_rng_, batch_);
+    return update(batch_);
+  }
+
+  // One step on a given minibatch (for tests and for users with their own sampling).
+  DdpgDiagnostics<Scalar> update(const Sample& batch) noexcept {
+    DdpgDiagnostics<Scalar> d;
+    const int critics = twin() ? 2 : 1;
+    compute_td_targets(batch);
+    d.mean_target = targets_.mean();
+    for (int i = 0; i < critics; ++i) {
+      const Scalar loss = compute_critic_gradient(i, batch);
+      if (i == 0) {
+        d.critic_loss = loss;
+        d.mean_q = last_mean_q_;
+      }
+      const Scalar norm = critic_gradient_[i].norm();
+      if (i == 0) d.critic_gradient_norm = norm;
+      if (!std::isfinite(loss) || !std::isfinite(norm) || !targets_.allFinite()) {
+        d.status = DdpgStatus::NonFinite;
+        return d;
+      }
+    }
+    for (int i = 0; i < critics; ++i) {
+      clip(critic_gradient_[i]);
+      critic_optimizer_[i].step(critic_[i].parameters(), critic_gradient_[i]);
+    }
+    ++critic_updates_;
+    d.status = DdpgStatus::Updated;
+
+    const bool delayed_step = !twin() || critic_updates_ % settings_.policy_delay == 0;
+    if (delayed_step) {
+      d.actor_objective = compute_actor_gradient(batch.states);
+      d.actor_gradient_norm = actor_gradient_.norm();
+      if (std::isfinite(d.actor_gradient_norm) && std::isfinite(d.actor_objective)) {
+        clip(actor_gradient_);
+        actor_optimizer_.step(actor_.parameters(), actor_gradient_);
+        soft_update(target_actor_, actor_);
+        d.actor_updated = true;
+        ++actor_updates_;
+      } else {
+        d.status = DdpgStatus::NonFinite;
+      }
+      for (int i = 0; i < critics; ++i) soft_update(target_critic_[i], critic_[i]);
+    }
+    return d;
+  }
+
+  // ---- building blocks of update(), public for tests and custom training loops ----
+
+  // y = r + gamma (1 - done) Q'(s', a') with a' = mu'(s') (TD3: smoothed, min of both
+  // targets), into targets().
+  void compute_td_targets(const Sample& batch) noexcept {
+    target_actor_.forward(batch.next_states, actor_tape_);
+    next_input_.template topRows<kStateDim>() = batch.next_states;
+    auto next_actions = next_input_.template bottomRows<kActionDim>();
+    next_actions = actor_tape_.output();
+    if (twin()) {
+      const Scalar b = settings_.action_bound;
+      const Scalar sigma = settings_.target_policy_noise * b;
+      const Scalar c = settings_.target_noise_clip * b;
+      for (int j = 0; j < Batch; ++j) {
+        for (int k = 0; k < kActionDim; ++k) {
+          const Scalar eps = std::clamp(sigma * static_cast<Scalar>(target_noise_rng_.normal()), -c, c);
+          next_actions(k, j) = std::clamp(next_actions(k, j) + eps, -b, b);
+        }
+      }
+    }
+    target_critic_[0].forward(next_input_, critic_tape_);
+    next_q_ = critic_tape_.output();
+    if (twin()) {
+      target_critic_[1].forward(next_input_, critic_tape_);
+      next_q_ = next_q_.cwiseMin(critic_tape_.output());
+    }
+    targets_ = batch.rewards + settings_.discount * batch.not_done.cwiseProduct(next_q_);
+  }
+
+  // Gradient of the TD loss of critic `which` (0 or 1) w.r.t. its parameters, for the targets
+  // in targets(), into critic_gradient(which). Returns the loss (mean squared TD error).
+  Scalar compute_critic_gradient(int which, const Sample& batch) noexcept {
+    input_.template topRows<kStateDim>() = batch.states;
+    input_.template bottomRows<kActionDim>() = batch.actions;
+    critic_[which].forward(input_, critic_tape_);
+    const Row error = critic_tape_.output() - targets_;
+    last_mean_q_ = critic_tape_.output().mean();
+    const Row output_gradient = (Scalar(2) / Scalar(Batch)) * error;
+    critic_[which].backward(critic_tape_, output_gradient, critic_gradient_[which],
+                            no_input_gradient<Critic>());
+    return error.squaredNorm() / Scalar(Batch);
+  }
+
+  // Gradient of -J = -1/M sum_i Q_1(s_i, mu(s_i)) w.r.t. the actor's parameters (the deterministic
+  // policy gradient, negated for a minimiser), into actor_gradient(). Returns J.
+  Scalar compute_actor_gradient(const StateBatch& states) noexcept {
+    actor_.forward(states, actor_tape_);
+    input_.template topRows<kStateDim>() = states;
+    input_.template bottomRows<kActionDim>() = actor_tape_.output();
+    critic_[0].forward(input_, critic_tape_);
+    const Scalar objective = critic_tape_.output().mean();
+    const Row output_gradient = Row::Constant(Scalar(-1) / Scalar(Batch));
+    // dQ/d[s; a] per sample; only the action rows are used.
+    critic_[0].backward(critic_tape_, output_gradient, scratch_gradient_, &input_gradient_);
+    action_gradient_ = input_gradient_.template bottomRows<kActionDim>();
+    actor_.backward(actor_tape_, action_gradient_, actor_gradient_, no_input_gradient<Actor>());
+    return objective;
+  }
+
+  [[nodiscard]] const Row& targets() const noexcept { return targets_; }
+  [[nodiscard]] const Gradient& critic_gradient(int which = 0) const noexcept { return critic_gradient_[which]; }
+  [[nodiscard]] const Gradient& actor_gradient() const noexcept { return actor_gradient_; }
+
+  // ---- set-up: networks, warm start, transfer ----
+
+  // Warm start (Warm Start RL: the actor starts as the trained NNMPC): copies the parameters
+  // and the input normalization of `source` into the actor and its target. The source's output
+  // scale must equal action_bound (std::invalid_argument otherwise), so that the actor
+  // reproduces the source exactly.
+  void set_actor(const Actor& source) {
+    if (!((source.output_scale().array() - settings_.action_bound).abs() <=
+          Scalar(1e-6) * settings_.action_bound).all()) {
+      throw std::invalid_argument("Ddpg::set_actor: the source's output_scale differs from action_bound");
+    }
+    actor_ = source;
+    target_actor_ = source;
+  }
+
+  // Critic transfer (pre-trained in simulation): copies `source` into every critic and target.
+  void set_critic(const Critic& source) noexcept {
+    for (int i = 0; i < 2; ++i) {
+      critic_[i] = source;
+      target_critic_[i] = source;
+    }
+  }
+
+  // Sets the observation normalization s_n = (s - offset) .* scale of the actor and the
+  // critics (the critics' action rows keep offset 0 and scale 1 / action_bound), and targets.
+  void set_observation_normalization(const State& offset, const State& scale) noexcept {
+    for (Actor* a : {&actor_, &target_actor_}) {
+      a->input_offset() = offset;
+      a->input_scale() = scale;
+    }
+    for (int i = 0; i < 2; ++i) {
+      for (Critic* c : {&critic_[i], &target_critic_[i]}) {
+        c->input_offset().template head<kStateDim>() = offset;
+        c->input_scale().template head<kStateDim>() = scale;
+      }
+    }
+  }
+
+  // Hard copy of every network into its target.
+  void sync_targets() noexcept {
+    target_actor_ = actor_;
+    for (int i = 0; i < 2; ++i) target_critic_[i] = critic_[i];
+  }
+
+  // Forgets the Adam moments (e.g. after a transfer to the real plant).
+  void reset_optimizers() noexcept {
+    actor_optimizer_.reset();
+    for (auto& o : critic_optimizer_) o.reset();
+  }
+
+  [[nodiscard]] Actor& actor() noexcept { return actor_; }
+  [[nodiscard]] const Actor& actor() const noexcept { return actor_; }
+  [[nodiscard]] Critic& critic(int which = 0) noexcept { return critic_[which]; }
+  [[nodiscard]] const Critic& critic(int which = 0) const noexcept { return critic_[which]; }
+  [[nodiscard]] const Actor& target_actor() const noexcept { return target_actor_; }
+  [[nodiscard]] const Critic& target_critic(int which = 0) const noexcept { return target_critic_[which]; }
+  [[nodiscard]] Buffer& buffer() noexcept { return buffer_; }
+  [[nodiscard]] const Buffer& buffer() const noexcept { return buffer_; }
+  [[nodiscard]] ExplorationNoise<Scalar, kActionDim>& noise() noexcept { return noise_; }
+  [[nodiscard]] const Settings& settings() const noexcept { return settings_; }
+  [[nodiscard]] long critic_updates() const noexcept { return critic_updates_; }
+  [[nodiscard]] long actor_updates() const noexcept { return actor_updates_; }
+  [[nodiscard]] bool twin() const noexcept { return settings_.twin_delayed; }
+
+ private:
+  static Settings checked(const Settings& s) {
+    validate(s);
+    return s;
+  }
+  static NoiseSettings<Scalar> scaled_noise(const Settings& s) {
+    NoiseSettings<Scalar> n = s.noise;
+    n.scale *= s.action_bound;
+    n.min_scale *= s.action_bound;
+    n.mean *= s.action_bound;
+    return n;
+  }
+  // Independent seeds for each random stream from one user seed.
+  static std::uint64_t mix(std::uint64_t seed, std::uint64_t stream) noexcept {
+    RandomEngine r(seed ^ (0xD1B54A32D192ED03ULL * (stream + 1)));
+    return r();
+  }
+
+  template <typename Net>
+  void reinitialize_last_layer(Net& net, RandomEngine& rng) const noexcept {
+    if (settings_.final_layer_init <= 0) return;
+    constexpr int kLast = Net::kLayerCount - 1;
+    auto w = net.template weights<kLast>();
+    auto b = net.template bias<kLast>();
+    const double limit = static_cast<double>(settings_.final_layer_init);
+    for (int i = 0; i < w.size(); ++i) w.data()[i] = static_cast<Scalar>(limit * (2 * rng.uniform() - 1));
+    for (int i = 0; i < b.size(); ++i) b.data()[i] = static_cast<Scalar>(limit * (2 * rng.uniform() - 1));
+  }
+
+  // A typed null pointer: Mlp::backward deduces Batch from this argument too.
+  template <typename Net>
+  static Eigen::Matrix<Scalar, Net::kInputs, Batch>* no_input_gradient() noexcept {
+    return nullptr;
+  }
+
+  template <typename Net>
+  void soft_update(Net& target, const Net& source) const noexcept {
+    const Scalar tau = settings_.target_smoothing;
+    auto t = target.parameters();
+    t = tau * source.parameters() + (Scalar(1) - tau) * t;
+  }
+
+  void clip(Gradient& g) const noexcept {
+    if (settings_.gradient_clip_norm > 0) clip_gradient_norm(g, settings_.gradient_clip_norm);
+  }
+
+  Settings settings_;
+  Actor actor_;
+  Actor target_actor_;
+  Critic critic_[2];
+  Critic target_critic_[2];
+  Adam<Scalar, Actor::kParameterCount> actor_optimizer_;
+  Adam<Scalar, Critic::kParameterCount> critic_optimizer_[2];
+  ExplorationNoise<Scalar, kActionDim> noise_;
+  RandomEngine sample_rng_;
+  RandomEngine target_noise_rng_;
+  Buffer buffer_;
+
+  Sample batch_;
+  CriticInputBatch input_;
+  CriticInputBatch next_input_;
+  CriticInputBatch input_gradient_;
+  ActionBatch action_gradient_;
+  Row next_q_;
+  Row targets_;
+  Scalar last_mean_q_ = Scalar(0);
+  typename Actor::template Tape<Batch> actor_tape_;
+  typename Critic::template Tape<Batch> critic_tape_;
+  Gradient critic_gradient_[2];
+  Gradient actor_gradient_;
+  Gradient scratch_gradient_;
+  long critic_updates_ = 0;
+  long actor_updates_ = 0;
+};
+
+}  // namespace rlmpc

@@ -1,0 +1,388 @@
+// Ddpg: TD targets and soft updates against hand computation, critic and actor gradients
+// against central finite differences, TD3's delayed updates, warm-up, non-finite guard, warm
+// start, exploration bounds and determinism under a fixed seed.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+
+#include "rlmpc/rl/ddpg.hpp"
+
+namespace rlmpc {
+namespace {
+
+constexpr int kS = 3;
+constexpr int kBatch = 6;
+using Actor = DdpgActor<double, kS, 1, 8>;
+using Critic = DdpgCritic<double, kS, 1, 8>;
+using Learner = Ddpg<double, Actor, Critic, 64, kBatch>;
+using Vec = Eigen::VectorXd;
+
+DdpgSettings<double> small_settings() {
+  DdpgSettings<double> s;
+  s.action_bound = 2.0;
+  s.warmup_steps = 0;
+  s.target_smoothing = 0.1;
+  s.actor_learning_rate = 1e-2;
+  s.critic_learning_rate = 1e-2;
+  s.discount = 0.9;
+  s.final_layer_init = 0;  // full-size last layers: non-trivial Q and mu for the checks
+  s.seed = 17;
+  return s;
+}
+
+Learner::Sample make_batch(std::uint64_t seed) {
+  RandomEngine rng(seed);
+  Learner::Sample b;
+  for (int j = 0; j < kBatch; ++j) {
+    for (int i = 0; i < kS; ++i) {
+      b.states(i, j) = 2 * rng.uniform() - 1;
+      b.next_states(i, j) = 2 * rng.uniform() - 1;
+    }
+    b.actions(0, j) = 4 * rng.uniform() - 2;
+    b.rewards(j) = -rng.uniform();
+    b.not_done(j) = j % 3 == 1 ? 0.0 : 1.0;
+  }
+  return b;
+}
+
+Eigen::Vector4d join(const Eigen::Vector3d& s, double a) { return {s(0), s(1), s(2), a}; }
+
+// The TD loss 1/M sum (Q(s_i, a_i) - y_i)^2 evaluated sample by sample with forward(x).
+double td_loss(const Critic& critic, const Learner::Sample& b, const Learner::Row& y) {
+  double loss = 0;
+  for (int j = 0; j < kBatch; ++j) {
+    const double e = critic.forward(join(b.states.col(j), b.actions(0, j)))(0) - y(j);
+    loss += e * e;
+  }
+  return loss / kBatch;
+}
+
+// -J = -1/M sum Q(s_i, mu(s_i)), sample by sample.
+double negative_objective(const Actor& actor, const Critic& critic, const Learner::StateBatch& s) {
+  double sum = 0;
+  for (int j = 0; j < kBatch; ++j) {
+    const Eigen::Vector3d sj = s.col(j);
+    sum += critic.forward(join(sj, actor.forward(sj)(0)))(0);
+  }
+  return -sum / kBatch;
+}
+
+// A few updates so that the online networks and their targets differ.
+void diverge_targets(Learner& learner) {
+  for (int k = 0; k < 3; ++k) learner.update(make_batch(100 + static_cast<std::uint64_t>(k)));
+  ASSERT_FALSE(learner.actor() == learner.target_actor());
+  ASSERT_FALSE(learner.critic() == learner.target_critic());
+}
+
+TEST(Ddpg, TdTargetMatchesHandComputationWithTargetNetworks) {
+  auto learner = std::make_unique<Learner>(small_settings());
+  diverge_targets(*learner);
+  const auto b = make_batch(1);
+  learner->compute_td_targets(b);
+  for (int j = 0; j < kBatch; ++j) {
+    const Eigen::Vector3d s2 = b.next_states.col(j);
+    const double a2 = learner->target_actor().forward(s2)(0);
+    const double q2 = learner->target_critic().forward(join(s2, a2))(0);
+    const double y = b.rewards(j) + 0.9 * b.not_done(j) * q2;
+    EXPECT_NEAR(learner->targets()(j), y, 1e-12) << "sample " << j;
+    if (b.not_done(j) == 0.0) {
+      EXPECT_EQ(learner->targets()(j), b.rewards(j));
+    }
+  }
+}
+
+TEST(Ddpg, Td3TargetTakesTheMinimumOfBothTargetCritics) {
+  auto s = small_settings();
+  s.twin_delayed = true;
+  s.target_noise_clip = 0;  // smoothing noise clipped to zero: a' = mu'(s') exactly
+  s.target_policy_noise = 5;
+  auto learner = std::make_unique<Learner>(s);
+  diverge_targets(*learner);
+  ASSERT_FALSE(learner->target_critic(0) == learner->target_critic(1));
+  const auto b = make_batch(2);
+  learner->compute_td_targets(b);
+  int first_smaller = 0;  // the minimum must pick each critic somewhere for the test to bite
+  for (int j = 0; j < kBatch; ++j) {
+    const Eigen::Vector3d s2 = b.next_states.col(j);
+    const double a2 = learner->target_actor().forward(s2)(0);
+    const double q1 = learner->target_critic(0).forward(join(s2, a2))(0);
+    const double q2 = learner->target_critic(1).forward(join(s2, a2))(0);
+    if (q1 < q2) ++first_smaller;
+    EXPECT_NEAR(learner->targets()(j), b.rewards(j) + 0.9 * b.not_done(j) * std::min(q1, q2), 1e-12);
+  }
+  EXPECT_GT(first_smaller, 0);
+  EXPECT_LT(first_smaller, kBatch);
+}
+
+TEST(Ddpg, Td3SmoothingNoiseStaysWithinItsClip) {
+  // With clip c, the smoothed action lies in [mu' - c b, mu' + c b] and so the target lies
+  // between the extremes of min(Q'_1, Q'_2) over that interval, bounded here by a fine scan.
+  auto s = small_settings();
+  s.twin_delayed = true;
+  s.target_policy_noise = 0.3;
+  s.target_noise_clip = 0.05;
+  auto learner = std::make_unique<Learner>(s);
+  diverge_targets(*learner);
+  const auto b = make_batch(3);
+  learner->compute_td_targets(b);
+  for (int j = 0; j < kBatch; ++j) {
+    const Eigen::Vector3d s2 = b.next_states.col(j);
+    const double a2 = learner->target_actor().forward(s2)(0);
+    double lo = 1e300, hi = -1e300;
+    for (int k = 0; k <= 2000; ++k) {
+      const double a = std::clamp(a2 + (k / 1000.0 - 1.0) * 0.05 * 2.0, -2.0, 2.0);
+      const double q = std::min(learner->target_critic(0).forward(join(s2, a))(0),
+                                learner->target_critic(1).forward(join(s2, a))(0));
+      lo = std::min(lo, q);
+      hi = std::max(hi, q);
+    }
+    const double y = learner->targets()(j);
+    const double f = 0.9 * b.not_done(j);
+    EXPECT_GE(y, b.rewards(j) + f * lo - 1e-9);
+    EXPECT_LE(y, b.rewards(j) + f * hi + 1e-9);
+  }
+}
+
+TEST(Ddpg, SoftUpdateMatchesHandComputation) {
+  auto learner = std::make_unique<Learner>(small_settings());
+  diverge_targets(*learner);
+  const Vec actor_target_before = learner->target_actor().parameters();
+  const Vec critic_target_before = learner->target_critic().parameters();
+  const auto d = learner->update(make_batch(4));
+  ASSERT_EQ(d.status, DdpgStatus::Updated);
+  ASSERT_TRUE(d.actor_updated);
+  const double tau = 0.1;
+  const Vec expected_actor = tau * Vec(learner->actor().parameters()) + (1 - tau) * actor_target_before;
+  const Vec expected_critic = tau * Vec(learner->critic().parameters()) + (1 - tau) * critic_target_before;
+  EXPECT_LT((Vec(learner->target_actor().parameters()) - expected_actor).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_LT((Vec(learner->target_critic().parameters()) - expected_critic).cwiseAbs().maxCoeff(), 1e-15);
+}
+
+TEST(Ddpg, CriticGradientMatchesFiniteDifferencesOfTheTdLoss) {
+  auto learner = std::make_unique<Learner>(small_settings());
+  diverge_targets(*learner);
+  const auto b = make_batch(5);
+  learner->compute_td_targets(b);
+  const Learner::Row y = learner->targets();
+  const double loss = learner->compute_critic_gradient(0, b);
+  EXPECT_NEAR(loss, td_loss(learner->critic(), b, y), 1e-12);
+  const Vec analytic = learner->critic_gradient(0);
+  Critic probe = learner->critic();
+  const double h = 1e-6;
+  double worst = 0;
+  for (int k = 0; k < Critic::kParameterCount; ++k) {
+    const double p = probe.parameters()(k);
+    probe.parameters()(k) = p + h;
+    const double up = td_loss(probe, b, y);
+    probe.parameters()(k) = p - h;
+    const double down = td_loss(probe, b, y);
+    probe.parameters()(k) = p;
+    const double numeric = (up - down) / (2 * h);
+    worst = std::max(worst, std::abs(numeric - analytic(k)) / (1e-6 + std::abs(numeric)));
+  }
+  EXPECT_LT(worst, 1e-5);
+}
+
+TEST(Ddpg, ActorGradientMatchesFiniteDifferencesOfQOfMu) {
+  auto learner = std::make_unique<Learner>(small_settings());
+  diverge_targets(*learner);
+  const auto b = make_batch(6);
+  const double objective = learner->compute_actor_gradient(b.states);
+  EXPECT_NEAR(-objective, negative_objective(learner->actor(), learner->critic(), b.states), 1e-12);
+  const Vec analytic = learner->actor_gradient();
+  ASSERT_GT(analytic.norm(), 1e-6);  // a vanishing gradient would pass trivially
+  Actor probe = learner->actor();
+  const double h = 1e-6;
+  double worst = 0;
+  for (int k = 0; k < Actor::kParameterCount; ++k) {
+    const double p = probe.parameters()(k);
+    probe.parameters()(k) = p + h;
+    const double up = negative_objective(probe, learner->critic(), b.states);
+    probe.parameters()(k) = p - h;
+    const double down = negative_objective(probe, learner->critic(), b.states);
+    probe.parameters()(k) = p;
+    const double numeric = (up - down) / (2 * h);
+    worst = std::max(worst, std::abs(numeric - analytic(k)) / (1e-6 + std::abs(numeric)));
+  }
+  EXPECT_LT(worst, 1e-5);
+}
+
+TEST(Ddpg, Td3DelaysTheActorAndTargetUpdates) {
+  auto s = small_settings();
+  s.twin_delayed = true;
+  s.policy_delay = 3;
+  auto learner = std::make_unique<Learner>(s);
+  for (int k = 1; k <= 9; ++k) {
+    const Actor actor_before = learner->actor();
+    const Critic target_before = learner->target_critic(1);
+    const Critic critic2_before = learner->critic(1);
+    const auto d = learner->update(make_batch(static_cast<std::uint64_t>(200 + k)));
+    ASSERT_EQ(d.status, DdpgStatus::Updated);
+    EXPECT_FALSE(learner->critic(1) == critic2_before) << "both critics learn every step";
+    const bool due = k % 3 == 0;
+    EXPECT_EQ(d.actor_updated, due) << "update " << k;
+    EXPECT_EQ(learner->actor() == actor_before, !due) << "update " << k;
+    EXPECT_EQ(learner->target_critic(1) == target_before, !due) << "update " << k;
+  }
+  EXPECT_EQ(learner->critic_updates(), 9);
+  EXPECT_EQ(learner->actor_updates(), 3);
+}
+
+TEST(Ddpg, WaitsForTheWarmUpThenUpdates) {
+  auto s = small_settings();
+  s.warmup_steps = 10;
+  auto learner = std::make_unique<Learner>(s);
+  const Actor initial = learner->actor();
+  const Eigen::Vector3d x(0.1, 0.2, 0.3);
+  for (int k = 0; k < 9; ++k) {
+    learner->observe(x, learner->explore(x), -1.0, x, false);
+    EXPECT_EQ(learner->update().status, DdpgStatus::WarmingUp);
+  }
+  EXPECT_TRUE(learner->actor() == initial);
+  learner->observe(x, learner->explore(x), -1.0, x, false);
+  const auto d = learner->update();
+  EXPECT_EQ(d.status, DdpgStatus::Updated);
+  EXPECT_TRUE(std::isfinite(d.critic_loss));
+  EXPECT_FALSE(learner->actor() == initial);
+}
+
+TEST(Ddpg, NonFiniteBatchChangesNothing) {
+  auto learner = std::make_unique<Learner>(small_settings());
+  auto b = make_batch(7);
+  b.rewards(2) = std::nan("");
+  const Actor actor = learner->actor();
+  const Critic critic = learner->critic();
+  const auto d = learner->update(b);
+  EXPECT_EQ(d.status, DdpgStatus::NonFinite);
+  EXPECT_TRUE(learner->actor() == actor);
+  EXPECT_TRUE(learner->critic() == critic);
+  EXPECT_TRUE(learner->target_critic() == critic);
+  EXPECT_EQ(learner->critic_updates(), 0);
+}
+
+TEST(Ddpg, GradientClippingBoundsTheAppliedGradient) {
+  auto s = small_settings();
+  s.gradient_clip_norm = 1e-3;
+  auto learner = std::make_unique<Learner>(s);
+  const auto b = make_batch(8);
+  learner->compute_td_targets(b);
+  learner->compute_critic_gradient(0, b);
+  const Vec raw = learner->critic_gradient(0);
+  ASSERT_GT(raw.norm(), 1e-3);
+  const auto d = learner->update(b);
+  EXPECT_NEAR(d.critic_gradient_norm, raw.norm(), 1e-12);
+  EXPECT_NEAR(learner->critic_gradient(0).norm(), 1e-3, 1e-12);
+  EXPECT_NEAR(learner->critic_gradient(0).dot(raw) / (1e-3 * raw.norm()), 1.0, 1e-12);
+}
+
+TEST(Ddpg, ExploreStaysWithinTheBoundAndActIsDeterministic) {
+  auto s = small_settings();
+  s.noise.kind = NoiseKind::Gaussian;
+  s.noise.scale = 3.0;  // 3 bounds: most samples saturate
+  auto learner = std::make_unique<Learner>(s);
+  RandomEngine rng(9);
+  int saturated = 0;
+  for (int k = 0; k < 200; ++k) {
+    const Eigen::Vector3d x(2 * rng.uniform() - 1, 2 * rng.uniform() - 1, 2 * rng.uniform() - 1);
+    const double a = learner->explore(x)(0);
+    EXPECT_LE(std::abs(a), 2.0);
+    if (std::abs(a) == 2.0) ++saturated;
+    EXPECT_LE(std::abs(learner->act(x)(0)), 2.0);
+    EXPECT_EQ(learner->act(x), learner->act(x));
+  }
+  EXPECT_GT(saturated, 50);
+
+  s.noise.kind = NoiseKind::None;
+  auto quiet = std::make_unique<Learner>(s);
+  const Eigen::Vector3d x(0.3, -0.2, 0.1);
+  EXPECT_EQ(quiet->explore(x), quiet->act(x));
+}
+
+TEST(Ddpg, NoiseScaleIsAFractionOfTheBound) {
+  auto s = small_settings();
+  s.noise.kind = NoiseKind::Gaussian;
+  s.noise.scale = 0.25;
+  auto learner = std::make_unique<Learner>(s);
+  EXPECT_DOUBLE_EQ(learner->noise().scale(), 0.5);
+}
+
+TEST(Ddpg, WarmStartCopiesTheSourceExactly) {
+  auto learner = std::make_unique<Learner>(small_settings());
+  Actor nnmpc;
+  nnmpc.initialize(99);
+  nnmpc.output_scale().setConstant(2.0);
+  nnmpc.input_offset() << 0.1, 0.2, 0.3;
+  nnmpc.input_scale() << 2.0, 3.0, 4.0;
+  learner->set_actor(nnmpc);
+  const Eigen::Vector3d x(0.4, -0.5, 0.6);
+  EXPECT_EQ(learner->act(x), nnmpc.forward(x));
+  EXPECT_TRUE(learner->target_actor() == nnmpc);
+  nnmpc.output_scale().setConstant(3.0);
+  EXPECT_THROW(learner->set_actor(nnmpc), std::invalid_argument);
+}
+
+TEST(Ddpg, ActorOutputScaleIsTheBoundAndFinalLayerStartsSmall) {
+  auto s = small_settings();
+  s.final_layer_init = 3e-3;
+  auto learner = std::make_unique<Learner>(s);
+  EXPECT_EQ(learner->actor().output_scale()(0), 2.0);
+  EXPECT_EQ(learner->critic().input_scale()(kS), 0.5);
+  // |mu(s)| <= b * |w . h + c| <= b * 3e-3 (||h||_1 + 1): tiny for |s| <= 1.
+  const Eigen::Vector3d x(0.5, -0.5, 0.5);
+  EXPECT_LT(std::abs(learner->act(x)(0)), 0.2);
+  EXPECT_LE(learner->actor().bias<1>().cwiseAbs().maxCoeff(), 3e-3);
+  EXPECT_LE(learner->critic().weights<2>().cwiseAbs().maxCoeff(), 3e-3);
+}
+
+TEST(Ddpg, RejectsInvalidSettings) {
+  auto s = small_settings();
+  s.discount = 1.5;
+  EXPECT_THROW(Learner{s}, std::invalid_argument);
+  s = small_settings();
+  s.target_smoothing = 0;
+  EXPECT_THROW(Learner{s}, std::invalid_argument);
+  s = small_settings();
+  s.action_bound = -1;
+  EXPECT_THROW(Learner{s}, std::invalid_argument);
+  s = small_settings();
+  s.policy_delay = 0;
+  EXPECT_THROW(Learner{s}, std::invalid_argument);
+}
+
+// Runs a seeded learner on a deterministic toy environment; returns it after `steps` steps.
+template <typename L>
+std::unique_ptr<L> run_toy(const DdpgSettings<double>& s, int steps) {
+  auto learner = std::make_unique<L>(s);
+  Eigen::Vector3d x(0.5, -0.3, 0.2);
+  for (int k = 0; k < steps; ++k) {
+    const double a = learner->explore(x)(0);
+    Eigen::Vector3d next(0.9 * x(0) + 0.1 * a, x(0), 0.5 * x(2) + 0.05 * a);
+    const double r = -x.squaredNorm() - 0.1 * a * a;
+    learner->observe(x, Eigen::Matrix<double, 1, 1>(a), r, next, false);
+    learner->update();
+    x = next;
+  }
+  return learner;
+}
+
+TEST(Ddpg, SameSeedGivesIdenticalParameters) {
+  for (const bool td3 : {false, true}) {
+    auto s = small_settings();
+    s.twin_delayed = td3;
+    s.noise.kind = NoiseKind::OrnsteinUhlenbeck;
+    const auto a = run_toy<Learner>(s, 120);
+    const auto b = run_toy<Learner>(s, 120);
+    EXPECT_GT(a->critic_updates(), 100);
+    EXPECT_TRUE(a->actor() == b->actor());
+    EXPECT_TRUE(a->critic() == b->critic());
+    EXPECT_TRUE(a->critic(1) == b->critic(1));
+    EXPECT_TRUE(a->target_actor() == b->target_actor());
+    s.seed += 1;
+    const auto c = run_toy<Learner>(s, 120);
+    EXPECT_FALSE(a->actor() == c->actor());
+  }
+}
+
+}  // namespace
+}  // namespace rlmpc
