@@ -32,9 +32,16 @@
 #include "rlmpc/nn/dense.hpp"
 #include "rlmpc/nn/mlp.hpp"
 #include "rlmpc/nn/optimizer.hpp"
+#include "rlmpc/nn/header_export.hpp"
 #include "rlmpc/nn/parameter_transfer.hpp"
+#include "rlmpc/nn/weight_file.hpp"
 
 // rl: replay buffer, exploration noise, DDPG / TD3
+#include "rlmpc/rl/ddpg.hpp"
+#include "rlmpc/rl/ddpg_settings.hpp"
+#include "rlmpc/rl/exploration_noise.hpp"
+#include "rlmpc/rl/random.hpp"
+#include "rlmpc/rl/replay_buffer.hpp"
 
 // control: the Policy concept and the controllers (MPC, DRMPC, NNMPC, RLMPC), supervisor
 #include "rlmpc/control/policy.hpp"
