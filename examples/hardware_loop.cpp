@@ -9,6 +9,7 @@
 //
 // Adding a policy (NNMPC, RL + MPC): construct it in main() next to "mpc" and call
 // run_policy() with it; anything satisfying the Policy concept with 4 states and 1 input works.
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -91,7 +92,6 @@ int run_policy(P& policy, const Options& o) {
   const SimulatedQubeSettings<double> profile =
       o.profile == "nominal" ? nominal_profile<double>() : lab_profile<double>();
   RealTimeQube plant(profile, SteadyClock(o.spin_us * 1e-6));
-  plant.start_watchdog(std::chrono::milliseconds(50));
 
   LoopSettings<double> settings;  // Ts = 10 ms, deadline 10 ms, hard limits 0.5 / 2 rad
   settings.max_deadline_misses = o.max_misses;
@@ -103,6 +103,7 @@ int run_policy(P& policy, const Options& o) {
   std::printf("policy %s, %s profile, reference %.2f sin(t), %.1f s in real time (Ts = 10 ms)\n",
               o.policy.c_str(), o.profile.c_str(), o.amplitude, o.seconds);
   const SineReference<double> reference{o.amplitude};
+  plant.start_watchdog(std::chrono::milliseconds(50));  // kicked by every write from now on
   const LoopResult<double> r = loop->run(plant, policy, reference, o.seconds);
 
   std::printf("stop reason          %s", to_string(r.reason));
