@@ -20,10 +20,12 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 
 #include <Eigen/Core>
 
@@ -128,8 +130,7 @@ class Ddpg {
         sample_rng_(mix(settings.seed, 2)),
         target_noise_rng_(mix(settings.seed, 3)),
         critic_gradient_{Gradient::Zero(Critic::kParameterCount), Gradient::Zero(Critic::kParameterCount)},
-        actor_gradient_(Gradient::Zero(Actor::kParameterCount)),
-        scratch_gradient_(Gradient::Zero(Critic::kParameterCount)) {
+        actor_gradient_(Gradient::Zero(Actor::kParameterCount)) {
     RandomEngine init_rng(mix(settings.seed, 4));
     actor_.initialize(mix(settings.seed, 5), Initialization::PerActivation);
     reinitialize_last_layer(actor_, init_rng);
@@ -184,21 +185,23 @@ class Ddpg {
     const int critics = twin() ? 2 : 1;
     compute_td_targets(batch);
     d.mean_target = targets_.mean();
+    Scalar norms[2] = {0, 0};
     for (int i = 0; i < critics; ++i) {
       const Scalar loss = compute_critic_gradient(i, batch);
       if (i == 0) {
         d.critic_loss = loss;
         d.mean_q = last_mean_q_;
       }
-      const Scalar norm = critic_gradient_[i].norm();
-      if (i == 0) d.critic_gradient_norm = norm;
-      if (!std::isfinite(loss) || !std::isfinite(norm) || !targets_.allFinite()) {
+      norms[i] = critic_gradient_[i].norm();
+      if (i == 0) d.critic_gradient_norm = norms[i];
+      // A NaN/Inf target, loss or weight shows up in the loss or the gradient's norm.
+      if (!std::isfinite(loss) || !std::isfinite(norms[i])) {
         d.status = DdpgStatus::NonFinite;
         return d;
       }
     }
     for (int i = 0; i < critics; ++i) {
-      clip(critic_gradient_[i]);
+      clip(critic_gradient_[i], norms[i]);
       critic_optimizer_[i].step(critic_[i].parameters(), critic_gradient_[i]);
     }
     ++critic_updates_;
@@ -209,7 +212,7 @@ class Ddpg {
       d.actor_objective = compute_actor_gradient(batch.states);
       d.actor_gradient_norm = actor_gradient_.norm();
       if (std::isfinite(d.actor_gradient_norm) && std::isfinite(d.actor_objective)) {
-        clip(actor_gradient_);
+        clip(actor_gradient_, d.actor_gradient_norm);
         actor_optimizer_.step(actor_.parameters(), actor_gradient_);
         soft_update(target_actor_, actor_);
         d.actor_updated = true;
@@ -273,10 +276,9 @@ class Ddpg {
     input_.template bottomRows<kActionDim>() = actor_tape_.output();
     critic_[0].forward(input_, critic_tape_);
     const Scalar objective = critic_tape_.output().mean();
-    const Row output_gradient = Row::Constant(Scalar(-1) / Scalar(Batch));
-    // dQ/d[s; a] per sample; only the action rows are used.
-    critic_[0].backward(critic_tape_, output_gradient, scratch_gradient_, &input_gradient_);
-    action_gradient_ = input_gradient_.template bottomRows<kActionDim>();
+    // dL/da = -1/M dQ/da per sample. Only the input gradient is needed here, so the critic's
+    // parameter gradient (a third of its backward pass) is skipped.
+    critic_action_gradient<Critic::kLayerCount - 1>(critic_[0], Scalar(-1) / Scalar(Batch));
     actor_.backward(actor_tape_, action_gradient_, actor_gradient_, no_input_gradient<Actor>());
     return objective;
   }
@@ -378,6 +380,32 @@ class Ddpg {
     for (int i = 0; i < b.size(); ++i) b.data()[i] = static_cast<Scalar>(limit * (2 * rng.uniform() - 1));
   }
 
+  // Backpropagates through critic layers L..0 of the last forward pass in critic_tape_ without
+  // parameter gradients and writes dLoss/da (raw action rows) into action_gradient_. On entry
+  // for the last layer, dLoss/dQ = `scale` for every sample. delta_ holds two ping-pong buffers.
+  template <int L>
+  void critic_action_gradient(const Critic& critic, Scalar scale) noexcept {
+    using LayerL = typename Critic::template Layer<L>;
+    constexpr int kOut = LayerL::kOutputs;
+    constexpr int kIn = LayerL::kInputs;
+    Eigen::Map<Eigen::Matrix<Scalar, kOut, Batch>, Eigen::Aligned64> delta(delta_[L % 2].data());
+    if constexpr (L == Critic::kLayerCount - 1) delta.setConstant(scale * critic.output_scale()(0));
+    const auto y = critic_tape_.template layer_output<L>();
+    using Act = typename LayerL::ActivationType;
+    if constexpr (!std::is_same_v<Act, Identity>) {
+      for (int i = 0; i < kOut * Batch; ++i) delta.data()[i] *= Act::derivative_from_output(y.data()[i]);
+    }
+    if constexpr (L > 0) {
+      Eigen::Map<Eigen::Matrix<Scalar, kIn, Batch>, Eigen::Aligned64> previous(delta_[(L - 1) % 2].data());
+      previous.noalias() = critic.template weights<L>().transpose() * delta;
+      critic_action_gradient<L - 1>(critic, scale);
+    } else {
+      action_gradient_.noalias() =
+          critic.template weights<0>().template rightCols<kActionDim>().transpose() * delta;
+      action_gradient_.array().colwise() *= critic.input_scale().template tail<kActionDim>().array();
+    }
+  }
+
   // A typed null pointer: Mlp::backward deduces Batch from this argument too.
   template <typename Net>
   static Eigen::Matrix<Scalar, Net::kInputs, Batch>* no_input_gradient() noexcept {
@@ -391,8 +419,10 @@ class Ddpg {
     t = tau * source.parameters() + (Scalar(1) - tau) * t;
   }
 
-  void clip(Gradient& g) const noexcept {
-    if (settings_.gradient_clip_norm > 0) clip_gradient_norm(g, settings_.gradient_clip_norm);
+  // Rescales g to gradient_clip_norm if it is longer; `norm` is ||g||, already computed.
+  void clip(Gradient& g, Scalar norm) const noexcept {
+    const Scalar max_norm = settings_.gradient_clip_norm;
+    if (max_norm > 0 && norm > max_norm) g *= max_norm / norm;
   }
 
   Settings settings_;
@@ -410,8 +440,8 @@ class Ddpg {
   Sample batch_;
   CriticInputBatch input_;
   CriticInputBatch next_input_;
-  CriticInputBatch input_gradient_;
   ActionBatch action_gradient_;
+  alignas(64) std::array<Scalar, Critic::kMaxWidth * Batch> delta_[2];
   Row next_q_;
   Row targets_;
   Scalar last_mean_q_ = Scalar(0);
@@ -419,7 +449,6 @@ class Ddpg {
   typename Critic::template Tape<Batch> critic_tape_;
   Gradient critic_gradient_[2];
   Gradient actor_gradient_;
-  Gradient scratch_gradient_;
   long critic_updates_ = 0;
   long actor_updates_ = 0;
 };
