@@ -1,0 +1,540 @@
+// train_rlmpc: the paper's RLMPC training (Algorithm 1) and the Table III analog.
+//
+// Training (default): critic pre-training in simulation on the nominal QUBE-Servo 2 model (the
+// actor frozen, the NNMPC-initialised policy drives), then transfer of the critic and the actor
+// to the "real world", the simulated QUBE with the lab mismatch profile (io/lab_profile.hpp),
+// where both learn. Episodes of 7 s at Ts = 0.01 s, sin(t) with a random phase per episode, one
+// DDPG update per control step after the warm-up, the safety supervisor resetting the plant
+// with the NNMPC between episodes. A progress line per episode; returns as CSV; actor and
+// critic weights saved.
+//
+//   train_rlmpc [--arch warm|plus] [--full | --episodes N] [--pretrain N] [--seed S]
+//               [--out DIR] [--nnmpc FILE] [--quiet]
+//   train_rlmpc --evaluate [--full | --episodes N] [--seeds K] [--out DIR] [--nnmpc FILE]
+//
+// --evaluate: the Table III analog on the lab plant. MPC, NNMPC, Warm Start RL and RL + MPC
+// track 0.5, 0.8, 1.0, 1.2, 1.4 sin(t) from x = 0 for 14 s; J_ac over 7-14 s on the true state
+// (eval/average_cost.hpp); RL trained on sin(t) only, once per seed (K seeds, default 5); the
+// table shows the mean over seeds and the spread (min..max). The 7-14 s trajectories of the
+// first seed and every run's episode returns go to --out as CSV.
+//
+// Defaults are short for CI: 3 pre-training and 5 lab episodes. --full: 50 + 300.
+// The NNMPC: --nnmpc FILE (an rlmpc weight file of the 10-128-1 float network), default
+// examples/weights/nnmpc_qube.rlw; if absent, a stand-in (an LQR tracking law written as a
+// 10-128-1 network, printed as such) so that the example runs before the NNMPC ships.
+// g++ 12 at -O3 reports a false -Wrestrict inside std::string's operator+ (GCC PR 105329), here
+// reached through nn/weight_file.hpp's error messages.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wrestrict"
+#endif
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include <rlmpc/control/rl_plus_mpc.hpp>
+#include <rlmpc/control/rlmpc_trainer.hpp>
+#include <rlmpc/control/warm_start_rl.hpp>
+#include <rlmpc/eval/average_cost.hpp>
+#include <rlmpc/io/lab_profile.hpp>
+#include <rlmpc/io/simulated_qube.hpp>
+#include <rlmpc/io/state_estimator.hpp>
+#include <rlmpc/model/qube_servo2.hpp>
+#include <rlmpc/model/zoh_discretization.hpp>
+#include <rlmpc/mpc/linear_mpc.hpp>
+#include <rlmpc/mpc/qube_paper_settings.hpp>
+#include <rlmpc/nn/weight_file.hpp>
+#include <rlmpc/reference/horizon_window.hpp>
+#include <rlmpc/rl/ddpg.hpp>
+
+namespace {
+
+using Net = rlmpc::DdpgActor<float, 10, 1, 128>;  // = the NNMPC's 10-128-1 network
+using Critic = rlmpc::DdpgCritic<float, 10, 1, 128>;
+constexpr int kCapacity = 1 << 18;
+constexpr int kBatch = 64;
+using Learner = rlmpc::Ddpg<float, Net, Critic, kCapacity, kBatch>;
+using Trainer = rlmpc::RlmpcTrainer<Learner, Net>;
+using Arch = rlmpc::RlmpcArchitecture;
+using Plant = rlmpc::SimulatedQube<double>;
+
+struct Options {
+  Arch arch = Arch::RlPlusMpc;
+  bool evaluate = false;
+  int episodes = 5;
+  int pretrain = 3;
+  int seeds = 5;
+  std::uint64_t seed = 1;
+  bool quiet = false;
+  std::filesystem::path out = "build/results/rlmpc";
+  std::filesystem::path nnmpc = std::filesystem::path(RLMPC_SOURCE_DIR) / "examples/weights/nnmpc_qube.rlw";
+};
+
+[[noreturn]] void usage(const char* argv0) {
+  std::fprintf(stderr,
+               "usage: %s [--arch warm|plus] [--full | --episodes N] [--pretrain N] [--seed S]\n"
+               "          [--evaluate [--seeds K]] [--out DIR] [--nnmpc FILE] [--quiet]\n",
+               argv0);
+  std::exit(2);
+}
+
+Options parse(int argc, char** argv) {
+  Options o;
+  bool episodes_given = false, pretrain_given = false, full = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> const char* {
+      if (i + 1 >= argc) usage(argv[0]);
+      return argv[++i];
+    };
+    if (a == "--arch") {
+      const std::string v = next();
+      if (v == "warm") o.arch = Arch::WarmStartRl;
+      else if (v == "plus") o.arch = Arch::RlPlusMpc;
+      else usage(argv[0]);
+    } else if (a == "--full") {
+      full = true;
+    } else if (a == "--episodes") {
+      o.episodes = std::atoi(next());
+      episodes_given = true;
+    } else if (a == "--pretrain") {
+      o.pretrain = std::atoi(next());
+      pretrain_given = true;
+    } else if (a == "--seed") {
+      o.seed = std::strtoull(next(), nullptr, 10);
+    } else if (a == "--seeds") {
+      o.seeds = std::atoi(next());
+    } else if (a == "--evaluate") {
+      o.evaluate = true;
+    } else if (a == "--out") {
+      o.out = next();
+    } else if (a == "--nnmpc") {
+      o.nnmpc = next();
+    } else if (a == "--quiet") {
+      o.quiet = true;
+    } else {
+      usage(argv[0]);
+    }
+  }
+  if (full && !episodes_given) o.episodes = 300;
+  if (full && !pretrain_given) o.pretrain = 50;
+  if (o.episodes < 1 || o.pretrain < 0 || o.seeds < 1) usage(argv[0]);
+  return o;
+}
+
+// ---- the NNMPC ---------------------------------------------------------------------------
+
+// Stand-in NNMPC: u = 12 tanh(-K (x - [c0 0 0 0]) / 12), K the discrete LQR gain of the
+// nominal model with the paper's weights, as two ReLU units of a 10-128-1 network, with an
+// input normalisation of the typical magnitudes (so the actor inherits a sensible one).
+Net stand_in_nnmpc() {
+  const rlmpc::QubeServo2<double> qube;
+  const auto model = rlmpc::discretize_zoh(qube.linearized(), 0.01);
+  Eigen::Matrix4d q = Eigen::Matrix4d::Zero();
+  q.diagonal() << 5, 5, 0, 0;
+  const double r = 0.5;
+  Eigen::Matrix4d p = q;
+  Eigen::RowVector4d k;
+  for (int i = 0; i < 5000; ++i) {
+    k = (model.B.transpose() * p * model.A) / (r + (model.B.transpose() * p * model.B)(0, 0));
+    p = q + model.A.transpose() * p * model.A - (model.A.transpose() * p * model.B) * k;
+  }
+  Net net;
+  Eigen::Matrix<float, 10, 1> scale;
+  scale << 1.0f, 5.0f, 0.2f, 0.1f, 1, 1, 1, 1, 1, 1;
+  net.input_scale() = scale;
+  auto w0 = net.weights<0>();
+  w0.setZero();
+  for (int j = 0; j < 4; ++j) {
+    w0(0, j) = static_cast<float>(-k(j)) / scale(j);
+    w0(1, j) = static_cast<float>(k(j)) / scale(j);
+  }
+  w0(0, 4) = static_cast<float>(k(0));
+  w0(1, 4) = static_cast<float>(-k(0));
+  auto w1 = net.weights<1>();
+  w1.setZero();
+  w1(0, 0) = 1.0f / 12.0f;
+  w1(0, 1) = -1.0f / 12.0f;
+  net.output_scale().setConstant(12.0f);
+  return net;
+}
+
+Net load_nnmpc(const Options& o, bool& stand_in) {
+  Net net;
+  stand_in = !std::filesystem::exists(o.nnmpc);
+  if (stand_in) {
+    std::printf("NNMPC weights %s not found: using the stand-in (LQR tracking law as a 10-128-1 network)\n",
+                o.nnmpc.string().c_str());
+    return stand_in_nnmpc();
+  }
+  rlmpc::load_weights(net, o.nnmpc.string());
+  std::printf("NNMPC weights: %s\n", o.nnmpc.string().c_str());
+  return net;
+}
+
+// ---- evaluation on the lab plant ---------------------------------------------------------
+
+constexpr double kTs = 0.01;
+constexpr int kEvalSteps = 1400;  // 14 s
+
+struct Trajectory {
+  std::vector<double> t, theta, alpha, theta_dot, alpha_dot, u, ref;
+};
+
+// Runs `act(x_estimated, t) -> u` on a fresh lab plant for 14 s from x = 0 on A sin(t);
+// returns J_ac over 7-14 s on the true state; fills `traj` (7-14 s) if given.
+template <typename Act>
+double evaluate_lab(Act&& act, double amplitude, Trajectory* traj) {
+  Plant plant(rlmpc::lab_profile<double>());
+  plant.reset(Plant::State::Zero());
+  rlmpc::StateEstimator<double> estimator;
+  estimator.reset(plant.read());
+  rlmpc::AverageCost<double> cost(7.0, 14.0, kTs);
+  const rlmpc::SineReference<double> ref{amplitude, 1.0, 0.0, 0.0};
+  for (int k = 0; k < kEvalSteps; ++k) {
+    const double t = k * kTs;
+    const Eigen::Vector4d x = estimator.update(plant.read());
+    double u = act(x, t, ref);
+    if (!std::isfinite(u)) u = 0.0;
+    u = std::clamp(u, -15.0, 15.0);
+    const Eigen::Vector4d truth = plant.true_state();
+    cost.add(t, truth, Eigen::Matrix<double, 1, 1>(u), ref.value(t));
+    if (traj != nullptr && t >= 7.0 - kTs / 2) {
+      traj->t.push_back(t);
+      traj->theta.push_back(truth(0));
+      traj->alpha.push_back(truth(1));
+      traj->theta_dot.push_back(truth(2));
+      traj->alpha_dot.push_back(truth(3));
+      traj->u.push_back(u);
+      traj->ref.push_back(ref.value(t));
+    }
+    plant.step(u);
+  }
+  return cost.value();
+}
+
+void write_trajectory(const Trajectory& tr, const std::filesystem::path& path) {
+  std::ofstream f(path);
+  f << "t,theta,alpha,theta_dot,alpha_dot,u,reference\n";
+  for (std::size_t i = 0; i < tr.t.size(); ++i) {
+    f << tr.t[i] << ',' << tr.theta[i] << ',' << tr.alpha[i] << ',' << tr.theta_dot[i] << ','
+      << tr.alpha_dot[i] << ',' << tr.u[i] << ',' << tr.ref[i] << '\n';
+  }
+}
+
+// A float network policy on [x, C] evaluated from the double estimate.
+template <typename PolicyT>
+auto network_actor(PolicyT& policy) {
+  return [&policy](const Eigen::Vector4d& x, double t, const rlmpc::SineReference<double>& ref) {
+    Eigen::Matrix<float, 6, 1> points;
+    for (int j = 0; j < 6; ++j) points(j) = static_cast<float>(ref.value(t + j * 10 * kTs));
+    const auto a = policy.act_from_points(x.cast<float>(), points);
+    return a.status == rlmpc::PolicyStatus::Ok ? static_cast<double>(a.u(0)) : 0.0;
+  };
+}
+
+// ---- training ------------------------------------------------------------------------------
+
+rlmpc::DdpgSettings<float> learner_settings(Arch arch, std::uint64_t seed, bool train_actor) {
+  rlmpc::DdpgSettings<float> s;
+  const bool warm = arch == Arch::WarmStartRl;
+  s.action_bound = warm ? 15.0f : 3.0f;
+  s.discount = 0.99f;
+  s.target_smoothing = 0.005f;
+  s.actor_learning_rate = train_actor ? (warm ? 2e-5f : 1e-4f) : 0.0f;
+  s.critic_learning_rate = 1e-3f;
+  s.warmup_steps = 1000;
+  s.gradient_clip_norm = 10.0f;
+  s.noise.kind = rlmpc::NoiseKind::OrnsteinUhlenbeck;
+  s.noise.scale = warm ? 0.02f : 0.1f;  // fractions of the bound: 0.3 V sigma for both
+  s.noise.time_step = 0.01f;
+  s.noise.episode_decay = 0.99f;
+  s.noise.min_scale = warm ? 0.005f : 0.025f;
+  s.seed = seed;
+  return s;
+}
+
+rlmpc::RlmpcTrainerSettings<float> trainer_settings(Arch arch, std::uint64_t seed) {
+  rlmpc::RlmpcTrainerSettings<float> s;
+  s.architecture = arch;
+  s.seed = seed;
+  s.reward_scale = 1.0f;
+  return s;
+}
+
+// Closed-loop observations of the NNMPC on the nominal model (sin references of several
+// amplitudes and phases): where the warm-started actor must reproduce it.
+Eigen::Matrix<float, 10, Eigen::Dynamic> nnmpc_observations(const Net& nnmpc) {
+  std::vector<Eigen::Matrix<float, 10, 1>> samples;
+  rlmpc::RandomEngine rng(12345);
+  for (int run = 0; run < 12; ++run) {
+    Plant plant;  // nominal
+    plant.reset(Plant::State::Zero());
+    const rlmpc::SineReference<double> ref{0.3 + 1.2 * rng.uniform(), 1.0, 6.283 * rng.uniform(), 0.0};
+    for (int k = 0; k < 700; ++k) {
+      const double t = k * kTs;
+      Eigen::Matrix<float, 10, 1> s;
+      s.head<4>() = plant.true_state().cast<float>();
+      for (int j = 0; j < 6; ++j) s(4 + j) = static_cast<float>(ref.value(t + j * 10 * kTs));
+      samples.push_back(s);
+      plant.step(static_cast<double>(nnmpc.forward(s)(0)));
+    }
+  }
+  Eigen::Matrix<float, 10, Eigen::Dynamic> m(10, static_cast<Eigen::Index>(samples.size()));
+  for (std::size_t j = 0; j < samples.size(); ++j) m.col(static_cast<Eigen::Index>(j)) = samples[j];
+  return m;
+}
+
+struct TrainingRun {
+  Net actor;
+  Critic critic;
+  std::vector<rlmpc::EpisodeSummary<float>> pretrain_returns, lab_returns;
+  rlmpc::SupervisorCounters lab_counters, sim_counters;
+  bool fault = false;
+  double seconds = 0;
+  long updates = 0;
+};
+
+void print_episode(const char* phase, const rlmpc::EpisodeSummary<float>& e,
+                   const std::vector<rlmpc::EpisodeSummary<float>>& history, long total,
+                   const rlmpc::SupervisorCounters& c, double elapsed) {
+  double mean10 = 0;
+  const std::size_t n = std::min<std::size_t>(10, history.size());
+  for (std::size_t i = history.size() - n; i < history.size(); ++i) mean10 += history[i].episode_return / n;
+  const double eta = history.empty() ? 0.0 : elapsed / history.size() * (total - static_cast<long>(history.size()));
+  std::printf("%s episode %4ld/%ld  return %9.2f  mean10 %9.2f  steps %3d%s  soft %ld hard %ld  loss %.3g  ETA %.0f s\n",
+              phase, e.index + 1, total, e.episode_return, mean10, e.steps, e.soft_violation ? " (soft violation)" : "",
+              c.soft_violations, c.hard_violations, static_cast<double>(e.critic_loss), eta);
+  std::fflush(stdout);
+}
+
+TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Eigen::Dynamic>& observations,
+                  const Options& o, std::uint64_t seed) {
+  TrainingRun run;
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+  const long max_steps = 200000000;
+  Net initial_actor;
+  {
+    // 1. Simulation: the nominal model, the actor frozen, the critic learns Q of the initial policy.
+    auto sim = std::make_unique<Learner>(learner_settings(arch, seed, false));
+    sim->set_observation_normalization(nnmpc.input_offset(), nnmpc.input_scale());
+    if (arch == Arch::WarmStartRl) sim->set_actor(rlmpc::warm_start_actor(nnmpc, 15.0f, observations));
+    Trainer trainer(trainer_settings(arch, seed), nnmpc, *sim);
+    Plant plant(rlmpc::nominal_profile<double>());
+    if (o.pretrain > 0) {
+      const auto mode = trainer.run(plant, o.pretrain, max_steps, [&](const rlmpc::EpisodeSummary<float>& e) {
+        run.pretrain_returns.push_back(e);
+        if (!o.quiet) print_episode("sim", e, run.pretrain_returns, o.pretrain, trainer.supervisor().counters(), elapsed());
+      });
+      run.fault = run.fault || mode == rlmpc::SupervisorMode::Fault;
+    }
+    run.sim_counters = trainer.supervisor().counters();
+    run.critic = sim->critic();
+    initial_actor = sim->actor();
+    run.updates += sim->critic_updates();
+  }
+  // 2. Transfer to the lab plant: critic and actor copied, a fresh replay buffer and optimiser.
+  auto lab = std::make_unique<Learner>(learner_settings(arch, seed + 1000, true));
+  lab->set_observation_normalization(nnmpc.input_offset(), nnmpc.input_scale());
+  lab->set_actor(initial_actor);
+  if (o.pretrain > 0) lab->set_critic(run.critic);
+  Trainer trainer(trainer_settings(arch, seed + 1000), nnmpc, *lab);
+  Plant plant(rlmpc::lab_profile<double>());
+  const double lab_start = elapsed();
+  const auto mode = trainer.run(plant, o.episodes, max_steps, [&](const rlmpc::EpisodeSummary<float>& e) {
+    run.lab_returns.push_back(e);
+    if (!o.quiet) print_episode("lab", e, run.lab_returns, o.episodes, trainer.supervisor().counters(), elapsed() - lab_start);
+  });
+  run.fault = run.fault || mode == rlmpc::SupervisorMode::Fault;
+  run.lab_counters = trainer.supervisor().counters();
+  run.actor = lab->actor();
+  run.critic = lab->critic();
+  run.updates += lab->critic_updates();
+  run.seconds = elapsed();
+  return run;
+}
+
+void write_returns(const TrainingRun& run, const std::filesystem::path& path) {
+  std::ofstream f(path);
+  f << "phase,episode,return,steps,soft_violation,amplitude,phase_rad,critic_loss\n";
+  for (const auto* list : {&run.pretrain_returns, &run.lab_returns}) {
+    for (const auto& e : *list) {
+      f << (list == &run.pretrain_returns ? "sim" : "lab") << ',' << e.index << ',' << e.episode_return << ','
+        << e.steps << ',' << (e.soft_violation ? 1 : 0) << ',' << e.amplitude << ',' << e.phase << ','
+        << e.critic_loss << '\n';
+    }
+  }
+}
+
+const char* arch_file(Arch a) { return a == Arch::WarmStartRl ? "warm" : "plus"; }
+
+// "rlmpc_<arch>_seed<seed>_<what>" (snprintf: g++ 12 -O3 warns falsely on chained string +).
+std::string run_file(Arch a, std::uint64_t seed, const char* what) {
+  char name[96];
+  std::snprintf(name, sizeof name, "rlmpc_%s_seed%llu_%s", arch_file(a), static_cast<unsigned long long>(seed), what);
+  return name;
+}
+
+// Evaluates one trained actor on the lab plant for every amplitude.
+std::vector<double> evaluate_actor(Arch arch, const Net& nnmpc, const Net& actor, const std::vector<double>& amplitudes,
+                                   const std::filesystem::path* traj_dir) {
+  std::vector<double> j;
+  for (double a : amplitudes) {
+    Trajectory tr;
+    double value;
+    if (arch == Arch::WarmStartRl) {
+      rlmpc::WarmStartRl<Net> policy(actor);
+      value = evaluate_lab(network_actor(policy), a, traj_dir ? &tr : nullptr);
+    } else {
+      rlmpc::RlPlusMpc<Net, Net> policy(nnmpc, actor);
+      value = evaluate_lab(network_actor(policy), a, traj_dir ? &tr : nullptr);
+    }
+    if (traj_dir) {
+      char name[64];
+      std::snprintf(name, sizeof name, "trajectory_%s_%.1fsin.csv", arch_file(arch), a);
+      write_trajectory(tr, *traj_dir / name);
+    }
+    j.push_back(value);
+  }
+  return j;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse(argc, argv);
+  std::filesystem::create_directories(o.out);
+  bool stand_in = false;
+  const Net nnmpc = load_nnmpc(o, stand_in);
+  const auto observations = nnmpc_observations(nnmpc);
+  {
+    const Net warm = rlmpc::warm_start_actor(nnmpc, 15.0f, observations);
+    double worst = 0, mean = 0;
+    for (Eigen::Index j = 0; j < observations.cols(); ++j) {
+      const Eigen::Matrix<float, 10, 1> s = observations.col(j);
+      const double e = std::abs(warm.forward(s)(0) - nnmpc.forward(s)(0));
+      worst = std::max(worst, e);
+      mean += e / static_cast<double>(observations.cols());
+    }
+    std::printf("warm start (15 V actor from the 12 V NNMPC) on %ld closed-loop samples: mean |du| %.4f V, worst %.4f V\n",
+                static_cast<long>(observations.cols()), mean, worst);
+  }
+
+  if (!o.evaluate) {
+    std::printf("training %s: %d simulation + %d lab episodes, seed %llu\n", rlmpc::to_string(o.arch), o.pretrain,
+                o.episodes, static_cast<unsigned long long>(o.seed));
+    const TrainingRun run = train(o.arch, nnmpc, observations, o, o.seed);
+    write_returns(run, o.out / run_file(o.arch, o.seed, "returns.csv"));
+    rlmpc::save_weights(run.actor, (o.out / run_file(o.arch, o.seed, "actor.rlw")).string());
+    rlmpc::save_weights(run.critic, (o.out / run_file(o.arch, o.seed, "critic.rlw")).string());
+    const long lab_steps = static_cast<long>(run.lab_returns.size());
+    std::printf("done in %.2f s (%ld updates, %.1f us per control step incl. update); lab: %ld episodes, %ld soft "
+                "violations, %ld hard violations%s\n",
+                run.seconds, run.updates, 1e6 * run.seconds / std::max<long>(1, run.lab_counters.training_steps + run.lab_counters.recovery_steps + run.sim_counters.training_steps + run.sim_counters.recovery_steps),
+                lab_steps, run.lab_counters.soft_violations, run.lab_counters.hard_violations, run.fault ? " FAULT" : "");
+    const std::vector<double> amps{1.0};
+    const double j_rl = evaluate_actor(o.arch, nnmpc, run.actor, amps, nullptr)[0];
+    rlmpc::WarmStartRl<Net> nn_policy(nnmpc);  // the NNMPC itself: u = network(s)
+    const double j_nn = evaluate_lab(network_actor(nn_policy), 1.0, nullptr);
+    std::printf("lab plant, sin(t), J_ac 7-14 s: NNMPC %.4f, %s %.4f (%+.1f %%)\n", j_nn, rlmpc::to_string(o.arch),
+                j_rl, 100.0 * (j_rl - j_nn) / j_nn);
+    std::printf("wrote %s/%s\n", o.out.string().c_str(), run_file(o.arch, o.seed, "{returns.csv,actor.rlw,critic.rlw}").c_str());
+    return run.fault ? 1 : 0;
+  }
+
+  // ---- Table III analog ----
+  const std::vector<double> amplitudes{0.5, 0.8, 1.0, 1.2, 1.4};
+  std::vector<double> j_mpc, j_nnmpc;
+  {
+    const rlmpc::QubeServo2<double> qube;
+    auto mpc = std::make_unique<rlmpc::Mpc<4, 1, 50>>(rlmpc::discretize_zoh(qube.linearized(), kTs),
+                                                       rlmpc::qube_paper_mpc_settings<double>());
+    for (double a : amplitudes) {
+      mpc->reset();
+      auto window = std::make_unique<Eigen::Matrix<double, 4, 51>>();
+      Trajectory tr;
+      j_mpc.push_back(evaluate_lab(
+          [&](const Eigen::Vector4d& x, double t, const rlmpc::SineReference<double>& ref) {
+            rlmpc::fill_horizon_window(ref, t, kTs, *window);
+            const auto act = mpc->act(x, *window);
+            return act.status == rlmpc::PolicyStatus::Ok || act.status == rlmpc::PolicyStatus::IterationLimit
+                       ? act.u(0)
+                       : 0.0;
+          },
+          a, &tr));
+      char name[64];
+      std::snprintf(name, sizeof name, "trajectory_mpc_%.1fsin.csv", a);
+      write_trajectory(tr, o.out / name);
+      rlmpc::WarmStartRl<Net> nn_policy(nnmpc);
+      Trajectory tn;
+      j_nnmpc.push_back(evaluate_lab(network_actor(nn_policy), a, &tn));
+      std::snprintf(name, sizeof name, "trajectory_nnmpc_%.1fsin.csv", a);
+      write_trajectory(tn, o.out / name);
+    }
+  }
+  std::vector<std::vector<double>> j_rl[2];
+  bool any_fault = false;
+  double total_seconds = 0;
+  int runs = 0;
+  for (int ai = 0; ai < 2; ++ai) {
+    const Arch arch = ai == 0 ? Arch::WarmStartRl : Arch::RlPlusMpc;
+    for (int s = 0; s < o.seeds; ++s) {
+      const std::uint64_t seed = static_cast<std::uint64_t>(s + 1);
+      Options quiet = o;
+      quiet.quiet = true;
+      const TrainingRun run = train(arch, nnmpc, observations, quiet, seed);
+      total_seconds += run.seconds;
+      ++runs;
+      any_fault = any_fault || run.fault || run.lab_counters.hard_violations > 0 || run.sim_counters.hard_violations > 0;
+      write_returns(run, o.out / run_file(arch, seed, "returns.csv"));
+      const std::filesystem::path* traj = s == 0 ? &o.out : nullptr;
+      j_rl[ai].push_back(evaluate_actor(arch, nnmpc, run.actor, amplitudes, traj));
+      double last10 = 0;
+      const std::size_t n = std::min<std::size_t>(10, run.lab_returns.size());
+      for (std::size_t i = run.lab_returns.size() - n; i < run.lab_returns.size(); ++i) last10 += run.lab_returns[i].episode_return / n;
+      std::printf("%-13s seed %d: %.1f s, lab soft violations %ld, hard %ld, first-10 mean return %.1f, last-10 %.1f, J_ac sin(t) %.4f\n",
+                  rlmpc::to_string(arch), s + 1, run.seconds, run.lab_counters.soft_violations,
+                  run.lab_counters.hard_violations,
+                  [&] {
+                    double f = 0;
+                    const std::size_t m = std::min<std::size_t>(10, run.lab_returns.size());
+                    for (std::size_t i = 0; i < m; ++i) f += run.lab_returns[i].episode_return / m;
+                    return f;
+                  }(),
+                  last10, j_rl[ai].back()[2]);
+      std::fflush(stdout);
+    }
+  }
+  std::printf("\nTable III analog: lab plant, J_ac over 7-14 s, %s, %d seeds (mean [min..max]), %d+%d episodes%s\n",
+              stand_in ? "STAND-IN NNMPC" : "shipped NNMPC", o.seeds, o.pretrain, o.episodes,
+              any_fault ? "  (a run faulted!)" : "");
+  std::printf("%-10s %8s %8s %7s %26s %7s %26s %7s\n", "f_ref", "MPC", "NNMPC", "%up", "Warm Start RL", "%down", "RL + MPC",
+              "%down");
+  for (std::size_t i = 0; i < amplitudes.size(); ++i) {
+    std::printf("%.1f sin(t) %8.4f %8.4f %+7.2f", amplitudes[i], j_mpc[i], j_nnmpc[i], 100 * (j_nnmpc[i] - j_mpc[i]) / j_mpc[i]);
+    for (int ai = 0; ai < 2; ++ai) {
+      double mean = 0, lo = 1e300, hi = -1e300;
+      for (const auto& v : j_rl[ai]) {
+        mean += v[i] / j_rl[ai].size();
+        lo = std::min(lo, v[i]);
+        hi = std::max(hi, v[i]);
+      }
+      char cell[64];
+      std::snprintf(cell, sizeof cell, "%.4f [%.4f..%.4f]", mean, lo, hi);
+      std::printf(" %26s %+7.2f", cell, 100 * (j_mpc[i] - mean) / j_mpc[i]);
+    }
+    std::printf("\n");
+  }
+  std::printf("training time: %.1f s per run (mean of %d)\n", total_seconds / runs, runs);
+  return any_fault ? 1 : 0;
+}
