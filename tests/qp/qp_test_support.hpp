@@ -30,7 +30,7 @@ struct QpData {
 // Scaled KKT residuals of (z, y_b, y_c) with the convention H z + f + y_b + A' y_c = 0,
 // y > 0 only at an active upper bound and y < 0 only at an active lower bound.
 struct KktResiduals {
-  double stationarity = 0;     // ||Hz + f + y_b + A'y_c|| / max(1, ||Hz||, ||f||, ||y_b||, ||A'y_c||)
+  double stationarity = 0;     // ||Hz + f + y_b + A'y_c|| / max(1, |||H||z|||, ||f||, ||y_b||, |||A'||y_c|||)
   double primal = 0;           // max violation / max(1, |bound|, sum_j |a_ij z_j|)
   double dual = 0;             // multipliers of the wrong sign or on an infinite bound, / max(1, ||y||)
   double complementarity = 0;  // |y_i| * gap_i / (max(1, ||y||) * scale_i)
@@ -42,9 +42,11 @@ struct KktResiduals {
 inline KktResiduals kkt_residuals(const QpData& qp, const VectorX& z, const VectorX& yb,
                                   const VectorX& yc) {
   KktResiduals r;
-  const VectorX Hz = qp.H * z;
-  const VectorX Aty = qp.A.transpose() * yc;
-  const VectorX s = Hz + qp.f + yb + Aty;
+  // Componentwise scaling (|H||z|, |A'||y_c|): the size of the terms summed, the floor of what
+  // any method computing in floating point can reach.
+  const VectorX s = qp.H * z + qp.f + yb + qp.A.transpose() * yc;
+  const VectorX Hz = qp.H.cwiseAbs() * z.cwiseAbs();
+  const VectorX Aty = qp.A.transpose().cwiseAbs() * yc.cwiseAbs();
   const double scale = std::max({1.0, Hz.lpNorm<Eigen::Infinity>(), qp.f.lpNorm<Eigen::Infinity>(),
                                  yb.lpNorm<Eigen::Infinity>(), Aty.lpNorm<Eigen::Infinity>()});
   r.stationarity = s.lpNorm<Eigen::Infinity>() / scale;

@@ -37,7 +37,7 @@ QpData box_qp(const VectorX& h, const VectorX& f, const VectorX& lb, const Vecto
 
 TEST(ActiveSetSolver, UnconstrainedMinimumTakesNoIteration) {
   std::mt19937 rng(1);
-  ActiveSetSolver<6, 3> solver;
+  ActiveSetSolver<Eigen::Dynamic, Eigen::Dynamic> solver(6, 3);
   QpData qp;
   qp.H = test::random_spd(rng, 6, 1e3);
   qp.f = VectorX::Random(6);
@@ -232,21 +232,21 @@ TEST(ActiveSetSolver, RejectsInvalidInput) {
 }
 
 TEST(ActiveSetSolver, DetectsHessiansThatAreNotPositiveDefinite) {
-  ActiveSetSolver<3, 0> solver;
-  Eigen::Matrix3d indefinite = Eigen::Vector3d(1, -0.5, 2).asDiagonal();
+  ActiveSetSolver<Eigen::Dynamic, 0> solver(3, 0);
+  MatrixX indefinite = Eigen::Vector3d(1, -0.5, 2).asDiagonal();
   EXPECT_EQ(solver.set_hessian(indefinite), QpStatus::NotPositiveDefinite);
-  const Eigen::Vector3d f = Eigen::Vector3d::Ones();
+  const VectorX f = VectorX::Ones(3);
   const Eigen::Matrix<double, 0, 1> none;
   EXPECT_EQ(solver.solve(f, -f, f, none, none).status, QpStatus::NotPositiveDefinite);
-  Eigen::Matrix3d singular;
+  MatrixX singular(3, 3);
   singular << 1, 1, 0, 1, 1, 0, 0, 0, 1;
   EXPECT_EQ(solver.set_hessian(singular), QpStatus::NotPositiveDefinite);
-  EXPECT_EQ(solver.set_hessian(Eigen::Matrix3d::Zero()), QpStatus::NotPositiveDefinite);
-  Eigen::Matrix3d asymmetric = Eigen::Matrix3d::Identity();
+  EXPECT_EQ(solver.set_hessian(MatrixX::Zero(3, 3)), QpStatus::NotPositiveDefinite);
+  MatrixX asymmetric = MatrixX::Identity(3, 3);
   asymmetric(0, 2) = 0.1;
   EXPECT_EQ(solver.set_hessian(asymmetric), QpStatus::NotPositiveDefinite);
   // Positive definite but poorly conditioned (1e8) is accepted.
-  EXPECT_EQ(solver.set_hessian(Eigen::Vector3d(1, 1e-4, 1e-8).asDiagonal()), QpStatus::Optimal);
+  EXPECT_EQ(solver.set_hessian(MatrixX(Eigen::Vector3d(1, 1e-4, 1e-8).asDiagonal())), QpStatus::Optimal);
   EXPECT_EQ(solver.solve(f, -f, f, none, none).status, QpStatus::Optimal);
 }
 
@@ -256,7 +256,7 @@ TEST(ActiveSetSolver, IterationLimitReturnsTheCurrentIterate) {
   options.active_bounds = 4;
   options.active_rows = 4;
   const test::KnownQp k = test::random_known_qp(rng, 12, 8, options);
-  ActiveSetSolver<12, 8> solver;
+  ActiveSetSolver<Eigen::Dynamic, Eigen::Dynamic> solver(12, 8);
   test::load(solver, k.qp);
   const test::Solved full = test::solve(solver, k.qp);
   ASSERT_EQ(full.result.status, QpStatus::Optimal);
@@ -331,7 +331,7 @@ TEST(ActiveSetSolver, FloatScalarSolvesToSinglePrecision) {
 }
 
 TEST(ActiveSetSolver, WorkingSetApiChecksSizes) {
-  ActiveSetSolver<3, 2> solver;
+  ActiveSetSolver<Eigen::Dynamic, Eigen::Dynamic> solver(3, 2);
   const std::vector<ConstraintState> three(3, ConstraintState::AtLower);
   const std::vector<ConstraintState> two(2, ConstraintState::AtUpper);
   EXPECT_FALSE(solver.set_working_set(two, two));

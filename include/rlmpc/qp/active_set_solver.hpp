@@ -104,6 +104,7 @@ class ActiveSetSolver {
                                   std::to_string(m_) + " differ from the compile-time sizes");
     }
     const int items = n_ + m_;
+    H_.setZero(n_, n_);
     L_.setZero(n_, n_);
     J0_.setZero(n_, n_);
     A_.setZero(m_, n_);
@@ -117,6 +118,8 @@ class ActiveSetSolver {
     work_.setZero(n_);
     dir_.setZero(n_);
     x_.setZero(n_);
+    rho_.setZero(n_);
+    w_.setZero(n_);
     y_b_.setZero(n_);
     y_c_.setZero(m_);
     detail::qp_array_init(active_, n_, 0);
@@ -137,6 +140,7 @@ class ActiveSetSolver {
   // Optimal on success. Keeps the working set, so a changed H still warm-starts.
   QpStatus set_hessian(const Hessian& H) {
     hessian_status_ = check_and_factorize(H);
+    if (hessian_status_ == QpStatus::Optimal) H_ = H;
     if (hessian_status_ == QpStatus::Optimal && constraints_ready_) update_gram();
     return hessian_status_;
   }
@@ -209,6 +213,8 @@ class ActiveSetSolver {
         break;
       }
     }
+    x_ = y_.head(n_);
+    if (status == QpStatus::Optimal && q_ > 0) polish(f);
     finish(f, violation, status, iterations, result);
     return result;
   }
@@ -432,6 +438,48 @@ class ActiveSetSolver {
     solve_dual_hessian(u_);
   }
 
+  // Iterative refinement of the final working set's KKT system with the original H and A:
+  //   H dz - N_W du = rho = N_W u - f - H z,   N_W' dz = e = b_W - N_W' z,
+  // solved with the solver's own factors: du = S^{-1} (e - N_W' H^{-1} rho) (S = R'R) and
+  // dz = H^{-1} (rho + N_W du). z = z0 + H^{-1} N_W u cancels large terms when H is poorly
+  // conditioned (z0 = -H^{-1} f can be far larger than z) and S squares the conditioning of the
+  // working set; the residuals, computed from the data, remove both errors. O(NV^2 + q NV).
+  void polish(const Vector& f) {
+    for (int step = 0; step < settings_.refinement_steps; ++step) {
+      rho_.noalias() = -(H_ * x_);
+      rho_ -= f;
+      for (int j = 0; j < q_; ++j) add_normal(rho_, active_[j], sign_[j] * u_(j));
+      w_.noalias() = G_.topLeftCorner(n_, n_) * rho_;  // H^{-1} rho
+      for (int j = 0; j < q_; ++j) {
+        work_(j) = b_(j) - sign_[j] * (normal_dot(active_[j], x_) + normal_dot(active_[j], w_));
+      }
+      solve_dual_hessian(work_);
+      for (int j = 0; j < q_; ++j) {
+        const Scalar du = work_(j);
+        u_(j) += du;
+        w_.noalias() += (sign_[j] * du) * G_.col(active_[j]).head(n_);
+      }
+      x_ += w_;
+    }
+  }
+
+  // a_c' v and v += alpha a_c for item c (a unit vector for a bound, a row of A otherwise).
+  Scalar normal_dot(int c, const Vector& v) const {
+    if constexpr (NC != 0) {
+      if (c >= n_) return A_.row(c - n_).dot(v);
+    }
+    return v(c);
+  }
+  void add_normal(Vector& v, int c, Scalar alpha) const {
+    if constexpr (NC != 0) {
+      if (c >= n_) {
+        v.noalias() += alpha * A_.row(c - n_).transpose();
+        return;
+      }
+    }
+    v(c) += alpha;
+  }
+
   // Re-solves the multipliers and drops the most negative inequality multiplier until all are
   // >= 0 (GI needs a dual feasible start). Returns the number of members dropped.
   int restore_dual_feasibility() {
@@ -557,19 +605,18 @@ class ActiveSetSolver {
 
   void finish(const Vector& f, const Violation& violation, QpStatus status, int iterations,
               Result& result) {
-    x_ = y_.head(n_);
     y_b_.setZero();
     y_c_.setZero();
     std::fill(bound_states_.begin(), bound_states_.end(), ConstraintState::Inactive);
     std::fill(row_states_.begin(), row_states_.end(), ConstraintState::Inactive);
-    // H z + f = N_W u, so z'Hz = -f'z + sum u_j n_j'z.
+    // H z + f = N_W u and N_W' z = b_W, so z'Hz = -f'z + u'b_W.
     Scalar curvature = -f.dot(x_);
     for (int j = 0; j < q_; ++j) {
       const int c = active_[j];
       const Scalar y = -sign_[j] * u_(j);
       const ConstraintState s =
           (equality_[j] || sign_[j] > 0) ? ConstraintState::AtLower : ConstraintState::AtUpper;
-      curvature += u_(j) * sign_[j] * y_(c);
+      curvature += u_(j) * b_(j);
       if (c < n_) {
         y_b_(c) = y;
         bound_states_[c] = s;
@@ -593,6 +640,7 @@ class ActiveSetSolver {
   QpStatus hessian_status_ = QpStatus::InvalidInput;
   bool constraints_ready_ = false;
 
+  Square H_;
   Square L_;   // Cholesky factor of H
   Square J0_;  // L^{-T}
   Rows A_;
@@ -613,6 +661,8 @@ class ActiveSetSolver {
   detail::QpArray<ConstraintState, NV> bound_states_{};
   detail::QpArray<ConstraintState, NC> row_states_{};
   Vector x_;
+  Vector rho_;  // polish: stationarity residual
+  Vector w_;    // polish: correction of z
   Vector y_b_;
   RowVector y_c_;
 };

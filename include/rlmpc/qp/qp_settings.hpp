@@ -28,6 +28,10 @@ struct QpSettings {
   // A constraint is linearly dependent on the working set when its squared distance from the
   // working set's span in the H^{-1} metric is below this fraction of its squared H^{-1} norm.
   Scalar dependency_tolerance = detail::qp_default<Scalar>(1e-12, 1e-6);
+  // Iterative-refinement steps on the final working set's KKT system, with the original H and
+  // A (each O(NV^2 + q NV), skipped when the working set is empty). They remove the rounding
+  // that a poorly conditioned H leaves in z, so the KKT conditions hold to rounding of the data.
+  int refinement_steps = 1;
 };
 
 }  // namespace rlmpc
