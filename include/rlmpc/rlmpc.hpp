@@ -34,6 +34,7 @@
 #include "rlmpc/nn/optimizer.hpp"
 #include "rlmpc/nn/header_export.hpp"
 #include "rlmpc/nn/parameter_transfer.hpp"
+#include "rlmpc/nn/supervised_training.hpp"
 #include "rlmpc/nn/weight_file.hpp"
 
 // rl: replay buffer, exploration noise, DDPG / TD3
