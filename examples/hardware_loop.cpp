@@ -114,8 +114,10 @@ int run_policy(P& policy, const Options& o) {
   std::printf("start jitter         median %.1f us, worst %.1f us\n", r.timing.jitter_median * 1e6,
               r.timing.jitter_max * 1e6);
   std::printf("deadline misses      %d (allowed %d)\n", r.timing.deadline_misses, o.max_misses);
-  std::printf("J_ac %4.1f-%4.1f s     %.4f (measured angles)\n", settings.cost_window_start,
-              settings.cost_window_end, static_cast<double>(r.average_cost));
+  const bool whole_window = r.steps * settings.sample_time >= settings.cost_window_end - 1e-9;
+  std::printf("J_ac %4.1f-%4.1f s     %.4f (measured angles)%s\n", settings.cost_window_start,
+              settings.cost_window_end, static_cast<double>(r.average_cost),
+              whole_window ? "" : ", INCOMPLETE: the run stopped inside the window");
   std::printf("max |theta|, |alpha| %.3f, %.3f rad (soft limits 1.5, 0.4)\n", r.max_abs_theta, r.max_abs_alpha);
   return r.reason == StopReason::Completed ? 0 : 2;
 }
