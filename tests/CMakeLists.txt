@@ -14,6 +14,19 @@ function(rlmpc_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
 endfunction()
 
+# rlmpc_count_allocations(<target>)
+#   For the executables that prove "allocates nothing": Eigen asserts on any allocation in a
+#   ScopedNoAllocation scope (EIGEN_RUNTIME_NO_MALLOC) and tests/support/allocation_counter.hpp
+#   counts every other one. GCC 12 reports a false -Wmismatched-new-delete inside GoogleTest once
+#   the global operator new/delete are replaced in the same translation unit, so that one
+#   warning is off for these executables only.
+function(rlmpc_count_allocations target)
+  target_compile_definitions(${target} PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(${target} PRIVATE -Wno-mismatched-new-delete)
+  endif()
+endfunction()
+
 # One folder of tests per library module; a module's folder joins the suite once it exists.
 foreach(module model qp mpc reference nn rl control io eval)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
