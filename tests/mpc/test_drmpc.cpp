@@ -72,8 +72,9 @@ TEST(Drmpc, ActFromPointsEqualsAct) {
     const auto u2 = b->act_from_points(x, points);
     ASSERT_EQ(u1.status, PolicyStatus::Ok);
     ASSERT_EQ(u2.status, PolicyStatus::Ok);
-    EXPECT_EQ(u1.u(0), u2.u(0));
-    EXPECT_EQ(a->regenerated_window(), b->regenerated_window());
+    // Same data, possibly different vectorized summation order: equal to rounding.
+    EXPECT_NEAR(u1.u(0), u2.u(0), 1e-12);
+    EXPECT_LT((a->regenerated_window() - b->regenerated_window()).cwiseAbs().maxCoeff(), 1e-15);
     x = model.next(x, u1.u);
   }
 }

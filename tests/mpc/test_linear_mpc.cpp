@@ -28,8 +28,9 @@ struct Kkt {
   double complementarity = 0;  // largest |y_i| * distance of constraint i from its bound
 };
 
-// KKT residuals of the MPC's last QP from its data (H, f, bounds, A) and the solver's z and
-// multipliers (convention H z + f + y_b + A' y_c = 0, y >= 0 at an upper, <= 0 at a lower).
+// KKT residuals of the MPC's last QP from its data (H, f, bounds, A) and the MPC's z and
+// multipliers (convention H z + f + y_b + A' y_c = 0, y >= 0 at an upper, <= 0 at a lower),
+// whether they came from the solver or from the unconstrained fast path.
 template <typename M>
 Kkt kkt_residuals(M& mpc, const typename M::State& x, const typename M::ReferenceWindow& w) {
   using Problem = typename M::Problem;
@@ -39,9 +40,9 @@ Kkt kkt_residuals(M& mpc, const typename M::State& x, const typename M::Referenc
   typename Problem::RowVector ubA;
   problem.linear_term(x, w, f);
   problem.row_bounds(x, lbA, ubA);
-  const auto& z = mpc.solver().solution();
-  const auto& yb = mpc.solver().bound_multipliers();
-  const auto& yc = mpc.solver().constraint_multipliers();
+  const auto& z = mpc.solution();
+  const auto& yb = mpc.bound_multipliers();
+  const auto& yc = mpc.constraint_multipliers();
   const auto& A = problem.constraint_matrix();
   const auto& lb = problem.lower_bounds();
   const auto& ub = problem.upper_bounds();
@@ -78,6 +79,7 @@ TEST(Mpc, UnconstrainedFirstMoveEqualsRiccati) {
       const auto w = test::random_matrix<PaperMpc::ReferenceWindow>(rng, 0.05);
       const auto step = mpc->step(x, w);
       ASSERT_EQ(step.status, MpcStatus::Optimal);
+      EXPECT_TRUE(step.unconstrained);
       EXPECT_EQ(step.active_bounds + step.active_constraints, 1);  // only eps >= 0
       EXPECT_NEAR(step.slack, 0.0, 1e-12);  // eps >= 0 active, to rounding
       const double expected = test::riccati_first_move<kN>(model, s, x, w)(0);
@@ -97,6 +99,7 @@ void closed_loop_kkt(const Signal& signal, Disturbance disturb, int steps, bool 
   PaperMpc::ReferenceWindow w;
   int with_rows = 0;
   int at_input_bound = 0;
+  int fast = 0;
   for (int k = 0; k < steps; ++k) {
     fill_horizon_window(signal, k * 0.01, 0.01, w);
     const auto step = mpc->step(x, w);
@@ -108,10 +111,13 @@ void closed_loop_kkt(const Signal& signal, Disturbance disturb, int steps, bool 
     EXPECT_EQ(kkt.dual, 0.0) << "step " << k;
     EXPECT_LT(kkt.complementarity, 1e-8) << "step " << k;
     if (step.active_constraints > 0) ++with_rows;
+    fast += step.unconstrained;
     if (std::abs(std::abs(step.u(0)) - 12.0) < 1e-12) ++at_input_bound;
     disturb(k, x);
     x = model.next(x, step.u);
   }
+  EXPECT_GT(fast, 0);  // both the fast path and the solver path were checked
+  EXPECT_LT(fast, steps);
   if (expect_rows) {
     EXPECT_GT(with_rows, 0);
   }

@@ -10,6 +10,14 @@
 //   e_c' Gamma_i U - eps <= x_max - e_c' A^i x0,    e_c' Gamma_i U + eps >= x_min - e_c' A^i x0.
 // Everything but the x0/R dependent parts is built once here; per step only f and the row
 // offsets are formed (linear_term, row_bounds), allocation-free.
+//
+// The unconstrained plan is also precomputed as a map: with eps = 0 (its bound eps >= 0 is
+// always active when no state row is, because rho_1 > 0 pushes eps below 0),
+//   U* = -H_UU^{-1} f_U = K_x x0 + K_r R,   X_c* = e_c'(Phi x0 + Gamma U*) = S_x x0 + S_r R,
+// stacked as P = [U*; X_c*] = M_x x0 + M_r R. If P satisfies every input and state bound, it is
+// the QP's solution (strict convexity) and no solver call is needed: the MPC's fast path.
+// Reference columns are stored component-major (block c = the N steps of referenced component
+// c), so a component whose reference is identically zero in a window is skipped.
 #pragma once
 
 #include <cmath>
@@ -34,6 +42,7 @@ class CondensedQp {
   static constexpr int kInputVariables = N * NU;
   static constexpr int kVariables = kInputVariables + kSlacks;
   static constexpr int kRows = 2 * N * NS;  // rows 2 (i-1) NS + 2 s + {0: upper, 1: lower}
+  static constexpr int kPredictions = kInputVariables + N * NS;  // [U*; X_c*]
   static constexpr Scalar kInf = std::numeric_limits<Scalar>::infinity();
 
   using Model = DiscreteLtiModel<NX, NU, Scalar>;
@@ -44,6 +53,8 @@ class CondensedQp {
   using RowVector = Eigen::Matrix<Scalar, kRows, 1>;
   using Hessian = Eigen::Matrix<Scalar, kVariables, kVariables>;
   using ConstraintMatrix = Eigen::Matrix<Scalar, kRows, kVariables>;
+  using InputVector = Eigen::Matrix<Scalar, kInputVariables, 1>;
+  using Prediction = Eigen::Matrix<Scalar, kPredictions, 1>;
   using DynamicMatrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
   using DynamicVector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
 
@@ -64,18 +75,82 @@ class CondensedQp {
   // Phi (NX N x NX) and Gamma (NX N x N NU): X = Phi x0 + Gamma U.
   [[nodiscard]] const DynamicMatrix& free_response() const { return phi_; }
   [[nodiscard]] const DynamicMatrix& forced_response() const { return gamma_; }
-  // The state components whose reference enters the cost (nonzero column of some W_i).
+  // The state components whose reference enters the cost (nonzero column of some W_i):
+  // referenced_state(c), c < referenced_states().
   [[nodiscard]] int referenced_states() const { return referenced_count_; }
+  [[nodiscard]] int referenced_state(int c) const { return referenced_[c]; }
+  // -2 Gamma' W restricted to referenced components: block c (columns c N .. c N + N - 1)
+  // multiplies that component's reference at window columns 1..N.
+  [[nodiscard]] const DynamicMatrix& reference_gain() const { return reference_gain_; }
+  // 2 Gamma' W Phi: f_U = state_gain() x0 + reference_gain() R.
+  [[nodiscard]] const Eigen::Matrix<Scalar, kInputVariables, NX>& state_gain() const {
+    return state_gain_;
+  }
+  // M_r (kPredictions x N referenced_states()), same column layout; and M_x.
+  [[nodiscard]] const DynamicMatrix& unconstrained_reference_map() const { return plan_reference_; }
+  [[nodiscard]] const Eigen::Matrix<Scalar, kPredictions, NX>& unconstrained_state_map() const {
+    return plan_state_;
+  }
+
+  // Copies window columns 1..N of the referenced components into the internal buffer and
+  // notes which are nonzero. Allocation-free.
+  void gather_reference(const ReferenceWindow& window) {
+    for (int c = 0; c < referenced_count_; ++c) {
+      bool nonzero = false;
+      for (int i = 1; i <= N; ++i) {
+        const Scalar v = window(referenced_[c], i);
+        reference_(c * N + i - 1) = v;
+        nonzero = nonzero || v != Scalar(0);
+      }
+      nonzero_[c] = nonzero;
+    }
+  }
+  // p = M_x x0 + M_r R for the gathered reference.
+  void unconstrained_plan(const State& x0, Prediction& p) const {
+    p.noalias() = plan_state_ * x0;
+    for (int c = 0; c < referenced_count_; ++c) {
+      if (nonzero_[c]) {
+        p.noalias() += plan_reference_.middleCols(c * N, N) * reference_.segment(c * N, N);
+      }
+    }
+  }
+  // Whether the unconstrained plan satisfies every input and state bound.
+  [[nodiscard]] bool plan_feasible(const Prediction& p) const {
+    // +-inf bounds compare as satisfied, NaN as violated.
+    const Eigen::Map<const Eigen::Matrix<Scalar, NU, N>> u(p.data());
+    for (int j = 0; j < NU; ++j) {
+      if (!(u.row(j).array() >= settings_.input_lower(j)).all() ||
+          !(u.row(j).array() <= settings_.input_upper(j)).all()) {
+        return false;
+      }
+    }
+    if constexpr (NS > 0) {
+      const Eigen::Map<const Eigen::Matrix<Scalar, NS, N>> x(p.data() + kInputVariables);
+      for (int s = 0; s < NS; ++s) {
+        if (!(x.row(s).array() >= settings_.state_lower(s)).all() ||
+            !(x.row(s).array() <= settings_.state_upper(s)).all()) {
+          return false;
+        }
+      }
+    }
+    return true;
+  }
+  // f from x0 and the gathered reference.
+  void linear_term_gathered(const State& x0, Vector& f) const {
+    f.template head<kInputVariables>().noalias() = state_gain_ * x0;
+    for (int c = 0; c < referenced_count_; ++c) {
+      if (nonzero_[c]) {
+        f.template head<kInputVariables>().noalias() +=
+            reference_gain_.middleCols(c * N, N) * reference_.segment(c * N, N);
+      }
+    }
+    if constexpr (kSlacks > 0) f(kInputVariables) = settings_.slack_linear_weight;
+  }
 
   // f for the state x0 and the window (column i = reference at t_k + i Ts). Allocation-free.
   void linear_term(const State& x0, const ReferenceWindow& window, Vector& f) {
-    int index = 0;
-    for (int i = 1; i <= N; ++i) {
-      for (int c = 0; c < referenced_count_; ++c) reference_(index++) = window(referenced_[c], i);
-    }
-    f.template head<kInputVariables>().noalias() = state_gain_ * x0;
-    f.template head<kInputVariables>().noalias() += reference_gain_ * reference_;
-    if constexpr (kSlacks > 0) f(kInputVariables) = settings_.slack_linear_weight;
+    gather_reference(window);
+    linear_term_gathered(x0, f);
   }
 
   // lbA, ubA of the soft state rows for the state x0. Allocation-free.
@@ -239,14 +314,32 @@ class CondensedQp {
       hessian_(kInputVariables, kInputVariables) = Scalar(2) * settings_.slack_quadratic_weight;
     }
     state_gain_ = Scalar(2) * (gamma_.transpose() * w_phi);
-    // f_U = -2 Gamma' W R: keep only the columns of referenced components, ordered like
-    // reference_ (step-major).
+    // f_U = -2 Gamma' W R: keep only the columns of referenced components, component-major.
     reference_gain_.resize(kInputVariables, N * referenced_count_);
-    reference_.resize(N * referenced_count_);
+    reference_.setZero(N * referenced_count_);
+    for (int c = 0; c < referenced_count_; ++c) {
+      for (int i = 0; i < N; ++i) {
+        reference_gain_.col(c * N + i) = Scalar(-2) * w_gamma.row(i * NX + referenced_[c]).transpose();
+      }
+    }
+
+    // The unconstrained plan (eps = 0): U* = -H_UU^{-1} f_U, X_c* = e_c'(Phi x0 + Gamma U*).
+    const Eigen::LLT<DynamicMatrix> llt(huu);
+    if (llt.info() != Eigen::Success) {
+      throw std::invalid_argument("Mpc settings: the condensed Hessian is not positive definite");
+    }
+    const DynamicMatrix kx = -llt.solve(DynamicMatrix(state_gain_));
+    const DynamicMatrix kr = -llt.solve(reference_gain_);
+    plan_state_.setZero();
+    plan_reference_.setZero(kPredictions, N * referenced_count_);
+    plan_state_.template topRows<kInputVariables>() = kx;
+    plan_reference_.topRows(kInputVariables) = kr;
     for (int i = 0; i < N; ++i) {
-      for (int c = 0; c < referenced_count_; ++c) {
-        reference_gain_.col(i * referenced_count_ + c) =
-            Scalar(-2) * w_gamma.row(i * NX + referenced_[c]).transpose();
+      for (int s = 0; s < NS; ++s) {
+        const int row = i * NX + settings_.constrained_states[s];
+        const int out = kInputVariables + i * NS + s;
+        plan_state_.row(out) = phi_.row(row) + gamma_.row(row) * kx;
+        plan_reference_.row(out) = gamma_.row(row) * kr;
       }
     }
 
@@ -285,7 +378,10 @@ class CondensedQp {
   ConstraintMatrix constraints_;
   Eigen::Matrix<Scalar, kInputVariables, NX> state_gain_;
   DynamicMatrix reference_gain_;
+  DynamicMatrix plan_reference_;
+  Eigen::Matrix<Scalar, kPredictions, NX> plan_state_;
   DynamicVector reference_;  // gathered referenced components, scratch
+  std::array<bool, NX> nonzero_{};
   Eigen::Matrix<Scalar, N * NS, NX> constrained_phi_;
   Eigen::Matrix<Scalar, N * NS, 1> constrained_offset_;
   Vector lower_;

@@ -4,7 +4,16 @@
 // act(x, window) downsamples every row of the window and regenerates it; act_from_points(x, c)
 // takes the C points of the tracked state directly, the other states' references being zero as
 // in the paper's task (this is the input the NNMPC learns from, [x, C(1,:)]).
+//
+// Both the regeneration W_ext = E C and the MPC's dependence on the reference are linear, so
+// the composition is folded at construction: per referenced state, M_r E (the unconstrained
+// plan) and -2 Gamma' W E (the QP's linear term) are precomputed, and a step costs a few
+// (N NU + N NS) x C mat-vecs instead of regenerating the window. The result is, to rounding,
+// the MPC's on the regenerated window (tests/mpc/test_drmpc.cpp).
 #pragma once
+
+#include <limits>
+#include <stdexcept>
 
 #include <Eigen/Core>
 
@@ -46,24 +55,42 @@ class Drmpc {
     if (drmpc.tracked_state < 0 || drmpc.tracked_state >= NX) {
       throw std::invalid_argument("Drmpc: tracked state out of range");
     }
-    regenerated_.setZero();
+    const auto& problem = mpc_.problem();
+    // Window columns 1..N enter the MPC (column 0 is the reference of the measured x(0)).
+    const auto e = extrapolator_.weights().template bottomRows<N>();
+    plan_fold_.setZero();
+    f_fold_.setZero();
+    for (int c = 0; c < problem.referenced_states(); ++c) {
+      plan_fold_.template middleCols<kPoints>(c * kPoints) =
+          problem.unconstrained_reference_map().middleCols(c * N, N) * e;
+      f_fold_.template middleCols<kPoints>(c * kPoints) =
+          problem.reference_gain().middleCols(c * N, N) * e;
+      if (problem.referenced_state(c) == drmpc.tracked_state) tracked_index_ = c;
+    }
   }
 
   // Downsamples every row of `window` to C points, regenerates W_ext and runs the MPC.
   Step step(const State& x, const ReferenceWindow& window) noexcept {
+    if (!window.allFinite()) return mpc_.step_with_reference_terms(x, nan_plan(), f_reference_);
     Sampler::downsample(window, points_);
-    for (int r = 0; r < NX; ++r) {
-      row_points_ = points_.row(r).transpose();
-      extrapolator_.regenerate(row_points_, regenerated_.row(r));
+    plan_reference_.setZero();
+    f_reference_.setZero();
+    const auto& problem = mpc_.problem();
+    for (int c = 0; c < problem.referenced_states(); ++c) {
+      row_points_ = points_.row(problem.referenced_state(c)).transpose();
+      add_terms(c, row_points_);
     }
-    return mpc_.step(x, regenerated_);
+    return mpc_.step_with_reference_terms(x, plan_reference_, f_reference_);
   }
 
   // The C points of the tracked state (others zero): regenerates W_ext and runs the MPC.
   Step step_from_points(const State& x, const Points& points) noexcept {
-    regenerated_.setZero();
-    extrapolator_.regenerate(points, regenerated_.row(drmpc_.tracked_state));
-    return mpc_.step(x, regenerated_);
+    points_.setZero();
+    points_.row(drmpc_.tracked_state) = points.transpose();
+    plan_reference_.setZero();
+    f_reference_.setZero();
+    if (tracked_index_ >= 0) add_terms(tracked_index_, points);
+    return mpc_.step_with_reference_terms(x, plan_reference_, f_reference_);
   }
 
   PolicyAction<Scalar, NU> act(const State& x, const ReferenceWindow& window) noexcept {
@@ -80,14 +107,41 @@ class Drmpc {
   [[nodiscard]] const Controller& mpc() const { return mpc_; }
   [[nodiscard]] const Extrapolator& extrapolator() const { return extrapolator_; }
   [[nodiscard]] const DrmpcSettings& drmpc_settings() const { return drmpc_; }
-  // The window W_ext the MPC received in the last step.
-  [[nodiscard]] const ReferenceWindow& regenerated_window() const { return regenerated_; }
+  // The window W_ext the MPC effectively received in the last step (regenerated on demand
+  // from the kept points; not needed by the step itself).
+  [[nodiscard]] ReferenceWindow regenerated_window() const {
+    ReferenceWindow w;
+    for (int r = 0; r < NX; ++r) {
+      const Points p = points_.row(r).transpose();
+      extrapolator_.regenerate(p, w.row(r));
+    }
+    return w;
+  }
+  // The C points of every state kept in the last step.
+  [[nodiscard]] const PointMatrix& points() const { return points_; }
 
  private:
+  using Problem = typename Controller::Problem;
+  using Plan = typename Problem::Prediction;
+  using InputVector = typename Problem::InputVector;
+
+  void add_terms(int c, const Points& points) noexcept {
+    if (points.isZero(Scalar(0))) return;
+    plan_reference_.noalias() += plan_fold_.template middleCols<kPoints>(c * kPoints) * points;
+    f_reference_.noalias() += f_fold_.template middleCols<kPoints>(c * kPoints) * points;
+  }
+  static Plan nan_plan() noexcept {
+    return Plan::Constant(std::numeric_limits<Scalar>::quiet_NaN());
+  }
+
   Controller mpc_;
   Extrapolator extrapolator_;
   DrmpcSettings drmpc_;
-  ReferenceWindow regenerated_;
+  int tracked_index_ = -1;  // position of the tracked state among the referenced ones
+  Eigen::Matrix<Scalar, Problem::kPredictions, NX * kPoints> plan_fold_;
+  Eigen::Matrix<Scalar, Problem::kInputVariables, NX * kPoints> f_fold_;
+  Plan plan_reference_ = Plan::Zero();
+  InputVector f_reference_ = InputVector::Zero();
   PointMatrix points_ = PointMatrix::Zero();
   Points row_points_ = Points::Zero();
 };

@@ -1,14 +1,18 @@
 // Condensed linear MPC of the paper ("Model Predictive Control and Suboptimal Performance",
 // equations (1)-(5)): at every control step minimise the quadratic tracking cost over the
 // horizon N subject to the linear model, hard input bounds and soft state bounds, apply u(0).
-// The QP (mpc/condensed_qp.hpp) is built once; a step forms only its linear term and the row
-// offsets, warm-starts the dense active-set solver (qp/active_set_solver.hpp) from the previous
-// solution's working set shifted by one step, and returns u(0) with diagnostics. Satisfies the
+// The QP (mpc/condensed_qp.hpp) is built once. A step first forms the unconstrained plan
+// [U*; X_c*] from precomputed maps; if it meets every bound it is the solution (fast path, no
+// solver call). Otherwise it forms the QP's linear term and row offsets, warm-starts the dense
+// active-set solver (qp/active_set_solver.hpp) from the previous working set shifted by one
+// step, and returns u(0) with diagnostics. Satisfies the
 // Policy concept (control/policy.hpp). See docs/mpc.md.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
+#include <span>
 
 #include <Eigen/Core>
 
@@ -58,7 +62,9 @@ struct MpcStep {
   int active_bounds = 0;       // active input bounds (and slack bound) at the solution
   int active_constraints = 0;  // active soft state rows
   Scalar slack = Scalar(0);    // eps: how far the predicted states exceed their bounds
-  Scalar objective = Scalar(0);  // 1/2 z'Hz + f'z (the cost J up to a constant)
+  Scalar objective = Scalar(0);  // 1/2 z'Hz + f'z (the cost J up to a constant); 0 on the
+                                 // fast path, which does not form f
+  bool unconstrained = false;    // fast path: the unconstrained plan was feasible, no QP solve
 };
 
 template <int NX, int NU, int N, typename ScalarType = double, int NS = 1>
@@ -101,13 +107,105 @@ class Mpc {
   // One control step: u(0) of the MPC for the state x and the reference window (column i =
   // reference at t_k + i Ts). Never allocates or throws.
   Step step(const State& x, const ReferenceWindow& window) noexcept {
+    if (!x.allFinite() || !window.allFinite()) return invalid();
+    problem_.gather_reference(window);
+    problem_.unconstrained_plan(x, plan_);
+    return finish_step(x, [this](const State& state, Vector& f) {
+      problem_.linear_term_gathered(state, f);
+    });
+  }
+
+  // The same step for a caller that forms the reference's contributions itself (Drmpc folds
+  // its regeneration into them): `plan_reference` = M_r R (see CondensedQp), `f_reference` =
+  // the reference part of f_U (reference_gain() R). Both must be finite.
+  Step step_with_reference_terms(const State& x, const typename Problem::Prediction& plan_reference,
+                                 const typename Problem::InputVector& f_reference) noexcept {
+    if (!x.allFinite() || !plan_reference.allFinite() || !f_reference.allFinite()) {
+      return invalid();
+    }
+    plan_.noalias() = problem_.unconstrained_state_map() * x;
+    plan_ += plan_reference;
+    return finish_step(x, [this, &f_reference](const State& state, Vector& f) {
+      f.template head<Problem::kInputVariables>().noalias() =
+          problem_.state_gain() * state;
+      f.template head<Problem::kInputVariables>() += f_reference;
+      if constexpr (Problem::kSlacks > 0) {
+        f(Problem::kInputVariables) = problem_.settings().slack_linear_weight;
+      }
+    });
+  }
+
+  // The Policy entry point: step() reduced to u and a PolicyStatus.
+  PolicyAction<Scalar, NU> act(const State& x, const ReferenceWindow& window) noexcept {
+    const Step s = step(x, window);
+    return {s.u, to_policy_status(s.status)};
+  }
+
+  // Forgets the warm start (start of a new run).
+  void reset() noexcept {
+    has_solution_ = false;
+    solution_.setZero();
+    bound_multipliers_.setZero();
+    row_multipliers_.setZero();
+    last_state_.setZero();
+    bound_set_.fill(ConstraintState::Inactive);
+    row_set_.fill(ConstraintState::Inactive);
+    solver_.reset_working_set();
+  }
+
+  [[nodiscard]] const Problem& problem() const { return problem_; }
+  [[nodiscard]] const Settings& settings() const { return problem_.settings(); }
+  [[nodiscard]] const Solver& solver() const { return solver_; }
+  // z = [u(0); ...; u(N-1); eps] of the last successful step, its multipliers (the solver's
+  // convention H z + f + y_b + A' y_c = 0, y >= 0 at an active upper bound, <= 0 at a lower)
+  // and working set; also after a fast-path step, which does not call the solver.
+  [[nodiscard]] const Vector& solution() const { return solution_; }
+  [[nodiscard]] const Vector& bound_multipliers() const { return bound_multipliers_; }
+  [[nodiscard]] const RowVector& constraint_multipliers() const { return row_multipliers_; }
+  [[nodiscard]] std::span<const ConstraintState> bound_states() const { return bound_set_; }
+  [[nodiscard]] std::span<const ConstraintState> constraint_states() const { return row_set_; }
+  // The last step's predicted states x(0..N) (x(0) = the measured state). Allocation-free.
+  void predicted_trajectory(Trajectory& states) const {
+    problem_.predict(last_state_, solution_, states);
+  }
+
+ private:
+  Step invalid() noexcept {
     Step out;
-    if (!x.allFinite() || !window.allFinite()) {
-      out.status = MpcStatus::InvalidInput;
-      has_solution_ = false;
+    out.status = MpcStatus::InvalidInput;
+    has_solution_ = false;
+    return out;
+  }
+
+  // With plan_ = [U*; X_c*] formed: the fast path if it is feasible, else f, the row bounds and
+  // the warm-started solver.
+  template <typename FormLinearTerm>
+  Step finish_step(const State& x, FormLinearTerm&& form_linear_term) noexcept {
+    Step out;
+    last_state_ = x;
+    if (problem_.plan_feasible(plan_)) {
+      // Unconstrained optimum with eps = 0: only the bound eps >= 0 is active, with multiplier
+      // -rho_1 (stationarity in eps: 2 rho_2 0 + rho_1 + y = 0).
+      solution_.template head<Problem::kInputVariables>() =
+          plan_.template head<Problem::kInputVariables>();
+      bound_multipliers_.setZero();
+      row_multipliers_.setZero();
+      bound_set_.fill(ConstraintState::Inactive);
+      row_set_.fill(ConstraintState::Inactive);
+      if constexpr (Problem::kSlacks > 0) {
+        solution_(Problem::kInputVariables) = Scalar(0);
+        bound_multipliers_(Problem::kInputVariables) = -problem_.settings().slack_linear_weight;
+        bound_set_[Problem::kInputVariables] = ConstraintState::AtLower;
+      }
+      out.u = solution_.template head<NU>();
+      out.status = MpcStatus::Optimal;
+      out.qp_status = QpStatus::Optimal;
+      out.unconstrained = true;
+      out.active_bounds = Problem::kSlacks;
+      has_solution_ = true;
       return out;
     }
-    problem_.linear_term(x, window, f_);
+    form_linear_term(x, f_);
     problem_.row_bounds(x, lower_rows_, upper_rows_);
     if (problem_.settings().warm_start && has_solution_) {
       shift_working_set();
@@ -121,7 +219,6 @@ class Mpc {
     out.active_bounds = r.active_bounds;
     out.active_constraints = r.active_constraints;
     out.objective = r.objective;
-    last_state_ = x;
     switch (r.status) {
       case QpStatus::Optimal: out.status = MpcStatus::Optimal; break;
       case QpStatus::IterationLimit: out.status = MpcStatus::IterationLimit; break;
@@ -130,6 +227,14 @@ class Mpc {
     }
     if (out.status == MpcStatus::Optimal || out.status == MpcStatus::IterationLimit) {
       solution_ = solver_.solution();
+      bound_multipliers_ = solver_.bound_multipliers();
+      row_multipliers_ = solver_.constraint_multipliers();
+      const auto bounds = solver_.bound_states();
+      std::copy(bounds.begin(), bounds.end(), bound_set_.begin());
+      if constexpr (kRows > 0) {
+        const auto rows = solver_.constraint_states();
+        std::copy(rows.begin(), rows.end(), row_set_.begin());
+      }
       out.u = solution_.template head<NU>()
                   .cwiseMax(problem_.settings().input_lower)
                   .cwiseMin(problem_.settings().input_upper);
@@ -141,46 +246,19 @@ class Mpc {
     return out;
   }
 
-  // The Policy entry point: step() reduced to u and a PolicyStatus.
-  PolicyAction<Scalar, NU> act(const State& x, const ReferenceWindow& window) noexcept {
-    const Step s = step(x, window);
-    return {s.u, to_policy_status(s.status)};
-  }
-
-  // Forgets the warm start (start of a new run).
-  void reset() noexcept {
-    has_solution_ = false;
-    solution_.setZero();
-    last_state_.setZero();
-    solver_.reset_working_set();
-  }
-
-  [[nodiscard]] const Problem& problem() const { return problem_; }
-  [[nodiscard]] const Settings& settings() const { return problem_.settings(); }
-  [[nodiscard]] const Solver& solver() const { return solver_; }
-  // z = [u(0); ...; u(N-1); eps] of the last successful step.
-  [[nodiscard]] const Vector& solution() const { return solution_; }
-  // The last step's predicted states x(0..N) (x(0) = the measured state). Allocation-free.
-  void predicted_trajectory(Trajectory& states) const {
-    problem_.predict(last_state_, solution_, states);
-  }
-
- private:
   // The previous step's working set, one step later: the constraint on u(i + 1) (or on
   // x(i + 2)) becomes the guess for u(i) (x(i + 1)); the new last step starts inactive.
   void shift_working_set() noexcept {
-    const auto bounds = solver_.bound_states();
     for (int i = 0; i + 1 < N; ++i) {
-      for (int j = 0; j < NU; ++j) bound_guess_[i * NU + j] = bounds[(i + 1) * NU + j];
+      for (int j = 0; j < NU; ++j) bound_guess_[i * NU + j] = bound_set_[(i + 1) * NU + j];
     }
     for (int j = 0; j < NU; ++j) bound_guess_[(N - 1) * NU + j] = ConstraintState::Inactive;
     if constexpr (Problem::kSlacks > 0) {
-      bound_guess_[Problem::kInputVariables] = bounds[Problem::kInputVariables];
+      bound_guess_[Problem::kInputVariables] = bound_set_[Problem::kInputVariables];
     }
     if constexpr (kRows > 0) {
-      const auto rows = solver_.constraint_states();
       constexpr int kBlock = 2 * NS;  // rows of one prediction step
-      for (int r = 0; r + kBlock < kRows; ++r) row_guess_[r] = rows[r + kBlock];
+      for (int r = 0; r + kBlock < kRows; ++r) row_guess_[r] = row_set_[r + kBlock];
       for (int r = kRows - kBlock; r < kRows; ++r) row_guess_[r] = ConstraintState::Inactive;
     }
     solver_.set_working_set(std::span<const ConstraintState>(bound_guess_),
@@ -193,6 +271,11 @@ class Mpc {
   RowVector lower_rows_ = RowVector::Zero();
   RowVector upper_rows_ = RowVector::Zero();
   Vector solution_ = Vector::Zero();
+  Vector bound_multipliers_ = Vector::Zero();
+  RowVector row_multipliers_ = RowVector::Zero();
+  typename Problem::Prediction plan_ = Problem::Prediction::Zero();
+  std::array<ConstraintState, kBounds> bound_set_{};
+  std::array<ConstraintState, kRows> row_set_{};
   State last_state_ = State::Zero();
   std::array<ConstraintState, kBounds> bound_guess_{};
   std::array<ConstraintState, kRows> row_guess_{};
