@@ -310,14 +310,25 @@ class Mlp {
   Eigen::Matrix<Scalar, Layer<L>::kOutputs, 1> affine(const InVec& a) const noexcept {
     constexpr int kIn = Layer<L>::kInputs;
     constexpr int kOut = Layer<L>::kOutputs;
+    constexpr int kChunk = 256 / static_cast<int>(sizeof(Scalar));  // 4 AVX-512 registers
     Eigen::Matrix<Scalar, kOut, 1> z;
     const Scalar* w = parameters_.data() + kLayerOffsets[L];
     const Eigen::Map<const Eigen::Matrix<Scalar, kOut, 1>> b(w + kIn * kOut);
     if constexpr (kOut == 1) {
       // A single output row is contiguous: a vectorized dot product (tree-reduced).
       z(0) = Eigen::Map<const Eigen::Matrix<Scalar, kIn, 1>>(w).dot(a) + b(0);
+    } else if constexpr (kOut % kChunk == 0 && kOut > kChunk) {
+      // Wide layers in chunks of kChunk rows (4 vector registers): the chunk's accumulator stays in
+      // registers over all kIn column updates instead of going through memory each time.
+      for (int r = 0; r < kOut; r += kChunk) {
+        Eigen::Matrix<Scalar, kChunk, 1> acc = b.template segment<kChunk>(r);
+        for (int j = 0; j < kIn; ++j) {
+          acc += Eigen::Map<const Eigen::Matrix<Scalar, kChunk, 1>>(w + j * kOut + r) * a(j);
+        }
+        z.template segment<kChunk>(r) = acc;
+      }
     } else {
-      // Column by column: kOut-wide FMAs, the accumulator stays in registers.
+      // Column by column: kOut-wide FMAs.
       z = b;
       for (int j = 0; j < kIn; ++j) z += Eigen::Map<const Eigen::Matrix<Scalar, kOut, 1>>(w + j * kOut) * a(j);
     }
