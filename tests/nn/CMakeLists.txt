@@ -26,6 +26,6 @@ target_include_directories(nn_header_export_tests PRIVATE ${RLMPC_NN_EXPORT_DIR}
 
 # allocation_counter.hpp replaces the global operator new: its own executable.
 rlmpc_add_test(nn_allocation_tests SOURCES test_allocation.cpp LABELS nn)
-target_compile_definitions(nn_allocation_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+rlmpc_count_allocations(nn_allocation_tests)
 
 rlmpc_add_test(nn_supervised_training_tests SOURCES test_supervised_training.cpp LABELS nn)
