@@ -94,10 +94,15 @@ class ReplayBuffer {
   template <int Batch>
   bool sample(RandomEngine& rng, Sample<Batch>& out) const noexcept {
     if (size_ == 0) return false;
+    // Draw every index first and prefetch its record, so that the cache misses of a large
+    // buffer overlap instead of being paid one after the other.
     for (int j = 0; j < Batch; ++j) {
       const int index = static_cast<int>(rng.below(static_cast<std::uint64_t>(size_)));
-      const Scalar* r = record(index);
       out.indices[static_cast<std::size_t>(j)] = index;
+      prefetch(record(index));
+    }
+    for (int j = 0; j < Batch; ++j) {
+      const Scalar* r = record(out.indices[static_cast<std::size_t>(j)]);
       out.states.col(j) = Eigen::Map<const State>(r + kStateOffset);
       out.actions.col(j) = Eigen::Map<const Action>(r + kActionOffset);
       out.rewards(j) = r[kRewardOffset];
@@ -127,6 +132,14 @@ class ReplayBuffer {
   static constexpr int kRewardOffset = StateDim + ActionDim;
   static constexpr int kNextStateOffset = StateDim + ActionDim + 1;
   static constexpr int kDoneOffset = 2 * StateDim + ActionDim + 1;
+
+  static void prefetch([[maybe_unused]] const Scalar* r) noexcept {
+#if defined(__GNUC__) || defined(__clang__)
+    constexpr int kLine = 64 / static_cast<int>(sizeof(Scalar));
+    for (int k = 0; k < kRecordSize; k += kLine) __builtin_prefetch(r + k);
+    __builtin_prefetch(r + kRecordSize - 1);
+#endif
+  }
 
   [[nodiscard]] Scalar* record(int index) noexcept {
     return storage_.data() + static_cast<std::size_t>(index) * kRecordSize;
