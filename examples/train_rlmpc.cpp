@@ -75,6 +75,9 @@ struct Options {
   int seeds = 5;
   std::uint64_t seed = 1;
   bool quiet = false;
+  bool td3 = true;              // TD3's twin critics, smoothing and delayed actor (--ddpg: plain DDPG)
+  float actor_lr = 1e-5f;       // Adam step of the actor in the lab
+  float reward_scale = 0.1f;    // rewards are stored x this (critic scale)
   std::filesystem::path out = "build/results/rlmpc";
   std::filesystem::path nnmpc = std::filesystem::path(RLMPC_SOURCE_DIR) / "examples/weights/nnmpc_qube.rlw";
 };
@@ -82,7 +85,8 @@ struct Options {
 [[noreturn]] void usage(const char* argv0) {
   std::fprintf(stderr,
                "usage: %s [--arch warm|plus] [--full | --episodes N] [--pretrain N] [--seed S]\n"
-               "          [--evaluate [--seeds K]] [--out DIR] [--nnmpc FILE] [--quiet]\n",
+               "          [--evaluate [--seeds K]] [--out DIR] [--nnmpc FILE] [--quiet]\n"
+               "          [--ddpg] [--actor-lr LR] [--reward-scale S]\n",
                argv0);
   std::exit(2);
 }
@@ -119,6 +123,12 @@ Options parse(int argc, char** argv) {
       o.out = next();
     } else if (a == "--nnmpc") {
       o.nnmpc = next();
+    } else if (a == "--ddpg") {
+      o.td3 = false;
+    } else if (a == "--actor-lr") {
+      o.actor_lr = static_cast<float>(std::atof(next()));
+    } else if (a == "--reward-scale") {
+      o.reward_scale = static_cast<float>(std::atof(next()));
     } else if (a == "--quiet") {
       o.quiet = true;
     } else {
@@ -244,13 +254,14 @@ auto network_actor(PolicyT& policy) {
 
 // ---- training ------------------------------------------------------------------------------
 
-rlmpc::DdpgSettings<float> learner_settings(Arch arch, std::uint64_t seed, bool train_actor) {
+rlmpc::DdpgSettings<float> learner_settings(Arch arch, std::uint64_t seed, bool train_actor, const Options& o) {
   rlmpc::DdpgSettings<float> s;
   const bool warm = arch == Arch::WarmStartRl;
   s.action_bound = warm ? 15.0f : 3.0f;
   s.discount = 0.99f;
   s.target_smoothing = 0.005f;
-  s.actor_learning_rate = train_actor ? (warm ? 2e-5f : 1e-4f) : 0.0f;
+  s.actor_learning_rate = train_actor ? o.actor_lr : 0.0f;
+  s.twin_delayed = o.td3;
   s.critic_learning_rate = 1e-3f;
   s.warmup_steps = 1000;
   s.gradient_clip_norm = 10.0f;
@@ -263,11 +274,11 @@ rlmpc::DdpgSettings<float> learner_settings(Arch arch, std::uint64_t seed, bool 
   return s;
 }
 
-rlmpc::RlmpcTrainerSettings<float> trainer_settings(Arch arch, std::uint64_t seed) {
+rlmpc::RlmpcTrainerSettings<float> trainer_settings(Arch arch, std::uint64_t seed, const Options& o) {
   rlmpc::RlmpcTrainerSettings<float> s;
   s.architecture = arch;
   s.seed = seed;
-  s.reward_scale = 1.0f;
+  s.reward_scale = o.reward_scale;
   return s;
 }
 
@@ -326,10 +337,10 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
   Net initial_actor;
   {
     // 1. Simulation: the nominal model, the actor frozen, the critic learns Q of the initial policy.
-    auto sim = std::make_unique<Learner>(learner_settings(arch, seed, false));
+    auto sim = std::make_unique<Learner>(learner_settings(arch, seed, false, o));
     sim->set_observation_normalization(nnmpc.input_offset(), nnmpc.input_scale());
     if (arch == Arch::WarmStartRl) sim->set_actor(rlmpc::warm_start_actor(nnmpc, 15.0f, observations));
-    Trainer trainer(trainer_settings(arch, seed), nnmpc, *sim);
+    Trainer trainer(trainer_settings(arch, seed, o), nnmpc, *sim);
     Plant plant(rlmpc::nominal_profile<double>());
     if (o.pretrain > 0) {
       const auto mode = trainer.run(plant, o.pretrain, max_steps, [&](const rlmpc::EpisodeSummary<float>& e) {
@@ -344,11 +355,11 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
     run.updates += sim->critic_updates();
   }
   // 2. Transfer to the lab plant: critic and actor copied, a fresh replay buffer and optimiser.
-  auto lab = std::make_unique<Learner>(learner_settings(arch, seed + 1000, true));
+  auto lab = std::make_unique<Learner>(learner_settings(arch, seed + 1000, true, o));
   lab->set_observation_normalization(nnmpc.input_offset(), nnmpc.input_scale());
   lab->set_actor(initial_actor);
   if (o.pretrain > 0) lab->set_critic(run.critic);
-  Trainer trainer(trainer_settings(arch, seed + 1000), nnmpc, *lab);
+  Trainer trainer(trainer_settings(arch, seed + 1000, o), nnmpc, *lab);
   Plant plant(rlmpc::lab_profile<double>());
   const double lab_start = elapsed();
   const auto mode = trainer.run(plant, o.episodes, max_steps, [&](const rlmpc::EpisodeSummary<float>& e) {
