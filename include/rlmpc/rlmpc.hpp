@@ -46,6 +46,12 @@
 
 // control: the Policy concept and the controllers (MPC, DRMPC, NNMPC, RLMPC), supervisor
 #include "rlmpc/control/policy.hpp"
+#include "rlmpc/control/reward.hpp"
+#include "rlmpc/control/rl_plus_mpc.hpp"
+#include "rlmpc/control/rlmpc_observation.hpp"
+#include "rlmpc/control/rlmpc_trainer.hpp"
+#include "rlmpc/control/safety_supervisor.hpp"
+#include "rlmpc/control/warm_start_rl.hpp"
 
 // io: plant interface concept, state estimator, simulated QUBE-Servo 2, fixed-rate loop
 #include "rlmpc/io/fault_injection.hpp"
