@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include <rlmpc/control/nnmpc.hpp>
 #include <rlmpc/eval/closed_loop.hpp>
 #include <rlmpc/eval/csv_log.hpp>
 #include <rlmpc/eval/plant.hpp>
@@ -33,6 +34,8 @@
 #include <rlmpc/mpc/linear_mpc.hpp>
 #include <rlmpc/mpc/qube_paper_settings.hpp>
 #include <rlmpc/reference/reference_signal.hpp>
+
+#include "weights/nnmpc_qube_float.hpp"
 
 namespace {
 
@@ -197,7 +200,12 @@ int main(int argc, char** argv) {
   std::vector<Column> columns;
   columns.push_back(make_column("mpc", std::make_shared<Mpc>(model, settings)));
   columns.push_back(make_column("drmpc", std::make_shared<Drmpc>(model, settings)));
-  // NNMPC column: append make_column("nnmpc", <a Policy>) here once control/ provides it.
+  // NNMPC column: the shipped network, compiled in from examples/weights/nnmpc_qube_float.hpp
+  // (the export of nnmpc_qube_float.rlw, trained by `train_nnmpc --full --ship` to imitate the
+  // DRMPC with these settings; docs/nnmpc.md).
+  rlmpc::NnmpcNetwork nnmpc_network;
+  nnmpc_qube_float_weights::load(nnmpc_network);
+  columns.push_back(make_column("nnmpc", std::make_shared<rlmpc::QubeNnmpc>(nnmpc_network)));
 
   std::printf("Table II analog: J_ac = 1/(t_f - t_s) int (5 (x1 - w1)^2 + 5 x2^2 + 0.5 u^2) dt,\n");
   std::printf("window [0, %.2f] s, samples t_k = k Ts (k = 0..%d), x(0) = 0.\n", loop.cost_window_end,

@@ -11,7 +11,10 @@ rlmpc_add_test(nnmpc_policy_tests
   SOURCES test_nnmpc_policy.cpp
   LABELS control nnmpc)
 rlmpc_add_test(nnmpc_dataset_tests
-  SOURCES test_nnmpc_dataset.cpp
+  SOURCES test_nnmpc_dataset.cpp test_nnmpc_training.cpp
+  LABELS control nnmpc)
+rlmpc_add_test(nnmpc_weights_tests
+  SOURCES test_nnmpc_weights.cpp
   LABELS control nnmpc)
 # allocation_counter.hpp replaces the global operator new: its own executable.
 rlmpc_add_test(nnmpc_allocation_tests

@@ -13,11 +13,13 @@
 #pragma once
 
 #include <stdexcept>
+#include <string>
 
 #include <Eigen/Core>
 
 #include "rlmpc/control/policy.hpp"
 #include "rlmpc/nn/mlp.hpp"
+#include "rlmpc/nn/weight_file.hpp"
 #include "rlmpc/reference/downsampler.hpp"
 
 namespace rlmpc {
@@ -74,6 +76,16 @@ class Nnmpc {
     }
     network_ = network;
     ready_ = true;
+  }
+
+  // Loads a weight file written by save_weights (nn/weight_file.hpp) for this network type and
+  // makes the policy ready. Throws std::runtime_error (file missing, other shape, other scalar
+  // type, truncated, corrupted) or std::invalid_argument (non-finite values); on any error the
+  // policy keeps its previous network and readiness.
+  void load(const std::string& path) {
+    Network loaded = network_;
+    load_weights(loaded, path);
+    set_network(loaded);
   }
 
   // The row of the reference window whose C points are fed (x1 = theta in the paper).
