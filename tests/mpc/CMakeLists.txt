@@ -5,4 +5,4 @@ rlmpc_add_test(mpc_drmpc_tests SOURCES test_drmpc.cpp LABELS mpc reference)
 
 # Allocation-freedom of Mpc/Drmpc steps: the counting operator new lives in this executable only.
 rlmpc_add_test(mpc_allocation_tests SOURCES test_mpc_allocation.cpp LABELS mpc allocation)
-target_compile_definitions(mpc_allocation_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+rlmpc_count_allocations(mpc_allocation_tests)
