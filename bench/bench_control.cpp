@@ -1,0 +1,206 @@
+// The Table IV analog ("RLMPC Runtime Analysis"): the per control step cost of MPC (condensed QP,
+// N = 50, warm-started, double and float), NNMPC (one 10-128-1 forward pass), Warm Start RL
+// (the actor) and RL + MPC (NNMPC + actor, saturated), float, each with the downsampling of the
+// reference window included; plus one DDPG update (batch 64 and 128; critic 2x128 and 1x128)
+// and one whole RLMPC trainer step (estimator, supervisor, explore, observe, update, plant).
+//
+// Latency: every input depends on the previous output (x(0) += 1e-6 u), so the calls cannot
+// overlap. Throughput: independent inputs.
+#include <benchmark/benchmark.h>
+
+#include <memory>
+
+#include <rlmpc/control/rl_plus_mpc.hpp>
+#include <rlmpc/control/rlmpc_trainer.hpp>
+#include <rlmpc/control/warm_start_rl.hpp>
+#include <rlmpc/io/lab_profile.hpp>
+#include <rlmpc/io/simulated_qube.hpp>
+#include <rlmpc/model/qube_servo2.hpp>
+#include <rlmpc/model/zoh_discretization.hpp>
+#include <rlmpc/mpc/linear_mpc.hpp>
+#include <rlmpc/mpc/qube_paper_settings.hpp>
+#include <rlmpc/reference/horizon_window.hpp>
+#include <rlmpc/rl/ddpg.hpp>
+
+namespace {
+
+using Net = rlmpc::DdpgActor<float, 10>;  // the NNMPC's and the actor's 10-128-1 network
+using Critic2 = rlmpc::DdpgCritic<float, 10>;
+using Critic1 = rlmpc::DdpgCriticOneHidden<float, 10>;
+
+Net make_net(std::uint64_t seed, float bound) {
+  Net n;
+  n.initialize(seed, rlmpc::Initialization::PerActivation);
+  n.weights<1>() *= 0.1f;  // outputs in the working range of tanh, as a trained network
+  n.output_scale().setConstant(bound);
+  return n;
+}
+
+template <typename Scalar>
+Eigen::Matrix<Scalar, 4, 51> sine_window() {
+  Eigen::Matrix<Scalar, 4, 51> w;
+  rlmpc::fill_horizon_window(rlmpc::SineReference<Scalar>{}, Scalar(0.3), Scalar(0.01), w);
+  return w;
+}
+
+template <typename PolicyT, typename Scalar>
+void run_latency(benchmark::State& state, PolicyT& policy) {
+  const Eigen::Matrix<Scalar, 4, 51> window = sine_window<Scalar>();
+  Eigen::Matrix<Scalar, 4, 1> x(Scalar(0.1), Scalar(0.02), Scalar(-0.1), Scalar(0.05));
+  for (auto _ : state) {
+    const auto a = policy.act(x, window);
+    x(0) += Scalar(1e-6) * a.u(0);  // the next call depends on this one
+    benchmark::DoNotOptimize(x);
+  }
+}
+
+template <typename PolicyT, typename Scalar>
+void run_throughput(benchmark::State& state, PolicyT& policy) {
+  const Eigen::Matrix<Scalar, 4, 51> window = sine_window<Scalar>();
+  Eigen::Matrix<Scalar, 4, 1> x(Scalar(0.1), Scalar(0.02), Scalar(-0.1), Scalar(0.05));
+  for (auto _ : state) {
+    x(0) += Scalar(1e-7);
+    auto a = policy.act(x, window);
+    benchmark::DoNotOptimize(a);
+  }
+}
+
+template <typename Scalar>
+void BM_Mpc(benchmark::State& state) {
+  const rlmpc::QubeServo2<Scalar> qube;
+  auto mpc = std::make_unique<rlmpc::Mpc<4, 1, 50, Scalar>>(rlmpc::discretize_zoh(qube.linearized(), Scalar(0.01)),
+                                                            rlmpc::qube_paper_mpc_settings<Scalar>());
+  // A closed-loop-like sequence: the state moves a little each step (warm start as in a run).
+  const Eigen::Matrix<Scalar, 4, 51> window = sine_window<Scalar>();
+  Eigen::Matrix<Scalar, 4, 1> x(Scalar(0.1), Scalar(0.02), Scalar(-0.1), Scalar(0.05));
+  for (auto _ : state) {
+    const auto a = mpc->act(x, window);
+    x(0) += Scalar(1e-6) * a.u(0);
+    benchmark::DoNotOptimize(x);
+  }
+}
+BENCHMARK(BM_Mpc<double>)->Name("TableIV/MPC/double")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Mpc<float>)->Name("TableIV/MPC/float")->Unit(benchmark::kMicrosecond);
+
+void BM_NnmpcLatency(benchmark::State& state) {
+  rlmpc::WarmStartRl<Net> nnmpc(make_net(1, 12.0f));  // u = network([x, C]): the NNMPC
+  run_latency<decltype(nnmpc), float>(state, nnmpc);
+}
+BENCHMARK(BM_NnmpcLatency)->Name("TableIV/NNMPC/latency");
+
+void BM_WarmStartLatency(benchmark::State& state) {
+  rlmpc::WarmStartRl<Net> policy(make_net(2, 15.0f));
+  run_latency<decltype(policy), float>(state, policy);
+}
+BENCHMARK(BM_WarmStartLatency)->Name("TableIV/WarmStartRL/latency");
+
+void BM_WarmStartThroughput(benchmark::State& state) {
+  rlmpc::WarmStartRl<Net> policy(make_net(2, 15.0f));
+  run_throughput<decltype(policy), float>(state, policy);
+}
+BENCHMARK(BM_WarmStartThroughput)->Name("TableIV/WarmStartRL/throughput");
+
+void BM_RlPlusMpcLatency(benchmark::State& state) {
+  rlmpc::RlPlusMpc<Net, Net> policy(make_net(1, 12.0f), make_net(3, 3.0f));
+  run_latency<decltype(policy), float>(state, policy);
+}
+BENCHMARK(BM_RlPlusMpcLatency)->Name("TableIV/RLplusMPC/latency");
+
+void BM_RlPlusMpcThroughput(benchmark::State& state) {
+  rlmpc::RlPlusMpc<Net, Net> policy(make_net(1, 12.0f), make_net(3, 3.0f));
+  run_throughput<decltype(policy), float>(state, policy);
+}
+BENCHMARK(BM_RlPlusMpcThroughput)->Name("TableIV/RLplusMPC/throughput");
+
+void BM_RlPlusMpcDoubleLatency(benchmark::State& state) {
+  using NetD = rlmpc::DdpgActor<double, 10>;
+  NetD a, b;
+  a.initialize(1, rlmpc::Initialization::PerActivation);
+  a.weights<1>() *= 0.1;
+  a.output_scale().setConstant(12.0);
+  b.initialize(3, rlmpc::Initialization::PerActivation);
+  b.weights<1>() *= 0.1;
+  b.output_scale().setConstant(3.0);
+  rlmpc::RlPlusMpc<NetD, NetD> policy(a, b);
+  run_latency<decltype(policy), double>(state, policy);
+}
+BENCHMARK(BM_RlPlusMpcDoubleLatency)->Name("TableIV/RLplusMPC/double_latency");
+
+// One DDPG update on a full buffer of transitions (the paper's update within Ts).
+template <typename Critic, int Batch>
+void BM_DdpgUpdate(benchmark::State& state) {
+  rlmpc::DdpgSettings<float> s;
+  s.action_bound = 3.0f;
+  s.warmup_steps = 0;
+  s.gradient_clip_norm = 10.0f;
+  s.seed = 1;
+  using Learner = rlmpc::Ddpg<float, Net, Critic, 1 << 16, Batch>;
+  auto learner = std::make_unique<Learner>(s);
+  rlmpc::RandomEngine rng(2);
+  typename Learner::State x, next;
+  for (int k = 0; k < (1 << 16); ++k) {
+    for (int i = 0; i < 10; ++i) {
+      x(i) = static_cast<float>(0.5 * rng.normal());
+      next(i) = static_cast<float>(0.5 * rng.normal());
+    }
+    learner->observe(x, learner->explore(x), static_cast<float>(-rng.uniform()), next, k % 700 == 699);
+  }
+  for (auto _ : state) {
+    auto d = learner->update();
+    benchmark::DoNotOptimize(d);
+  }
+}
+BENCHMARK(BM_DdpgUpdate<Critic2, 64>)->Name("TableIV/DDPGupdate/critic_2x128/batch_64")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_DdpgUpdate<Critic2, 128>)->Name("TableIV/DDPGupdate/critic_2x128/batch_128")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_DdpgUpdate<Critic1, 64>)->Name("TableIV/DDPGupdate/critic_1x128/batch_64")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_DdpgUpdate<Critic1, 128>)->Name("TableIV/DDPGupdate/critic_1x128/batch_128")->Unit(benchmark::kMicrosecond);
+
+// A whole training step of the example's configuration (RL + MPC on the lab plant, after the
+// warm-up): read + estimate + supervisor + explore + observe + one update (batch 64, 2x128
+// critic) + RK4 plant step. Recovery steps (no update) are included in the average as in a run.
+void BM_TrainerStep(benchmark::State& state) {
+  using Learner = rlmpc::Ddpg<float, Net, Critic2, 1 << 16, 64>;
+  rlmpc::DdpgSettings<float> s;
+  s.action_bound = 3.0f;
+  s.warmup_steps = 64;
+  s.seed = 1;
+  auto learner = std::make_unique<Learner>(s);
+  rlmpc::RlmpcTrainerSettings<float> ts;
+  auto nnmpc = std::make_unique<Net>();
+  // A stabilising NNMPC is needed for the supervisor to train: the LQR law as a network.
+  {
+    const rlmpc::QubeServo2<double> qube;
+    const auto m = rlmpc::discretize_zoh(qube.linearized(), 0.01);
+    Eigen::Matrix4d q = Eigen::Matrix4d::Zero();
+    q.diagonal() << 5, 5, 0, 0;
+    Eigen::Matrix4d p = q;
+    Eigen::RowVector4d k;
+    for (int i = 0; i < 5000; ++i) {
+      k = (m.B.transpose() * p * m.A) / (0.5 + (m.B.transpose() * p * m.B)(0, 0));
+      p = q + m.A.transpose() * p * m.A - (m.A.transpose() * p * m.B) * k;
+    }
+    auto w0 = nnmpc->weights<0>();
+    w0.setZero();
+    for (int j = 0; j < 4; ++j) {
+      w0(0, j) = static_cast<float>(-k(j));
+      w0(1, j) = static_cast<float>(k(j));
+    }
+    w0(0, 4) = static_cast<float>(k(0));
+    w0(1, 4) = static_cast<float>(-k(0));
+    nnmpc->weights<1>().setZero();
+    nnmpc->weights<1>()(0, 0) = 1.0f / 12;
+    nnmpc->weights<1>()(0, 1) = -1.0f / 12;
+    nnmpc->output_scale().setConstant(12.0f);
+  }
+  auto trainer = std::make_unique<rlmpc::RlmpcTrainer<Learner, Net>>(ts, *nnmpc, *learner);
+  auto plant = std::make_unique<rlmpc::SimulatedQube<double>>(rlmpc::lab_profile<double>());
+  trainer->begin(*plant);
+  for (int k = 0; k < 2000; ++k) trainer->step(*plant);  // past the warm-up
+  for (auto _ : state) {
+    auto r = trainer->step(*plant);
+    benchmark::DoNotOptimize(r);
+  }
+}
+BENCHMARK(BM_TrainerStep)->Name("RLMPC/trainer_step/plus_lab_batch64")->Unit(benchmark::kMicrosecond);
+
+}  // namespace
