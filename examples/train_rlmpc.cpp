@@ -367,6 +367,11 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
     if (!o.quiet) print_episode("lab", e, run.lab_returns, o.episodes, trainer.supervisor().counters(), elapsed() - lab_start);
   });
   run.fault = run.fault || mode == rlmpc::SupervisorMode::Fault;
+  if (mode == rlmpc::SupervisorMode::Fault) {
+    const auto& x = trainer.last_observation();
+    std::printf("  lab run stopped by a fault at x = [%.3f %.3f %.3f %.3f] after %zu episodes\n", x(0), x(1), x(2), x(3),
+                run.lab_returns.size());
+  }
   run.lab_counters = trainer.supervisor().counters();
   run.actor = lab->actor();
   run.critic = lab->critic();

@@ -139,6 +139,7 @@ class RlmpcTrainer {
     const auto m = plant.read();
     State x = estimator_.update(static_cast<Scalar>(m.theta), static_cast<Scalar>(m.alpha));
     if (m.status != MeasurementStatus::Ok) x.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
+    last_x_ = x;
     out.decision = supervisor_.update(x);
     const SupervisorDecision& d = out.decision;
     const Scalar t = static_cast<Scalar>(episode_k_) * settings_.sample_time;
@@ -210,6 +211,8 @@ class RlmpcTrainer {
   // The episode that ended at the step whose TrainerStep said episode_finished.
   [[nodiscard]] const EpisodeSummary<Scalar>& summary() const noexcept { return summary_; }
   [[nodiscard]] const SafetySupervisor<Scalar>& supervisor() const noexcept { return supervisor_; }
+  // The estimated state of the last step (e.g. to report where a fault happened).
+  [[nodiscard]] const State& last_observation() const noexcept { return last_x_; }
   [[nodiscard]] long episodes_finished() const noexcept { return episodes_finished_; }
   [[nodiscard]] const Settings& settings() const noexcept { return settings_; }
   [[nodiscard]] Learner& learner() noexcept { return *learner_; }
@@ -275,6 +278,7 @@ class RlmpcTrainer {
   long episode_k_ = 0;
   long episodes_finished_ = 0;
   bool pending_ = false;
+  State last_x_ = State::Zero();
   Observation last_s_ = Observation::Zero();
   Observation next_ = Observation::Zero();
   Input last_a_ = Input::Zero();
