@@ -1,0 +1,219 @@
+// train_nnmpc: builds the NNMPC of the paper ("MPC design and NNMPC training"): generates the
+// data (random samples, DRMPC rollouts, DAgger rounds; control/nnmpc_dataset.hpp), fits the
+// 10-128-1 network (nn/supervised_training.hpp) with a progress line per epoch, saves the
+// weights (nn/weight_file.hpp) and prints the validation error, then checks the result in
+// closed loop against the MPC on Table II's references (sin(t), 0.8 sin(t), sin(2t), x0 = 0,
+// linear and nonlinear plant, J_ac over 7 s).
+//
+//   ./train_nnmpc [--full] [--ship] [--quiet] [--out FILE] [--seed S]
+//     default  a short run for CI (seconds); writes FILE (default nnmpc_qube_float.rlw in the
+//              working directory, i.e. the build tree), never the shipped weights
+//     --full   the run that produced the shipped weights (docs/nnmpc.md)
+//     --ship   also write examples/weights/nnmpc_qube_float.rlw and .hpp in the source tree
+//     --quiet  no per-epoch lines
+// g++ 12 at -O3 reports a false -Wrestrict inside std::string operator+ inlined from the nn
+// set-up code (weight_file.hpp, supervised_training.hpp messages); silenced for this example.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wrestrict"
+#endif
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <rlmpc/control/nnmpc.hpp>
+#include <rlmpc/control/nnmpc_dataset.hpp>
+#include <rlmpc/control/nnmpc_training.hpp>
+#include <rlmpc/eval/closed_loop.hpp>
+#include <rlmpc/eval/plant.hpp>
+#include <rlmpc/model/qube_servo2.hpp>
+#include <rlmpc/model/zoh_discretization.hpp>
+#include <rlmpc/mpc/drmpc.hpp>
+#include <rlmpc/mpc/linear_mpc.hpp>
+#include <rlmpc/mpc/qube_paper_settings.hpp>
+#include <rlmpc/nn/header_export.hpp>
+#include <rlmpc/nn/supervised_training.hpp>
+#include <rlmpc/nn/weight_file.hpp>
+
+namespace {
+
+using PaperDrmpc = rlmpc::Drmpc<4, 1, 50, 10>;
+using PaperMpc = rlmpc::Mpc<4, 1, 50>;
+using Generator = rlmpc::NnmpcDatasetGenerator<PaperDrmpc>;
+using Dataset = Generator::Dataset;
+using Network = rlmpc::NnmpcNetwork;
+using NonlinearPlant = rlmpc::RungeKuttaPlant<rlmpc::QubeServo2<double>>;
+
+struct Options {
+  bool full = false;
+  bool ship = false;
+  bool quiet = false;
+  std::string out = "nnmpc_qube_float.rlw";
+  std::uint64_t seed = 20240601;
+};
+
+Options parse(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--full") == 0) {
+      o.full = true;
+    } else if (std::strcmp(argv[i], "--ship") == 0) {
+      o.ship = true;
+    } else if (std::strcmp(argv[i], "--quiet") == 0) {
+      o.quiet = true;
+    } else if (std::strcmp(argv[i], "--out") == 0 && i + 1 < argc) {
+      o.out = argv[++i];
+    } else if (std::strcmp(argv[i], "--seed") == 0 && i + 1 < argc) {
+      o.seed = std::strtoull(argv[++i], nullptr, 10);
+    } else {
+      std::fprintf(stderr, "usage: %s [--full] [--ship] [--quiet] [--out FILE] [--seed S]\n", argv[0]);
+      std::exit(2);
+    }
+  }
+  return o;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options options = parse(argc, argv);
+  const auto start = std::chrono::steady_clock::now();
+  const double ts = rlmpc::kQubePaperSampleTime;
+  const rlmpc::QubeServo2<double> qube;
+  const auto model = rlmpc::discretize_zoh(qube.linearized(), ts);
+  const NonlinearPlant nonlinear(qube, ts, 10);
+  const auto mpc_settings = rlmpc::qube_paper_mpc_settings<double>();
+  auto drmpc = std::make_unique<PaperDrmpc>(model, mpc_settings);
+
+  rlmpc::NnmpcTrainingSettings<4> settings;  // defaults: the full run
+  settings.dataset.seed = options.seed;
+  if (!options.full) {
+    settings.random_samples = 40000;
+    settings.expert_rollouts = 80;
+    settings.dagger_rounds = 1;
+    settings.dagger_rollouts = 40;
+  }
+  auto generator = std::make_unique<Generator>(*drmpc, settings.dataset);
+
+  // The fit: a step-decayed learning rate (three train_supervised stages per round, each with
+  // early stopping and best-epoch restore); normalisation fitted once, on the first round's data,
+  // so that later rounds warm-start the same parameterisation.
+  struct Stage {
+    float learning_rate;
+    int epochs;
+  };
+  const std::vector<Stage> first_round = options.full
+                                             ? std::vector<Stage>{{1e-3f, 40}, {3e-4f, 20}, {1e-4f, 20}}
+                                             : std::vector<Stage>{{1e-3f, 25}, {3e-4f, 10}};
+  const std::vector<Stage> later_rounds = options.full ? std::vector<Stage>{{3e-4f, 15}, {1e-4f, 15}}
+                                                       : std::vector<Stage>{{3e-4f, 10}};
+  double last_validation_mse = 0;
+  auto fit = [&](Network& net, const Dataset& d, int round) {
+    const Eigen::MatrixXf inputs = d.features().cast<float>();
+    const Eigen::MatrixXf targets = d.labels().cast<float>();
+    if (round == 0) {
+      net.initialize(options.seed, rlmpc::Initialization::PerActivation);
+      rlmpc::fit_input_normalization(net, inputs);
+      net.output_scale()(0) = 12.0f;  // the paper's input bound, |u| <= 12 V
+    }
+    const auto& stages = round == 0 ? first_round : later_rounds;
+    int total = 0;
+    for (const Stage& st : stages) total += st.epochs;
+    int done = 0;
+    const auto fit_start = std::chrono::steady_clock::now();
+    for (std::size_t k = 0; k < stages.size(); ++k) {
+      rlmpc::SupervisedTrainingSettings<float> ts;
+      ts.max_epochs = stages[k].epochs;
+      ts.patience = 8;
+      ts.validation_fraction = 0.1;
+      ts.seed = options.seed + static_cast<std::uint64_t>(round);  // same split in every stage
+      ts.adam.learning_rate = stages[k].learning_rate;
+      const auto result = rlmpc::train_supervised<256>(net, inputs, targets, ts, [&](const rlmpc::EpochReport& e) {
+        ++done;
+        if (!options.quiet) {
+          const double elapsed = seconds_since(fit_start);
+          const double eta = elapsed / done * (total - done);
+          std::printf("  round %d stage %zu (lr %.0e) epoch %3d/%d  train MSE %.5f  val MSE %.5f  best %.5f"
+                      "  [%.1f s, ETA <= %.1f s]\n",
+                      round, k + 1, static_cast<double>(stages[k].learning_rate), done, total, e.train_mse,
+                      e.validation_mse, e.best_validation_mse, elapsed, eta);
+          std::fflush(stdout);
+        }
+      });
+      done += stages[k].epochs - result.epochs;  // early stop: skip the rest of this stage
+      last_validation_mse = result.best_validation_mse;
+      std::printf("  round %d stage %zu: %d epochs (%s), best validation MSE %.5f V^2 at epoch %d, "
+                  "%d train / %d validation samples\n",
+                  round, k + 1, result.epochs,
+                  result.stop == rlmpc::TrainingStop::EarlyStopping ? "early stop" : "max epochs",
+                  result.best_validation_mse, result.best_epoch, result.train_samples, result.validation_samples);
+    }
+  };
+
+  std::printf("NNMPC training (%s run): %d random samples, %d DRMPC rollouts, %d DAgger rounds of %d "
+              "rollouts, %d-step rollouts, seed %llu\n",
+              options.full ? "full" : "short", settings.random_samples, settings.expert_rollouts,
+              settings.dagger_rounds, settings.dagger_rollouts, settings.dataset.rollout_steps,
+              static_cast<unsigned long long>(options.seed));
+  auto network = std::make_unique<Network>();
+  Dataset data;
+  const auto report = rlmpc::train_nnmpc(
+      *generator, *drmpc, model, nonlinear, settings, *network, data,
+      fit,
+      [&](const char* stage, int round, const Dataset& d) {
+        std::printf("[%6.1f s] %s round %d: %d labelled samples\n", seconds_since(start), stage, round, d.size());
+        std::fflush(stdout);
+      });
+  std::printf("Dataset: %d samples (random %d, DRMPC rollouts %d, DAgger %d; %d label failures, "
+              "%d aborted rollouts)\n",
+              report.samples, report.random.added, report.expert.added, report.dagger.added,
+              report.random.label_failures + report.expert.label_failures + report.dagger.label_failures,
+              report.expert.rollouts_aborted + report.dagger.rollouts_aborted);
+  std::printf("Validation MSE %.5f V^2 (RMS %.3f V) after %.1f s\n", last_validation_mse,
+              std::sqrt(last_validation_mse), seconds_since(start));
+
+  rlmpc::save_weights(*network, options.out);
+  std::printf("Weights written to %s\n", options.out.c_str());
+  if (options.ship) {
+    const std::string dir = std::string(RLMPC_SOURCE_DIR) + "/examples/weights/";
+    rlmpc::save_weights(*network, dir + "nnmpc_qube_float.rlw");
+    rlmpc::export_weights_header(*network, dir + "nnmpc_qube_float.hpp", "nnmpc_qube_float");
+    std::printf("Shipped weights written to %snnmpc_qube_float.{rlw,hpp}\n", dir.c_str());
+  }
+
+  // Closed-loop check: Table II's references from x = 0, J_ac over [0, 7] s, vs the MPC.
+  rlmpc::ClosedLoopSettings<double> loop;
+  rlmpc::ClosedLoopSimulator<4, 1> simulator(loop);
+  auto mpc = std::make_unique<PaperMpc>(model, mpc_settings);
+  rlmpc::QubeNnmpc nnmpc(*network);
+  struct Ref {
+    const char* label;
+    rlmpc::SineReference<double> signal;
+  };
+  const Ref refs[] = {{"sin(t)", {1.0, 1.0, 0.0, 0.0}}, {"0.8 sin(t)", {0.8, 1.0, 0.0, 0.0}}, {"sin(2t)", {1.0, 2.0, 0.0, 0.0}}};
+  std::printf("\n%-10s %-11s %10s %10s %8s\n", "plant", "f_ref", "MPC J_ac", "NNMPC J_ac", "%");
+  double worst = 0;
+  for (int p = 0; p < 2; ++p) {
+    for (const Ref& r : refs) {
+      const Eigen::Vector4d x0 = Eigen::Vector4d::Zero();
+      const auto jm = p == 0 ? simulator.run(model, *mpc, r.signal, x0) : simulator.run(nonlinear, *mpc, r.signal, x0);
+      const auto jn = p == 0 ? simulator.run(model, nnmpc, r.signal, x0) : simulator.run(nonlinear, nnmpc, r.signal, x0);
+      const double pct = 100.0 * (jn.average_cost - jm.average_cost) / jm.average_cost;
+      worst = std::max(worst, std::abs(pct));
+      std::printf("%-10s %-11s %10.5f %10.5f %+8.2f%s\n", p == 0 ? "linear" : "nonlinear", r.label,
+                  jm.average_cost, jn.average_cost, pct, jn.failed_steps > 0 ? " [failed steps]" : "");
+    }
+  }
+  std::printf("Largest |NNMPC - MPC| J_ac difference: %.2f %% (target <= 2 %%). Total time %.1f s.\n",
+              worst, seconds_since(start));
+  return 0;
+}
