@@ -45,6 +45,9 @@
 #include "rlmpc/rl/replay_buffer.hpp"
 
 // control: the Policy concept and the controllers (MPC, DRMPC, NNMPC, RLMPC), supervisor
+#include "rlmpc/control/nnmpc.hpp"
+#include "rlmpc/control/nnmpc_dataset.hpp"
+#include "rlmpc/control/nnmpc_training.hpp"
 #include "rlmpc/control/policy.hpp"
 #include "rlmpc/control/reward.hpp"
 #include "rlmpc/control/rl_plus_mpc.hpp"
