@@ -33,6 +33,7 @@
 #include "rlmpc/nn/dense.hpp"
 #include "rlmpc/nn/mlp.hpp"
 #include "rlmpc/nn/optimizer.hpp"
+#include "rlmpc/nn/parameter_transfer.hpp"
 #include "rlmpc/rl/ddpg_settings.hpp"
 #include "rlmpc/rl/exploration_noise.hpp"
 #include "rlmpc/rl/random.hpp"
@@ -214,13 +215,15 @@ class Ddpg {
       if (std::isfinite(d.actor_gradient_norm) && std::isfinite(d.actor_objective)) {
         clip(actor_gradient_, d.actor_gradient_norm);
         actor_optimizer_.step(actor_.parameters(), actor_gradient_);
-        soft_update(target_actor_, actor_);
+        rlmpc::soft_update(target_actor_, actor_, settings_.target_smoothing);
         d.actor_updated = true;
         ++actor_updates_;
       } else {
         d.status = DdpgStatus::NonFinite;
       }
-      for (int i = 0; i < critics; ++i) soft_update(target_critic_[i], critic_[i]);
+      for (int i = 0; i < critics; ++i) {
+        rlmpc::soft_update(target_critic_[i], critic_[i], settings_.target_smoothing);
+      }
     }
     return d;
   }
@@ -410,13 +413,6 @@ class Ddpg {
   template <typename Net>
   static Eigen::Matrix<Scalar, Net::kInputs, Batch>* no_input_gradient() noexcept {
     return nullptr;
-  }
-
-  template <typename Net>
-  void soft_update(Net& target, const Net& source) const noexcept {
-    const Scalar tau = settings_.target_smoothing;
-    auto t = target.parameters();
-    t = tau * source.parameters() + (Scalar(1) - tau) * t;
   }
 
   // Rescales g to gradient_clip_norm if it is longer; `norm` is ||g||, already computed.
