@@ -78,6 +78,7 @@ struct Options {
   bool td3 = true;              // TD3's twin critics, smoothing and delayed actor (--ddpg: plain DDPG)
   float actor_lr = 1e-5f;       // Adam step of the actor in the lab
   float reward_scale = 0.1f;    // rewards are stored x this (critic scale)
+  float lookahead = 0.0f;       // soft-range lookahead [s] (0: the paper's table)
   std::filesystem::path out = "build/results/rlmpc";
   std::filesystem::path nnmpc = std::filesystem::path(RLMPC_SOURCE_DIR) / "examples/weights/nnmpc_qube.rlw";
 };
@@ -86,7 +87,7 @@ struct Options {
   std::fprintf(stderr,
                "usage: %s [--arch warm|plus] [--full | --episodes N] [--pretrain N] [--seed S]\n"
                "          [--evaluate [--seeds K]] [--out DIR] [--nnmpc FILE] [--quiet]\n"
-               "          [--ddpg] [--actor-lr LR] [--reward-scale S]\n",
+               "          [--ddpg] [--actor-lr LR] [--reward-scale S] [--lookahead SECONDS]\n",
                argv0);
   std::exit(2);
 }
@@ -127,6 +128,8 @@ Options parse(int argc, char** argv) {
       o.td3 = false;
     } else if (a == "--actor-lr") {
       o.actor_lr = static_cast<float>(std::atof(next()));
+    } else if (a == "--lookahead") {
+      o.lookahead = static_cast<float>(std::atof(next()));
     } else if (a == "--reward-scale") {
       o.reward_scale = static_cast<float>(std::atof(next()));
     } else if (a == "--quiet") {
@@ -279,6 +282,7 @@ rlmpc::RlmpcTrainerSettings<float> trainer_settings(Arch arch, std::uint64_t see
   s.architecture = arch;
   s.seed = seed;
   s.reward_scale = o.reward_scale;
+  s.supervisor.constraints.soft_lookahead = o.lookahead;
   return s;
 }
 

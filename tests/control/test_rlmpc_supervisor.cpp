@@ -58,6 +58,19 @@ TEST(RlmpcReward, ZonesFollowTheConstraintTable) {
   EXPECT_EQ(classify(State(std::numeric_limits<double>::infinity(), 0, 0, 0), c), ConstraintZone::NonFinite);
 }
 
+TEST(RlmpcReward, LookaheadEndsFastMotionsEarly) {
+  RlmpcConstraints<double> c;
+  const State falling(0.0, 0.3, 0.0, 3.0);  // alpha 0.3 rad, falling at 3 rad/s
+  EXPECT_EQ(classify(falling, c), ConstraintZone::Soft);  // the paper's table: still inside
+  c.soft_lookahead = 0.05;                               // 0.3 + 0.05 * 3 = 0.45 >= 0.4
+  EXPECT_EQ(classify(falling, c), ConstraintZone::SoftViolation);
+  EXPECT_EQ(classify(State(0.0, 0.3, 0.0, 1.0), c), ConstraintZone::Soft);  // 0.35 < 0.4
+  EXPECT_EQ(classify(State(1.2, 0.0, 7.0, 0.0), c), ConstraintZone::SoftViolation);  // 1.55 >= 1.5
+  EXPECT_EQ(classify(State(0.0, 0.0, 7.0, 0.0), c), ConstraintZone::Reset);  // only the soft check looks ahead
+  c.soft_lookahead = -1;
+  EXPECT_THROW(validate(c), std::invalid_argument);
+}
+
 TEST(RlmpcReward, InvalidTablesAreRejected) {
   RlmpcConstraints<double> c;
   c.soft_alpha = 0.05;  // below the reset range

@@ -27,6 +27,11 @@ struct RlmpcConstraints {
   Scalar soft_theta = Scalar(1.5);    // beta_2 [rad]
   Scalar hard_theta = Scalar(2.0);    // beta_3 [rad]
   Scalar penalty = Scalar(1000);      // the reward of a soft violation is -penalty
+  // Beyond the paper (its Figure 2 suggests velocity-based constraints "to make the training
+  // safer"): if > 0 [s], the soft range also applies to the angles extrapolated by
+  // x + soft_lookahead * x_dot, so that a fast motion ends the episode while the fallback can
+  // still catch it. 0 = the paper's table.
+  Scalar soft_lookahead = Scalar(0);
 };
 
 // Throws std::invalid_argument unless 0 < reset < soft <= hard for both angles and the penalty
@@ -38,6 +43,7 @@ void validate(const RlmpcConstraints<Scalar>& c) {
       !(c.reset_theta > 0 && c.reset_theta < c.soft_theta && c.soft_theta <= c.hard_theta)) {
     throw std::invalid_argument("RlmpcConstraints: need 0 < reset < soft <= hard for alpha and theta");
   }
+  if (!(c.soft_lookahead >= 0)) throw std::invalid_argument("RlmpcConstraints: soft_lookahead must be >= 0");
   const Scalar boundary = 5 * c.soft_theta * c.soft_theta + 5 * c.soft_alpha * c.soft_alpha;
   if (!(c.penalty > boundary)) {
     throw std::invalid_argument("RlmpcConstraints: penalty must exceed the stage cost at the soft boundary");
@@ -74,6 +80,11 @@ template <typename Scalar, typename StateVector>
   const Scalar alpha = std::abs(static_cast<Scalar>(x(1)));
   if (theta >= c.hard_theta || alpha >= c.hard_alpha) return ConstraintZone::HardViolation;
   if (theta >= c.soft_theta || alpha >= c.soft_alpha) return ConstraintZone::SoftViolation;
+  if (c.soft_lookahead > 0) {
+    const Scalar theta_ahead = std::abs(static_cast<Scalar>(x(0)) + c.soft_lookahead * static_cast<Scalar>(x(2)));
+    const Scalar alpha_ahead = std::abs(static_cast<Scalar>(x(1)) + c.soft_lookahead * static_cast<Scalar>(x(3)));
+    if (theta_ahead >= c.soft_theta || alpha_ahead >= c.soft_alpha) return ConstraintZone::SoftViolation;
+  }
   if (theta >= c.reset_theta || alpha >= c.reset_alpha) return ConstraintZone::Soft;
   return ConstraintZone::Reset;
 }
