@@ -151,10 +151,12 @@ class ActiveSetSolver {
       constraints_ready_ = (m_ == 0);
       return QpStatus::InvalidInput;
     }
-    A_ = A;
-    for (int i = 0; i < m_; ++i) {
-      const Scalar norm = A_.row(i).norm();
-      inv_norm_(n_ + i) = norm > Scalar(0) ? Scalar(1) / norm : Scalar(1);
+    if constexpr (NC != 0) {
+      A_ = A;
+      for (int i = 0; i < m_; ++i) {
+        const Scalar norm = A_.row(i).norm();
+        inv_norm_(n_ + i) = norm > Scalar(0) ? Scalar(1) / norm : Scalar(1);
+      }
     }
     constraints_ready_ = true;
     if (hessian_status_ == QpStatus::Optimal) update_gram();
@@ -316,7 +318,10 @@ class ActiveSetSolver {
     const Dense J0 = J0_;
     Dense M(items, n_);
     M.topRows(n_) = J0;
-    if (m_ > 0) M.bottomRows(m_).noalias() = Dense(A_) * J0;
+    if constexpr (NC != 0) {
+      // Fixed NC = 0 (and Dynamic with nc = 0 at run time) has no general rows to form.
+      if (m_ > 0) M.bottomRows(m_).noalias() = Dense(A_) * J0;
+    }
     Dense full(items, items);
     full.noalias() = M * M.transpose();
     for (int j = 0; j < items; ++j) {
