@@ -20,7 +20,7 @@
 //
 // Defaults are short for CI: 3 pre-training and 5 lab episodes. --full: 50 + 300.
 // The NNMPC: --nnmpc FILE (an rlmpc weight file of the 10-128-1 float network), default
-// examples/weights/nnmpc_qube.rlw; if absent, a stand-in (an LQR tracking law written as a
+// examples/weights/nnmpc_qube_float.rlw; if absent, a stand-in (an LQR tracking law written as a
 // 10-128-1 network, printed as such) so that the example runs before the NNMPC ships.
 // g++ 12 at -O3 reports a false -Wrestrict inside std::string's operator+ (GCC PR 105329), here
 // reached through nn/weight_file.hpp's error messages.
@@ -80,7 +80,7 @@ struct Options {
   float reward_scale = 0.1f;    // rewards are stored x this (critic scale)
   float lookahead = 0.0f;       // soft-range lookahead [s] (0: the paper's table)
   std::filesystem::path out = "build/results/rlmpc";
-  std::filesystem::path nnmpc = std::filesystem::path(RLMPC_SOURCE_DIR) / "examples/weights/nnmpc_qube.rlw";
+  std::filesystem::path nnmpc = std::filesystem::path(RLMPC_SOURCE_DIR) / "examples/weights/nnmpc_qube_float.rlw";
 };
 
 [[noreturn]] void usage(const char* argv0) {
