@@ -20,7 +20,7 @@ rlmpc_add_test(nnmpc_weights_tests
 rlmpc_add_test(nnmpc_allocation_tests
   SOURCES test_nnmpc_allocation.cpp
   LABELS control nnmpc allocation)
-target_compile_definitions(nnmpc_allocation_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+rlmpc_count_allocations(nnmpc_allocation_tests)
 rlmpc_add_test(rlmpc_trainer_tests
   SOURCES test_rlmpc_trainer.cpp
   LABELS control)
