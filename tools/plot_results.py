@@ -1,0 +1,197 @@
+#!/usr/bin/python3
+"""Draws the result figures from the CSV files the examples write, and the latency chart from
+Google Benchmark JSON. Called by tools/regenerate-results.sh; needs Debian's python3-matplotlib.
+
+  plot_results.py --results DIR --img DIR [--stamp "machine, date"]
+
+Every figure it cannot draw because an input is missing is an error (exit 1): the pipeline
+must not silently publish fewer plots than it claims.
+"""
+import argparse
+import csv
+import json
+import math
+import pathlib
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        raise ValueError(f"{path} is empty")
+    return rows
+
+
+# The closed-loop CSV of eval/csv_log.hpp names the columns x1.., u1; train_rlmpc's lab
+# trajectories name them theta, alpha, u. Either is accepted.
+ALIASES = {"x1": ("x1", "theta"), "x2": ("x2", "alpha"), "u1": ("u1", "u")}
+
+
+def column(rows, name):
+    for key in ALIASES.get(name, (name,)):
+        if key in rows[0]:
+            return [float(r[key]) if r[key] != "" else math.nan for r in rows]
+    raise KeyError(f"no column {name} in CSV (has {', '.join(rows[0])})")
+
+
+def stamp_figure(fig, stamp):
+    if stamp:
+        fig.text(0.99, 0.005, stamp, ha="right", va="bottom", fontsize=7, color="0.4")
+
+
+def tracking_figure(results, img, stamp, prefix, policies, title, out_name, t_from=None):
+    """Arm angle with its reference, pendulum angle and voltage for several policies."""
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
+    drew_reference = False
+    for label, file in policies:
+        rows = read_csv(results / f"{prefix}{file}.csv")
+        t = column(rows, "t")
+        keep = [i for i, v in enumerate(t) if t_from is None or v >= t_from - 1e-9]
+        t = [t[i] for i in keep]
+        pick = lambda name: [column(rows, name)[i] for i in keep]  # noqa: E731
+        if not drew_reference:
+            axes[0].plot(t, pick("reference"), "k--", lw=1.2, label="reference")
+            drew_reference = True
+        axes[0].plot(t, pick("x1"), lw=1.2, label=label)
+        axes[1].plot(t, pick("x2"), lw=1.2, label=label)
+        axes[2].plot(t, pick("u1"), lw=1.0, label=label)
+    axes[0].set_ylabel("arm angle theta [rad]")
+    axes[1].set_ylabel("pendulum angle alpha [rad]")
+    axes[2].set_ylabel("voltage u [V]")
+    axes[2].set_xlabel("t [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize=8)
+    fig.suptitle(title)
+    stamp_figure(fig, stamp)
+    fig.tight_layout()
+    fig.savefig(img / out_name, dpi=110)
+    plt.close(fig)
+
+
+def downsampling_figure(results, img, stamp):
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for ax, name, title in zip(axes, ("sine", "square"),
+                               ("(a) sine, period 0.4 pi s, amplitude 1",
+                                "(b) square wave, period 0.4 pi s, amplitude 0.5")):
+        rows = read_csv(results / f"downsampling_{name}.csv")
+        t = column(rows, "t")
+        ax.plot(t, column(rows, "reference"), "k-", lw=1.5, label="horizon reference W")
+        ax.plot(t, column(rows, "linear"), "C0--", lw=1.2, label="regenerated W_ext (linear)")
+        ax.plot(t, column(rows, "cubic"), "C2:", lw=1.2, label="regenerated (cubic)")
+        ax.plot(t, column(rows, "kept"), "o", color="C3", ms=6, label="kept points C")
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel("t [s]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    stamp_figure(fig, stamp)
+    fig.tight_layout()
+    fig.savefig(img / "downsampling.png", dpi=110)
+    plt.close(fig)
+
+
+def training_figure(results, img, stamp, runs):
+    fig, axes = plt.subplots(1, len(runs), figsize=(5 * len(runs), 3.8), squeeze=False)
+    for ax, (label, file) in zip(axes[0], runs):
+        rows = read_csv(results / file)
+        episodes = column(rows, "episode")
+        returns = column(rows, "return")
+        ax.plot(episodes, returns, ".", ms=3, alpha=0.6, label="episode return")
+        window = 10
+        mean = [sum(returns[max(0, i - window + 1):i + 1]) / len(returns[max(0, i - window + 1):i + 1])
+                for i in range(len(returns))]
+        ax.plot(episodes, mean, "C1-", lw=1.5, label=f"mean of last {window}")
+        ax.set_title(label)
+        ax.set_xlabel("episode")
+        ax.set_ylabel("return")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    stamp_figure(fig, stamp)
+    fig.tight_layout()
+    fig.savefig(img / "training_returns.png", dpi=110)
+    plt.close(fig)
+
+
+def latency_figure(results, img, stamp, picks):
+    """picks: list of (label, json file, benchmark name, paper figure in us or None)."""
+    labels, ours, paper = [], [], []
+    for label, file, name, paper_us in picks:
+        data = json.loads((results / file).read_text())
+        match = [b for b in data["benchmarks"]
+                 if b["name"].startswith(name) and b.get("aggregate_name", "median") == "median"]
+        if not match:
+            raise ValueError(f"benchmark {name} not found in {file}")
+        b = match[0]
+        scale = {"ns": 1e-3, "us": 1.0, "ms": 1e3}[b["time_unit"]]
+        labels.append(label)
+        ours.append(b["real_time"] * scale)
+        paper.append(paper_us)
+    fig, ax = plt.subplots(figsize=(8, 4))
+    x = range(len(labels))
+    ax.bar([i - 0.2 for i in x], ours, 0.4, label="rlmpc (this machine)")
+    ax.bar([i + 0.2 for i in x], [p if p is not None else 0 for p in paper], 0.4,
+           label="paper (Table IV)")
+    ax.set_yscale("log")
+    ax.set_xticks(list(x))
+    ax.set_xticklabels(labels, rotation=15)
+    ax.set_ylabel("time per call [us] (log)")
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend()
+    stamp_figure(fig, stamp)
+    fig.tight_layout()
+    fig.savefig(img / "latency.png", dpi=110)
+    plt.close(fig)
+    return list(zip(labels, ours, paper))
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--results", required=True, type=pathlib.Path)
+    parser.add_argument("--img", required=True, type=pathlib.Path)
+    parser.add_argument("--stamp", default="")
+    parser.add_argument("--config", required=True, type=pathlib.Path,
+                        help="JSON naming the inputs of each figure (written by the shell script)")
+    args = parser.parse_args()
+    args.img.mkdir(parents=True, exist_ok=True)
+    config = json.loads(args.config.read_text())
+    failures = []
+
+    def attempt(name, fn, *a):
+        try:
+            return fn(*a)
+        except Exception as e:  # report every missing figure, then fail
+            failures.append(f"{name}: {e}")
+            return None
+
+    attempt("tracking", tracking_figure, args.results, args.img, args.stamp,
+            config["tracking"]["prefix"], config["tracking"]["policies"],
+            config["tracking"]["title"], "tracking_sin_t.png")
+    attempt("downsampling", downsampling_figure, args.results, args.img, args.stamp)
+    if "lab" in config:
+        attempt("lab", tracking_figure, args.results, args.img, args.stamp,
+                config["lab"]["prefix"], config["lab"]["policies"], config["lab"]["title"],
+                "lab_sin_t.png", config["lab"].get("t_from"))
+    if "training" in config:
+        attempt("training", training_figure, args.results, args.img, args.stamp,
+                config["training"])
+    if "latency" in config:
+        rows = attempt("latency", latency_figure, args.results, args.img, args.stamp,
+                       config["latency"])
+        if rows:
+            with open(args.results / "latency_table.md", "w") as f:
+                f.write("| step | rlmpc median [us] | paper [us] |\n|---|---|---|\n")
+                for label, us, paper in rows:
+                    f.write(f"| {label} | {us:.4g} | {paper if paper is not None else '-'} |\n")
+    for line in failures:
+        print("plot_results: cannot draw", line, file=sys.stderr)
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
