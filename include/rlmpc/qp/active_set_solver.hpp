@@ -112,6 +112,12 @@ class ActiveSetSolver {
     R_.setZero(n_, n_);
     inv_norm_.setOnes(items);
     g_.setZero(items);
+    lo_.setZero(items);
+    up_.setZero(items);
+    threshold_lo_.setZero(items);
+    threshold_up_.setZero(items);
+    below_.setZero(items);
+    above_.setZero(items);
     y_.setZero(items);
     u_.setZero(n_);
     b_.setZero(n_);
@@ -182,7 +188,7 @@ class ActiveSetSolver {
       result.status = QpStatus::InvalidInput;
       return result;
     }
-    const Bounds bounds{lb, ub, lbA, ubA, n_};
+    const Bounds bounds{lo_, up_};
 
     // [z0; A z0] for the unconstrained minimum z0 = -H^{-1} f: the first NV columns of G are
     // [H^{-1}; A H^{-1}].
@@ -265,14 +271,12 @@ class ActiveSetSolver {
   static constexpr Scalar kInf = std::numeric_limits<Scalar>::infinity();
 
   // Lower and upper bound of item c (a bound on z or a row of A).
+  // (Views of lo_ and up_, which solve() fills once per call.)
   struct Bounds {
-    const Vector& lb;
-    const Vector& ub;
-    const RowVector& lbA;
-    const RowVector& ubA;
-    int n;
-    [[nodiscard]] Scalar lower(int c) const { return c < n ? lb(c) : lbA(c - n); }
-    [[nodiscard]] Scalar upper(int c) const { return c < n ? ub(c) : ubA(c - n); }
+    const ItemVector& lo;
+    const ItemVector& up;
+    [[nodiscard]] Scalar lower(int c) const { return lo(c); }
+    [[nodiscard]] Scalar upper(int c) const { return up(c); }
   };
 
   struct Violation {
@@ -332,22 +336,29 @@ class ActiveSetSolver {
     }
   }
 
+  // Checks the data and copies all bounds into lo_ / up_ (items in one contiguous vector, so
+  // that the feasibility scan and the checks here are vectorized) together with the scan's
+  // per-item violation thresholds.
   bool inputs_valid(const Vector& f, const Vector& lb, const Vector& ub, const RowVector& lbA,
-                    const RowVector& ubA) const noexcept {
+                    const RowVector& ubA) noexcept {
     if (f.size() != n_ || lb.size() != n_ || ub.size() != n_ || lbA.size() != m_ || ubA.size() != m_) {
       return false;
     }
     if (!f.allFinite()) return false;
-    const auto bad = [](Scalar lo, Scalar up) {
-      // NaN fails every comparison, so `!(lo <= up)` also catches it.
-      return !(lo <= up) || lo == kInf || up == -kInf;
-    };
-    for (int i = 0; i < n_; ++i) {
-      if (bad(lb(i), ub(i))) return false;
+    lo_.head(n_) = lb;
+    up_.head(n_) = ub;
+    if constexpr (NC != 0) {
+      lo_.tail(m_) = lbA;
+      up_.tail(m_) = ubA;
     }
-    for (int i = 0; i < m_; ++i) {
-      if (bad(lbA(i), ubA(i))) return false;
+    // NaN fails every comparison, so `lo <= up` also rejects it.
+    if (!((lo_.array() <= up_.array()) && (lo_.array() < kInf) && (up_.array() > -kInf)).all()) {
+      return false;
     }
+    // (l - a'z)/||a|| > tol (1 + |l|/||a||) is a violation; +-inf bounds give +inf thresholds.
+    const Scalar tol = settings_.feasibility_tolerance;
+    threshold_lo_ = tol * (Scalar(1) + lo_.array().abs() * inv_norm_.array());
+    threshold_up_ = tol * (Scalar(1) + up_.array().abs() * inv_norm_.array());
     return true;
   }
 
@@ -511,12 +522,16 @@ class ActiveSetSolver {
     q_ = 0;
     std::fill(in_set_.begin(), in_set_.end(), std::uint8_t{0});
     const int items = n_ + m_;
-    bool any_state = false;
-    for (int c = 0; c < items; ++c) {
-      const Scalar lo = bounds.lower(c);
-      if (lo == bounds.upper(c)) append_if_independent(c, Scalar(1), lo, true);
-      any_state = any_state || state(c) != ConstraintState::Inactive;
+    if ((lo_.array() == up_.array()).any()) {
+      for (int c = 0; c < items; ++c) {
+        const Scalar lo = bounds.lower(c);
+        if (lo == bounds.upper(c)) append_if_independent(c, Scalar(1), lo, true);
+      }
     }
+    const auto active = [](ConstraintState s) { return s != ConstraintState::Inactive; };
+    const bool any_state =
+        std::any_of(bound_states_.begin(), bound_states_.end(), active) ||
+        std::any_of(row_states_.begin(), row_states_.end(), active);
     if (any_state) {
       for (int c = 0; c < items; ++c) {
         const ConstraintState s = state(c);
@@ -540,30 +555,35 @@ class ActiveSetSolver {
     for (int j = 0; j < q_; ++j) y_.noalias() += (sign_[j] * u_(j)) * G_.col(active_[j]);
   }
 
-  Violation most_violated(const Bounds& bounds) const {
+  // The most violated item outside the working set (largest scaled violation among those above
+  // their threshold; the first such item, its lower side first, on ties). Vectorized over all
+  // items; the working set's members are masked afterwards in O(q).
+  Violation most_violated(const Bounds& /*bounds*/) {
     Violation v;
-    Scalar best = Scalar(0);
-    const Scalar tol = settings_.feasibility_tolerance;
+    // -inf / +inf bounds give -inf here, never a violation.
+    below_ = (lo_ - y_).cwiseProduct(inv_norm_);
+    above_ = (y_ - up_).cwiseProduct(inv_norm_);
+    for (int j = 0; j < q_; ++j) {
+      below_(active_[j]) = -kInf;
+      above_(active_[j]) = -kInf;
+    }
+    v.max = std::max(Scalar(0), std::max(below_.maxCoeff(), above_.maxCoeff()));
+    if (!(v.max > Scalar(0))) return v;
+    below_ = (below_.array() > threshold_lo_.array()).select(below_, Scalar(0));
+    above_ = (above_.array() > threshold_up_.array()).select(above_, Scalar(0));
+    const Scalar best = std::max(below_.maxCoeff(), above_.maxCoeff());
+    if (!(best > Scalar(0))) return v;
     const int items = n_ + m_;
     for (int c = 0; c < items; ++c) {
-      if (in_set_[c]) continue;
-      const Scalar lo = bounds.lower(c);
-      const Scalar up = bounds.upper(c);
-      const Scalar inv = inv_norm_(c);
-      // -inf / +inf bounds give -inf here, never a violation.
-      const Scalar below = (lo - y_(c)) * inv;
-      const Scalar above = (y_(c) - up) * inv;
-      if (below > v.max) v.max = below;
-      if (above > v.max) v.max = above;
-      if (below > best && below > tol * (Scalar(1) + std::abs(lo) * inv)) {
-        best = below;
+      if (below_(c) == best) {
         v.item = c;
         v.side = Scalar(1);
+        break;
       }
-      if (above > best && above > tol * (Scalar(1) + std::abs(up) * inv)) {
-        best = above;
+      if (above_(c) == best) {
         v.item = c;
         v.side = Scalar(-1);
+        break;
       }
     }
     return v;
@@ -653,6 +673,12 @@ class ActiveSetSolver {
   Square R_;   // upper triangular, R'R = N_W' H^{-1} N_W, q x q used
   ItemVector inv_norm_;  // 1 / ||a_c|| (1 for bounds and zero rows)
   ItemVector g_;         // N' z0
+  ItemVector lo_;        // lower bounds of all items (this solve)
+  ItemVector up_;        // upper bounds of all items (this solve)
+  ItemVector threshold_lo_;  // scaled violation thresholds tol (1 + |lo| / ||a||)
+  ItemVector threshold_up_;
+  ItemVector below_;     // most_violated scratch: scaled violations of the lower / upper sides
+  ItemVector above_;
   ItemVector y_;         // N' z at the current iterate
   ActiveVector u_;       // working-set multipliers (GI sign: >= 0 for inequalities)
   ActiveVector b_;       // working-set right-hand sides sign * bound
