@@ -130,7 +130,7 @@ def latency_figure(results, img, stamp, picks):
         b = match[0]
         scale = {"ns": 1e-3, "us": 1.0, "ms": 1e3}[b["time_unit"]]
         labels.append(label)
-        ours.append(b["real_time"] * scale)
+        ours.append(b["cpu_time"] * scale)  # CPU time: robust to a shared machine
         paper.append(paper_us)
     fig, ax = plt.subplots(figsize=(8, 4))
     x = range(len(labels))
@@ -185,7 +185,7 @@ def main():
                        config["latency"])
         if rows:
             with open(args.results / "latency_table.md", "w") as f:
-                f.write("| step | rlmpc median [us] | paper [us] |\n|---|---|---|\n")
+                f.write("| step | rlmpc median CPU time [us] | paper [us] |\n|---|---|---|\n")
                 for label, us, paper in rows:
                     f.write(f"| {label} | {us:.4g} | {paper if paper is not None else '-'} |\n")
     for line in failures:

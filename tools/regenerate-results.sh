@@ -5,28 +5,37 @@
 #   tools/regenerate-results.sh            full run (minutes); rewrites docs/results.md, docs/img/
 #   tools/regenerate-results.sh --short    CI mode: short runs, output under build/results-short/
 #                                          only; docs/ is not touched and nothing is committed
+#   tools/regenerate-results.sh --quick    as full, but RL trained 10 + 100 episodes on 2 seeds
+#                                          (minutes instead of the full run's ~15 min)
+#   --no-build                             use the binaries already in build/release
 #   --quiet                                no per-episode/epoch progress lines from the examples
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mode=full
 quiet=()
+build=yes
 for arg in "$@"; do
   case "$arg" in
     --short) mode=short ;;
+    --quick) mode=quick ;;
     --quiet) quiet=(--quiet) ;;
-    *) echo "usage: $0 [--short] [--quiet]"; exit 2 ;;
+    --no-build) build=no ;;
+    *) echo "usage: $0 [--short | --quick] [--no-build] [--quiet]"; exit 2 ;;
   esac
 done
 
 tools/install-deps.sh python3-matplotlib
-cmake --preset release >/dev/null
-cmake --build --preset release
+if [ "$build" = yes ]; then
+  cmake --preset release >/dev/null
+  cmake --build --preset release
+fi
 
-if [ "$mode" = full ]; then
+if [ "$mode" != short ]; then
   out=build/results
   img=docs/img
   report=docs/results.md
   rl_args=(--evaluate --full --seeds 5)
+  [ "$mode" = quick ] && rl_args=(--evaluate --episodes 100 --pretrain 10 --seeds 2)
   bench_args=(--benchmark_repetitions=5 --benchmark_report_aggregates_only=true)
 else
   out=build/results-short
@@ -37,22 +46,31 @@ else
 fi
 rm -rf "$out"
 mkdir -p "$out" "$img"
-ex=build/release/examples
-bench=build/release/bench
+bin=${RLMPC_BUILD_DIR:-build/release}  # --no-build with another build tree: RLMPC_BUILD_DIR=...
+ex=$bin/examples
+bench=$bin/bench
 
-run() {  # run <log name> <command...>: prints the command, keeps its output for the report
-  local name=$1
-  shift
+run() {  # run <log name> <allowed exit codes> <command...>: keeps the output for the report
+  local name=$1 allowed=$2
+  shift 2
   echo "+ $*"
-  local t0=$(date +%s)
+  local t0 rc
+  t0=$(date +%s)
+  set +e
   "$@" | tee "$out/$name.txt"
-  echo "  ($(( $(date +%s) - t0 )) s)"
+  rc=${PIPESTATUS[0]}
+  set -e
+  echo "  (exit $rc, $(( $(date +%s) - t0 )) s)"
+  [[ " $allowed " == *" $rc "* ]] || { echo "$name failed with exit code $rc"; exit 1; }
+  echo "$rc" >"$out/$name.rc"
 }
 
-run pendulum_compare "$ex/pendulum_compare" --out "$out"
-run reference_downsampling "$ex/reference_downsampling" --out "$out"
-run train_rlmpc "$ex/train_rlmpc" "${rl_args[@]}" "${quiet[@]}" --out "$out"
-run bench_control "$bench/bench_control" "${bench_args[@]}" \
+run pendulum_compare 0 "$ex/pendulum_compare" --out "$out"
+run reference_downsampling 0 "$ex/reference_downsampling" --out "$out"
+# train_rlmpc exits 1 when a training run ended in a safety fault: a result to report, not a
+# pipeline failure.
+run train_rlmpc "0 1" "$ex/train_rlmpc" "${rl_args[@]}" "${quiet[@]}" --out "$out"
+run bench_control 0 "$bench/bench_control" "${bench_args[@]}" \
   --benchmark_out="$out/bench_control.json" --benchmark_out_format=json
 
 machine="$(lscpu | sed -n 's/^Model name: *//p' | head -n1), $(nproc) cores"
@@ -120,8 +138,14 @@ rel_img=img
   echo "\`build/release/examples/train_rlmpc ${rl_args[*]} --out build/results\`"
   echo
   echo '```'
-  grep -v '^episode\|^  episode\|^\[' "$out/train_rlmpc.txt" || true
+  cat "$out/train_rlmpc.txt"
   echo '```'
+  if [ "$(cat "$out/train_rlmpc.rc")" != 0 ]; then
+    echo
+    echo "At least one training run above ended in a safety fault: after a soft-constraint violation"
+    echo "the plant reached a hard limit, and the supervisor commanded 0 V and stopped the run."
+    echo "Its actor is evaluated as it was at that moment. See docs/rlmpc.md."
+  fi
   echo
   echo "![lab plant tracking]($rel_img/lab_sin_t.png)"
   echo
