@@ -28,4 +28,4 @@ rlmpc_add_test(rlmpc_trainer_tests
 rlmpc_add_test(rlmpc_allocation_tests
   SOURCES test_rlmpc_allocation.cpp
   LABELS control allocation)
-target_compile_definitions(rlmpc_allocation_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+rlmpc_count_allocations(rlmpc_allocation_tests)

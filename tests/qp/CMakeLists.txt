@@ -11,7 +11,7 @@ rlmpc_add_test(qp_maros_meszaros_tests
 rlmpc_add_test(qp_allocation_tests
   SOURCES test_qp_allocation.cpp
   LABELS qp allocation)
-target_compile_definitions(qp_allocation_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+rlmpc_count_allocations(qp_allocation_tests)
 rlmpc_add_test(qp_bounds_only_tests
   SOURCES test_bounds_only.cpp
   LABELS qp mpc)
