@@ -462,8 +462,10 @@ class ActiveSetSolver {
   // working set; the residuals, computed from the data, remove both errors. O(NV^2 + q NV).
   void polish(const Vector& f) {
     for (int step = 0; step < settings_.refinement_steps; ++step) {
-      rho_.noalias() = -(H_ * x_);
-      rho_ -= f;
+      // Product first, negation after: a negated product would need a temporary for Dynamic
+      // sizes (found by the allocation test in the Debug/sanitizer build).
+      rho_.noalias() = H_ * x_;
+      rho_ = -rho_ - f;
       for (int j = 0; j < q_; ++j) add_normal(rho_, active_[j], sign_[j] * u_(j));
       w_.noalias() = G_.topLeftCorner(n_, n_) * rho_;  // H^{-1} rho
       for (int j = 0; j < q_; ++j) {
