@@ -16,6 +16,10 @@ option(RLMPC_INSTALL "Generate the install target" ${RLMPC_IS_TOP_LEVEL})
 option(RLMPC_NATIVE "Build the project's own targets with -march=native (never forced on users)" ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# Before the target: its INSTALL_INTERFACE reads CMAKE_INSTALL_INCLUDEDIR when the target is
+# declared, and that variable only exists after GNUInstallDirs (a fresh configure would
+# otherwise export an empty include directory).
+include(GNUInstallDirs)
 
 # The library: one INTERFACE target. It forces no flags on its users, only C++20 and Eigen.
 add_library(rlmpc INTERFACE)
@@ -40,7 +44,6 @@ if(RLMPC_BUILD_BENCHMARKS)
 endif()
 
 if(RLMPC_INSTALL)
-  include(GNUInstallDirs)
   include(CMakePackageConfigHelpers)
   install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
   install(TARGETS rlmpc EXPORT rlmpcTargets)
