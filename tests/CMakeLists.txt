@@ -22,6 +22,9 @@ endfunction()
 #   warning is off for these executables only.
 function(rlmpc_count_allocations target)
   target_compile_definitions(${target} PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+  # Eigen reports forbidden allocations through eigen_assert: keep it live under NDEBUG too.
+  target_compile_options(${target} PRIVATE
+    -include ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/support/eigen_checks_allocations.hpp)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     target_compile_options(${target} PRIVATE -Wno-mismatched-new-delete)
   endif()

@@ -1,17 +1,8 @@
 // Proves that Mpc::step/act, Drmpc::step/act/act_from_points and a closed-loop run allocate
 // nothing: a counting global operator new (tests/support/allocation_counter.hpp) plus
-// EIGEN_RUNTIME_NO_MALLOC. NDEBUG is lifted for this one translation unit so that Eigen's
-// malloc check (an eigen_assert) is live in Release builds too.
-#ifdef NDEBUG
-#undef NDEBUG
-#endif
-
-// GCC 12 wrongly reports free() of memory from the (inlined, malloc-based) replaced operator
-// new as mismatched once it can see both; the pairing is correct.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+// EIGEN_RUNTIME_NO_MALLOC, live in every build type (rlmpc_count_allocations in
+// tests/CMakeLists.txt).
 #include "support/allocation_counter.hpp"
-#pragma GCC diagnostic pop
 
 #include <gtest/gtest.h>
 

@@ -1,14 +1,7 @@
 // Hot paths of the nn module allocate nothing: single and batch forward, backward, Adam and SGD
 // steps, clipping and soft update. Uses the counting operator new (tests/support) together with
-// EIGEN_RUNTIME_NO_MALLOC, so both heap use and any Eigen temporary would be caught. NDEBUG is
-// lifted for this translation unit so that Eigen's malloc check (an eigen_assert) is live.
-#ifdef NDEBUG
-#undef NDEBUG
-#endif
-
-// GCC 12 flags the counter's malloc/free-based operator new/delete as mismatched once it can
-// see both; the pairing is correct.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+// EIGEN_RUNTIME_NO_MALLOC, so both heap use and any Eigen temporary would be caught (Eigen's
+// check is live in every build type: rlmpc_count_allocations in tests/CMakeLists.txt).
 #include "support/allocation_counter.hpp"
 
 #include <gtest/gtest.h>

@@ -29,6 +29,7 @@ void expect_allocation_free(ActiveSetSolver<NV, NC>& solver, int n, int m) {
   const typename S::Vector free_ub = S::Vector::Constant(n, test::kInf);
   const typename S::RowVector free_lo = S::RowVector::Constant(m, -test::kInf);
   const typename S::RowVector free_up = S::RowVector::Constant(m, test::kInf);
+  const typename S::Vector crossed_ub = lb.array() - 1.0;  // lb > ub, built outside the guard
   QpResult<double> cold, warm, unconstrained, infeasible;
   {
     test::ScopedNoAllocation guard;
@@ -36,7 +37,7 @@ void expect_allocation_free(ActiveSetSolver<NV, NC>& solver, int n, int m) {
     warm = solver.solve(f, lb, ub, lbA, ubA);
     solver.reset_working_set();
     unconstrained = solver.solve(f, free_lb, free_ub, free_lo, free_up);
-    infeasible = solver.solve(f, lb, lb.array() - 1.0, lbA, ubA);  // lb > ub: rejected
+    infeasible = solver.solve(f, lb, crossed_ub, lbA, ubA);  // rejected
     EXPECT_EQ(guard.allocations(), 0u);
   }
   EXPECT_EQ(cold.status, QpStatus::Optimal);
@@ -59,11 +60,6 @@ TEST(QpAllocation, StaticSolveWithHeapGramAllocatesNothing) {
 }
 
 TEST(QpAllocation, DynamicSolveAllocatesNothing) {
-#ifndef NDEBUG
-  // KNOWN BUG (open, see the session note): in unoptimised builds (the sanitizer preset) the
-  // Dynamic-size solve still creates one Eigen temporary in the polish step; Release is clean.
-  GTEST_SKIP() << "Dynamic-size solve allocates in Debug builds: known bug, to be fixed";
-#endif
   ActiveSetSolver<Eigen::Dynamic, Eigen::Dynamic> solver(17, 23);
   expect_allocation_free(solver, 17, 23);
 }
