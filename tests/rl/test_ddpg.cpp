@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <memory>
 
 #include "rlmpc/rl/ddpg.hpp"
@@ -208,6 +209,81 @@ TEST(Ddpg, ActorGradientMatchesFiniteDifferencesOfQOfMu) {
   EXPECT_LT(worst, 1e-5);
 }
 
+// The anchor term w / (M b^2) sum ||mu(s_i) - mu_0(s_i)||^2 (DdpgSettings::anchor_weight).
+double anchor_term(const Actor& actor, const Actor& anchor, const Learner::StateBatch& s, double w, double b) {
+  double sum = 0;
+  for (int j = 0; j < kBatch; ++j) {
+    const Eigen::Vector3d sj = s.col(j);
+    const double d = actor.forward(sj)(0) - anchor.forward(sj)(0);
+    sum += d * d;
+  }
+  return w * sum / (kBatch * b * b);
+}
+
+TEST(Ddpg, AnchorGradientMatchesFiniteDifferencesOfTheFullActorLoss) {
+  auto s = small_settings();
+  s.anchor_weight = 3.0;
+  auto learner = std::make_unique<Learner>(s);
+  diverge_targets(*learner);
+  // An anchor that differs from the actor everywhere (another seed's network, same bound).
+  auto other_settings = small_settings();
+  other_settings.seed = 99;
+  const Learner other(other_settings);
+  learner->set_anchor(other.actor());
+  const auto b = make_batch(8);
+  learner->compute_actor_gradient(b.states);
+  const Vec analytic = learner->actor_gradient();
+  const double expected_anchor = anchor_term(learner->actor(), other.actor(), b.states, 3.0, 2.0);
+  ASSERT_GT(expected_anchor, 1e-3);  // a vanishing anchor term would pass trivially
+  EXPECT_NEAR(learner->anchor_loss(), expected_anchor, 1e-12);
+  auto loss = [&](const Actor& a) {
+    return negative_objective(a, learner->critic(), b.states) + anchor_term(a, other.actor(), b.states, 3.0, 2.0);
+  };
+  Actor probe = learner->actor();
+  const double h = 1e-6;
+  double worst = 0;
+  for (int k = 0; k < Actor::kParameterCount; ++k) {
+    const double p = probe.parameters()(k);
+    probe.parameters()(k) = p + h;
+    const double up = loss(probe);
+    probe.parameters()(k) = p - h;
+    const double down = loss(probe);
+    probe.parameters()(k) = p;
+    const double numeric = (up - down) / (2 * h);
+    worst = std::max(worst, std::abs(numeric - analytic(k)) / (1e-6 + std::abs(numeric)));
+  }
+  EXPECT_LT(worst, 1e-5);
+  // The same networks and anchor with anchor_weight 0: the paper's DDPG gradient, which differs.
+  auto plain = std::make_unique<Learner>(small_settings());
+  plain->set_actor(learner->actor());
+  plain->set_critic(learner->critic());
+  plain->set_anchor(other.actor());
+  plain->compute_actor_gradient(b.states);
+  EXPECT_EQ(plain->anchor_loss(), 0.0);
+  EXPECT_GT((plain->actor_gradient() - analytic).norm(), 1e-6) << "the anchor term must change the gradient";
+}
+
+TEST(Ddpg, AnchorPullsTheActorBackToTheAnchorWhenTheCriticIsFlat) {
+  auto s = small_settings();
+  s.anchor_weight = 10.0;
+  s.twin_delayed = false;
+  auto learner = std::make_unique<Learner>(s);
+  const Actor start = learner->actor();
+  // Move the actor away from its anchor (= the initial actor), then flatten the critic: only
+  // the anchor term drives the actor, which must return towards mu_0.
+  learner->actor().parameters().array() += 0.05;
+  learner->critic().weights<2>().setZero();
+  learner->critic().bias<2>().setZero();
+  const auto b = make_batch(9);
+  const double before = anchor_term(learner->actor(), start, b.states, 10.0, 2.0);
+  for (int k = 0; k < 200; ++k) {
+    learner->compute_actor_gradient(b.states);
+    learner->actor().parameters() -= 1e-2 * learner->actor_gradient();
+  }
+  const double after = anchor_term(learner->actor(), start, b.states, 10.0, 2.0);
+  EXPECT_LT(after, 0.1 * before);
+}
+
 TEST(Ddpg, Td3DelaysTheActorAndTargetUpdates) {
   auto s = small_settings();
   s.twin_delayed = true;
@@ -348,6 +424,15 @@ TEST(Ddpg, RejectsInvalidSettings) {
   s = small_settings();
   s.policy_delay = 0;
   EXPECT_THROW(Learner{s}, std::invalid_argument);
+  s = small_settings();
+  s.anchor_weight = -1;
+  EXPECT_THROW(Learner{s}, std::invalid_argument);
+  s.anchor_weight = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(Learner{s}, std::invalid_argument);
+  Learner ok(small_settings());
+  Actor wrong_bound = ok.actor();
+  wrong_bound.output_scale().setConstant(5.0);
+  EXPECT_THROW(ok.set_anchor(wrong_bound), std::invalid_argument);
 }
 
 // Runs a seeded learner on a deterministic toy environment; returns it after `steps` steps.

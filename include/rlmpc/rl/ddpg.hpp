@@ -81,6 +81,7 @@ struct DdpgDiagnostics {
   Scalar actor_objective = std::numeric_limits<Scalar>::quiet_NaN();  // mean Q_1(s, mu(s)) before the actor step
   Scalar critic_gradient_norm = std::numeric_limits<Scalar>::quiet_NaN();  // before clipping
   Scalar actor_gradient_norm = std::numeric_limits<Scalar>::quiet_NaN();   // before clipping
+  Scalar anchor_loss = std::numeric_limits<Scalar>::quiet_NaN();  // the anchor term (anchor_weight > 0)
 };
 
 // Actor: an Mlp with kInputs = state dimension, kOutputs = action dimension, whose last layer
@@ -145,6 +146,7 @@ class Ddpg {
     actor_optimizer_.settings.learning_rate = settings_.actor_learning_rate;
     for (auto& o : critic_optimizer_) o.settings.learning_rate = settings_.critic_learning_rate;
     sync_targets();
+    anchor_ = actor_;
   }
 
   // ---- acting (hot path) ----
@@ -212,6 +214,7 @@ class Ddpg {
     if (delayed_step) {
       d.actor_objective = compute_actor_gradient(batch.states);
       d.actor_gradient_norm = actor_gradient_.norm();
+      if (settings_.anchor_weight > 0) d.anchor_loss = last_anchor_loss_;
       if (std::isfinite(d.actor_gradient_norm) && std::isfinite(d.actor_objective)) {
         clip(actor_gradient_, d.actor_gradient_norm);
         actor_optimizer_.step(actor_.parameters(), actor_gradient_);
@@ -272,7 +275,8 @@ class Ddpg {
   }
 
   // Gradient of -J = -1/M sum_i Q_1(s_i, mu(s_i)) w.r.t. the actor's parameters (the deterministic
-  // policy gradient, negated for a minimiser), into actor_gradient(). Returns J.
+  // policy gradient, negated for a minimiser), plus the anchor term if anchor_weight > 0
+  // (ddpg_settings.hpp; its value then in anchor_loss()), into actor_gradient(). Returns J.
   Scalar compute_actor_gradient(const StateBatch& states) noexcept {
     actor_.forward(states, actor_tape_);
     input_.template topRows<kStateDim>() = states;
@@ -282,11 +286,22 @@ class Ddpg {
     // dL/da = -1/M dQ/da per sample. Only the input gradient is needed here, so the critic's
     // parameter gradient (a third of its backward pass) is skipped.
     critic_action_gradient<Critic::kLayerCount - 1>(critic_[0], Scalar(-1) / Scalar(Batch));
+    if (settings_.anchor_weight > 0) {
+      // d/da of w / (M b^2) ||a - mu_0(s)||^2 = 2 w / (M b^2) (a - mu_0(s)), per sample.
+      anchor_.forward(states, anchor_tape_);
+      const Scalar b = settings_.action_bound;
+      const Scalar per_sample = settings_.anchor_weight / (Scalar(Batch) * b * b);
+      anchor_difference_ = actor_tape_.output() - anchor_tape_.output();
+      action_gradient_ += (Scalar(2) * per_sample) * anchor_difference_;
+      last_anchor_loss_ = per_sample * anchor_difference_.squaredNorm();
+    }
     actor_.backward(actor_tape_, action_gradient_, actor_gradient_, no_input_gradient<Actor>());
     return objective;
   }
 
   [[nodiscard]] const Row& targets() const noexcept { return targets_; }
+  // The anchor term of the last compute_actor_gradient (0 before; only with anchor_weight > 0).
+  [[nodiscard]] Scalar anchor_loss() const noexcept { return last_anchor_loss_; }
   [[nodiscard]] const Gradient& critic_gradient(int which = 0) const noexcept { return critic_gradient_[which]; }
   [[nodiscard]] const Gradient& actor_gradient() const noexcept { return actor_gradient_; }
 
@@ -303,7 +318,19 @@ class Ddpg {
     }
     actor_ = source;
     target_actor_ = source;
+    anchor_ = source;
   }
+
+  // The anchor mu_0 of the actor loss (anchor_weight > 0); set_actor sets it too. Same output
+  // scale rule as set_actor (std::invalid_argument).
+  void set_anchor(const Actor& anchor) {
+    if (!((anchor.output_scale().array() - settings_.action_bound).abs() <=
+          Scalar(1e-6) * settings_.action_bound).all()) {
+      throw std::invalid_argument("Ddpg::set_anchor: the anchor's output_scale differs from action_bound");
+    }
+    anchor_ = anchor;
+  }
+  [[nodiscard]] const Actor& anchor() const noexcept { return anchor_; }
 
   // Critic transfer (pre-trained in simulation): copies `source` into every critic and target.
   void set_critic(const Critic& source) noexcept {
@@ -316,7 +343,7 @@ class Ddpg {
   // Sets the observation normalization s_n = (s - offset) .* scale of the actor and the
   // critics (the critics' action rows keep offset 0 and scale 1 / action_bound), and targets.
   void set_observation_normalization(const State& offset, const State& scale) noexcept {
-    for (Actor* a : {&actor_, &target_actor_}) {
+    for (Actor* a : {&actor_, &target_actor_, &anchor_}) {
       a->input_offset() = offset;
       a->input_scale() = scale;
     }
@@ -424,6 +451,7 @@ class Ddpg {
   Settings settings_;
   Actor actor_;
   Actor target_actor_;
+  Actor anchor_;
   Critic critic_[2];
   Critic target_critic_[2];
   Adam<Scalar, Actor::kParameterCount> actor_optimizer_;
@@ -442,6 +470,9 @@ class Ddpg {
   Row targets_;
   Scalar last_mean_q_ = Scalar(0);
   typename Actor::template Tape<Batch> actor_tape_;
+  typename Actor::template Tape<Batch> anchor_tape_;
+  ActionBatch anchor_difference_;
+  Scalar last_anchor_loss_ = Scalar(0);
   typename Critic::template Tape<Batch> critic_tape_;
   Gradient critic_gradient_[2];
   Gradient actor_gradient_;

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 
 #include "rlmpc/rl/exploration_noise.hpp"
@@ -40,6 +41,15 @@ struct DdpgSettings {
   // sigma 0.2; time_step should be the control sample time.
   NoiseSettings<Scalar> noise = {};
 
+  // Anchor of the actor (beyond DDPG; the behaviour-cloning term of TD3+BC, Fujimoto and Gu
+  // 2021, taken against a fixed reference policy mu_0 instead of the stored actions). If > 0,
+  // the actor minimises
+  //   -J + anchor_weight * 1/M sum_i ||mu(s_i) - mu_0(s_i)||^2 / action_bound^2
+  // with mu_0 the anchor: the actor at construction or as given to set_actor (Warm Start RL: the
+  // NNMPC refit) or set_anchor. It keeps a full-authority actor near the policy it started from
+  // while the critic is still poor. 0 = the paper's DDPG (no anchor term, no extra cost).
+  Scalar anchor_weight = Scalar(0);
+
   // TD3 (Fujimoto et al. 2018) instead of DDPG: twin critics with the minimum in the TD target,
   // target policy smoothing, delayed actor and target updates.
   bool twin_delayed = false;
@@ -69,6 +79,8 @@ void validate(const DdpgSettings<Scalar>& s) {
   require(s.target_policy_noise >= 0 && s.target_noise_clip >= 0,
           "DdpgSettings: target_policy_noise and target_noise_clip must be >= 0");
   require(s.policy_delay >= 1, "DdpgSettings: policy_delay must be >= 1");
+  require(s.anchor_weight >= 0 && s.anchor_weight < std::numeric_limits<Scalar>::infinity(),
+          "DdpgSettings: anchor_weight must be finite and >= 0 (0: off)");
 }
 
 }  // namespace rlmpc
