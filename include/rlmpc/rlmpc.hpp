@@ -49,6 +49,7 @@
 #include "rlmpc/control/nnmpc_dataset.hpp"
 #include "rlmpc/control/nnmpc_training.hpp"
 #include "rlmpc/control/policy.hpp"
+#include "rlmpc/control/recovery_shield.hpp"
 #include "rlmpc/control/reward.hpp"
 #include "rlmpc/control/rl_plus_mpc.hpp"
 #include "rlmpc/control/rlmpc_observation.hpp"

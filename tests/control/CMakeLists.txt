@@ -1,6 +1,6 @@
 # RLMPC (reward, supervisor, Warm Start RL, RL + MPC, trainer)
 rlmpc_add_test(rlmpc_supervisor_tests
-  SOURCES test_rlmpc_supervisor.cpp
+  SOURCES test_rlmpc_supervisor.cpp test_recovery_shield.cpp
   LABELS control)
 rlmpc_add_test(rlmpc_architecture_tests
   SOURCES test_rlmpc_architectures.cpp

@@ -42,10 +42,19 @@ TEST(RlmpcAllocation, ActOfBothArchitecturesAllocatesNothing) {
 }
 
 TEST(RlmpcAllocation, TrainerStepsAllocateNothing) {
+  // Also with the recovery shield and the actor's anchor term (their hot paths).
+  for (bool safe : {false, true}) {
   for (auto arch : {RlmpcArchitecture::RlPlusMpc, RlmpcArchitecture::WarmStartRl}) {
-    auto learner = test::make_learner(arch, 9);
-    auto trainer = std::make_unique<test::SmallTrainer>(test::short_trainer_settings(arch),
-                                                        test::lqr_network<float, 32>(12.0f), *learner);
+    auto learner_settings = test::small_learner_settings(arch, 9);
+    learner_settings.anchor_weight = safe ? 1.0f : 0.0f;
+    auto learner = std::make_unique<test::SmallLearner>(learner_settings);
+    if (arch == RlmpcArchitecture::WarmStartRl) learner->set_actor(test::SmallActor(test::lqr_network<float, 32>(15.0f)));
+    auto settings = test::short_trainer_settings(arch);
+    settings.shield.enabled = safe;
+    const auto model = discretize_zoh(QubeServo2<double>().linearized(), 0.01).cast<float>();
+    settings.shield.a = model.A;
+    settings.shield.b = model.B;
+    auto trainer = std::make_unique<test::SmallTrainer>(settings, test::lqr_network<float, 32>(12.0f), *learner);
     auto plant = std::make_unique<test::CorruptiblePlant>();
     trainer->begin(*plant);
     int training = 0, finished = 0, recovery = 0;
@@ -63,6 +72,7 @@ TEST(RlmpcAllocation, TrainerStepsAllocateNothing) {
     EXPECT_GE(finished, 2);
     EXPECT_GT(recovery, 0);
     EXPECT_GT(learner->critic_updates(), 0);
+  }
   }
 }
 

@@ -151,6 +151,30 @@ TEST(SafetySupervisor, SoftViolationRecoversSettlesAndStartsANewEpisode) {
   EXPECT_EQ(sup.counters().episodes, 2);
 }
 
+TEST(SafetySupervisor, InterveneEndsTheEpisodeLikeASoftViolationOnlyWhileTraining) {
+  SafetySupervisor<double> sup(short_settings());
+  // Outside Training the shield's edge does not exist: nothing changes.
+  auto d = sup.intervene(ConstraintZone::Soft);
+  EXPECT_EQ(d.event, SupervisorEvent::None);
+  EXPECT_EQ(d.mode, SupervisorMode::Recovering);
+  d = feed(sup, State::Zero(), 3);
+  ASSERT_EQ(d.event, SupervisorEvent::EpisodeStarted);
+  d = sup.update(State(0.8, 0.3, 0, 0));
+  ASSERT_EQ(d.mode, SupervisorMode::Training);
+  const long training_steps = sup.counters().training_steps;
+  d = sup.intervene(d.zone);
+  EXPECT_EQ(d.event, SupervisorEvent::PredictedViolation);
+  EXPECT_EQ(d.mode, SupervisorMode::Recovering);
+  EXPECT_EQ(sup.counters().predicted_violations, 1);
+  EXPECT_EQ(sup.counters().soft_violations, 0);
+  EXPECT_EQ(sup.counters().training_steps, training_steps - 1) << "the step became the fallback's";
+  EXPECT_EQ(sup.episode_step(), 0);
+  // From there the normal cycle: settle and start a new episode.
+  d = feed(sup, State::Zero(), 3);
+  EXPECT_EQ(d.event, SupervisorEvent::EpisodeStarted);
+  EXPECT_EQ(sup.counters().episodes, 2);
+}
+
 TEST(SafetySupervisor, EpisodeEndsAfterEpisodeStepsWithoutPenalty) {
   SafetySupervisor<double> sup(short_settings());
   ASSERT_EQ(feed(sup, State::Zero(), 3).event, SupervisorEvent::EpisodeStarted);

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <vector>
 
 #include "control/rlmpc_trainer_fixture.hpp"
@@ -179,6 +180,94 @@ TEST(RlmpcTrainer, SoftViolationStoresThePenaltyAsTerminalAndRecovers) {
     EXPECT_FALSE(s.decision.training());
   }
   EXPECT_EQ(buffer.size(), stored);
+}
+
+}  // namespace
+}  // namespace rlmpc
+
+namespace rlmpc {
+namespace {
+
+// A Warm Start RL learner whose actor pushes ~14.8 V whatever the state (frozen): the worst
+// policy the shield has to contain.
+std::unique_ptr<test::SmallLearner> full_throttle_learner() {
+  auto s = test::small_learner_settings(RlmpcArchitecture::WarmStartRl, 3);
+  s.actor_learning_rate = 0;
+  s.noise.scale = 0;
+  s.noise.min_scale = 0;
+  auto learner = std::make_unique<test::SmallLearner>(s);
+  test::SmallActor actor = test::lqr_network<float, 32>(15.0f);
+  actor.weights<1>().setZero();
+  actor.bias<1>().setConstant(2.6f);  // 15 tanh(2.6) = 14.8 V
+  learner->set_actor(actor);
+  return learner;
+}
+
+RlmpcTrainerSettings<float> shielded_settings(bool shield) {
+  auto s = test::short_trainer_settings(RlmpcArchitecture::WarmStartRl);
+  s.reward_scale = 0.1f;
+  s.shield.enabled = shield;
+  s.recovery_reference_rate = 0.5f;
+  s.shield.actuation_delay = 1;  // the lab profile's delay (CorruptiblePlant)
+  const auto model = discretize_zoh(QubeServo2<double>().linearized(), 0.01).cast<float>();
+  s.shield.a = model.A;
+  s.shield.b = model.B;
+  s.shield.nonlinear = true;  // as the example
+  return s;
+}
+
+TEST(RlmpcTrainer, ShieldEndsTheEpisodeBeforeAFullThrottleActorLeavesTheSoftRange) {
+  auto learner = full_throttle_learner();
+  SmallTrainer trainer(shielded_settings(true), test::lqr_network<float, 32>(12.0f), *learner);
+  CorruptiblePlant plant;
+  trainer.begin(plant);
+  int interventions = 0;
+  bool checked_step = false;
+  for (int k = 0; k < 6000; ++k) {
+    const auto step = trainer.step(plant);
+    ASSERT_FALSE(step.decision.fault()) << "hard violation at step " << k;
+    ASSERT_NE(step.decision.event, SupervisorEvent::SoftViolation) << "the shield must act first (step " << k << ")";
+    if (step.decision.event != SupervisorEvent::PredictedViolation) continue;
+    ++interventions;
+    EXPECT_FALSE(step.decision.training());  // Recovering, or Settling if still in the reset range
+    EXPECT_TRUE(step.episode_finished);
+    EXPECT_TRUE(trainer.summary().soft_violation);
+    EXPECT_TRUE(trainer.summary().predicted_violation);
+    if (!checked_step) {
+      checked_step = true;
+      // The rejected action is stored as terminal with the penalty; the fallback acted instead.
+      const auto last = learner->buffer().at(learner->buffer().size() - 1);
+      EXPECT_TRUE(last.done);
+      EXPECT_FLOAT_EQ(last.reward, -1000.0f * 0.1f);
+      EXPECT_NEAR(last.action(0), 14.8f, 0.05f);
+      // ... on the recovery reference starting at the arm's angle.
+      Eigen::Matrix<float, 10, 1> fallback_obs;
+      fallback_obs.head<4>() = trainer.last_observation();
+      RecoveryShield<test::SmallActor>::Points points;
+      RecoveryShield<test::SmallActor>::recovery_points(trainer.last_observation()(0), 0.5f, 0.01f, points);
+      fallback_obs.tail<6>() = points;
+      const test::SmallActor nnmpc = test::lqr_network<float, 32>(12.0f);
+      EXPECT_FLOAT_EQ(step.voltage, nnmpc.forward(fallback_obs)(0));
+      EXPECT_LT(trainer.summary().steps, 60) << "the episode ended early";
+    }
+  }
+  EXPECT_GE(interventions, 3) << "several episodes, each ended by the shield";
+  EXPECT_EQ(trainer.supervisor().counters().predicted_violations, interventions);
+  EXPECT_EQ(trainer.supervisor().counters().hard_violations, 0);
+}
+
+TEST(RlmpcTrainer, WithoutTheShieldTheSameActorRunsIntoTheSoftRange) {
+  auto learner = full_throttle_learner();
+  SmallTrainer trainer(shielded_settings(false), test::lqr_network<float, 32>(12.0f), *learner);
+  CorruptiblePlant plant;
+  trainer.begin(plant);
+  bool violated = false;
+  for (int k = 0; k < 3000 && !violated; ++k) {
+    const auto step = trainer.step(plant);
+    violated = step.decision.event == SupervisorEvent::SoftViolation || step.decision.fault();
+    EXPECT_NE(step.decision.event, SupervisorEvent::PredictedViolation);
+  }
+  EXPECT_TRUE(violated);
 }
 
 }  // namespace

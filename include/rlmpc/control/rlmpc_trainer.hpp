@@ -12,8 +12,14 @@
 //       then updates_per_step learner updates (one, as in the paper)
 //   Fault:       u = 0 V (and the loop stops)
 //   Training:    s_k = [x_k, C_k], a = mu(s_k) + N (learner.explore), u = a (Warm Start RL) or
-//                u = sat_15(f_nnmpc(s_k) + a) (RL + MPC)
-//   Recovering/Settling: u = f_nnmpc([x_k, 0]) drives the plant back to the origin, no learning
+//                u = sat_15(f_nnmpc(s_k) + a) (RL + MPC); if the recovery shield is on
+//                (control/recovery_shield.hpp) and predicts that the fallback cannot recover
+//                after u, (s_k, a) is stored as terminal with -penalty, the episode ends
+//                (supervisor.intervene) and the fallback acts instead
+//   Recovering/Settling: u = f_nnmpc([x_k, C_rec]) drives the plant back to the origin, no
+//                learning; C_rec is the recovery reference (control/recovery_shield.hpp): the
+//                arm's angle when the recovery began, moving to 0 at recovery_reference_rate
+//                (infinite by default: 0 at once, the paper's reset)
 //   plant.step(u)
 // Each episode draws its reference (default sin(t) of amplitude 1, random phase) and starts at
 // episode time 0 when the supervisor has seen the plant settled in the reset range.
@@ -28,6 +34,7 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/control/recovery_shield.hpp"
 #include "rlmpc/control/reward.hpp"
 #include "rlmpc/control/rlmpc_observation.hpp"
 #include "rlmpc/control/safety_supervisor.hpp"
@@ -64,6 +71,10 @@ struct RlmpcTrainerSettings {
   RlmpcArchitecture architecture = RlmpcArchitecture::RlPlusMpc;
   Scalar sample_time = Scalar(0.01);               // Ts [s] (paper)
   SupervisorSettings<Scalar> supervisor{};         // constraint table, 700-step episodes
+  RecoveryShieldSettings<Scalar> shield{};         // off by default (the paper's supervisor only)
+  // Speed [rad/s] at which the fallback's arm reference returns to 0 in recovery, starting from
+  // the arm's angle; infinity = the paper's reset (reference 0 at once).
+  Scalar recovery_reference_rate = std::numeric_limits<Scalar>::infinity();
   EpisodeReferenceSettings<Scalar> reference{};
   Scalar saturation = Scalar(15);                  // amplifier limit for RL + MPC's sum [V]
   int updates_per_step = 1;                        // learner updates per training step (paper: 1)
@@ -80,7 +91,8 @@ struct EpisodeSummary {
   long index = 0;             // 0-based episode number
   int steps = 0;              // transitions stored
   Scalar episode_return = 0;  // sum of unscaled rewards, including the penalty
-  bool soft_violation = false;
+  bool soft_violation = false;       // ended by a soft violation (observed or predicted)
+  bool predicted_violation = false;  // ... predicted: the recovery shield rejected an RL action
   Scalar amplitude = 0;
   Scalar phase = 0;
   Scalar critic_loss = std::numeric_limits<Scalar>::quiet_NaN();  // mean over the episode's updates
@@ -119,6 +131,7 @@ class RlmpcTrainer {
         nnmpc_(nnmpc),
         learner_(&learner),
         supervisor_(settings.supervisor),
+        shield_(settings.shield, settings.recovery_reference_rate, settings.sample_time),
         estimator_(settings.estimator),
         rng_(settings.seed) {}
 
@@ -130,6 +143,8 @@ class RlmpcTrainer {
     estimator_.reset(static_cast<Scalar>(m.theta), static_cast<Scalar>(m.alpha));
     supervisor_.reset();
     pending_ = false;
+    last_voltage_ = 0;
+    recovery_reference_ = static_cast<Scalar>(m.theta);
   }
 
   // One control step (header comment). Never allocates or throws. After a Fault, keeps writing 0 V.
@@ -143,32 +158,27 @@ class RlmpcTrainer {
     out.decision = supervisor_.update(x);
     const SupervisorDecision& d = out.decision;
     const Scalar t = static_cast<Scalar>(episode_k_) * settings_.sample_time;
+    if (d.event == SupervisorEvent::SoftViolation || d.event == SupervisorEvent::EpisodeComplete) {
+      recovery_reference_ = x(0);  // a recovery starts where the arm is
+    }
 
+    // The reference points of this step, computed once: s' of the previous transition and s of
+    // this one must be bit-identical (the replay buffer's consecutive items chain).
+    Points points;
+    bool have_points = false;
     if (pending_) {
       pending_ = false;
       if (d.event != SupervisorEvent::HardViolation && d.event != SupervisorEvent::NonFinite) {
-        Points points;
         reference_points(t, points);
+        have_points = true;
         Obs::from_points(x, points, next_);
         const bool terminal = d.event == SupervisorEvent::SoftViolation;
         const Scalar reward = terminal ? -settings_.supervisor.constraints.penalty
                                        : -stage_cost(x, last_u_, points(0));
-        learner_->observe(last_s_, last_a_, reward * settings_.reward_scale, next_, terminal);
-        ++summary_.steps;
-        summary_.episode_return += reward;
-        for (int i = 0; i < settings_.updates_per_step; ++i) {
-          const auto diag = learner_->update();
-          if (diag.status == decltype(diag.status)::Updated) {
-            loss_sum_ += diag.critic_loss;
-            ++summary_.updates;
-          }
-        }
+        learn(last_s_, reward, next_, terminal);
         if (terminal || d.event == SupervisorEvent::EpisodeComplete) {
-          summary_.soft_violation = terminal;
-          summary_.critic_loss = summary_.updates > 0 ? loss_sum_ / Scalar(summary_.updates)
-                                                      : std::numeric_limits<Scalar>::quiet_NaN();
+          finish_episode(terminal, false);
           out.episode_finished = true;
-          ++episodes_finished_;
         }
       }
     }
@@ -177,9 +187,11 @@ class RlmpcTrainer {
     switch (d.mode) {
       case SupervisorMode::Fault: break;
       case SupervisorMode::Training: {
-        if (d.event == SupervisorEvent::EpisodeStarted) start_episode();
-        Points points;
-        reference_points(static_cast<Scalar>(episode_k_) * settings_.sample_time, points);
+        if (d.event == SupervisorEvent::EpisodeStarted) {
+          start_episode();
+          have_points = false;
+        }
+        if (!have_points) reference_points(static_cast<Scalar>(episode_k_) * settings_.sample_time, points);
         Obs::from_points(x, points, last_s_);
         last_a_ = learner_->explore(last_s_);
         u = settings_.architecture == RlmpcArchitecture::WarmStartRl
@@ -187,6 +199,15 @@ class RlmpcTrainer {
                 : (nnmpc_.forward(last_s_) + last_a_).cwiseMax(-settings_.saturation).cwiseMin(settings_.saturation);
         if (!u.allFinite()) {
           u.setZero();
+        } else if (!shield_.recoverable(nnmpc_, x, u(0), last_voltage_)) {
+          // The rejected action itself is what leads out of the recoverable set: it gets the
+          // penalty as a terminal transition (its next state is irrelevant: done = 1).
+          learn(last_s_, -settings_.supervisor.constraints.penalty, last_s_, true);
+          finish_episode(true, true);
+          out.episode_finished = true;
+          out.decision = supervisor_.intervene(d.zone);
+          recovery_reference_ = x(0);
+          u = fallback_action(x);
         } else {
           last_u_ = u;
           pending_ = true;
@@ -195,15 +216,10 @@ class RlmpcTrainer {
         break;
       }
       case SupervisorMode::Recovering:
-      case SupervisorMode::Settling: {
-        Observation s;
-        Obs::from_points(x, Points::Zero(), s);
-        u = nnmpc_.forward(s);
-        if (!u.allFinite()) u.setZero();
-        break;
-      }
+      case SupervisorMode::Settling: u = fallback_action(x); break;
     }
     out.voltage = u(0);
+    last_voltage_ = u(0);
     plant.step(static_cast<decltype(m.theta)>(u(0)));
     return out;
   }
@@ -236,14 +252,55 @@ class RlmpcTrainer {
  private:
   static Settings checked(const Settings& s) {
     validate(s.supervisor);
+    validate(s.shield, s.supervisor.constraints.hard_alpha, s.supervisor.constraints.hard_theta);
     if (!(s.sample_time > 0)) throw std::invalid_argument("RlmpcTrainerSettings: sample_time must be > 0");
     if (s.updates_per_step < 0) throw std::invalid_argument("RlmpcTrainerSettings: updates_per_step must be >= 0");
     if (!(s.saturation > 0)) throw std::invalid_argument("RlmpcTrainerSettings: saturation must be > 0");
+    if (!(s.recovery_reference_rate > 0)) {
+      throw std::invalid_argument("RlmpcTrainerSettings: recovery_reference_rate must be > 0 (infinity: the paper's reset)");
+    }
     if (!(s.reward_scale > 0)) throw std::invalid_argument("RlmpcTrainerSettings: reward_scale must be > 0");
     if (!(s.reference.amplitude_spread >= 0)) {
       throw std::invalid_argument("RlmpcTrainerSettings: reference.amplitude_spread must be >= 0");
     }
     return s;
+  }
+
+  // The fallback (Recovering/Settling, and a rejected RL action): the NNMPC on the recovery
+  // reference, which then advances one step.
+  [[nodiscard]] Input fallback_action(const State& x) noexcept {
+    Observation s;
+    Points points;
+    const Scalar rate = settings_.recovery_reference_rate;
+    RecoveryShield<Network, N, Factor>::recovery_points(recovery_reference_, rate, settings_.sample_time, points);
+    Obs::from_points(x, points, s);
+    Input u = nnmpc_.forward(s);
+    if (!u.allFinite()) u.setZero();
+    recovery_reference_ = recovery_reference(recovery_reference_, rate, settings_.sample_time);
+    return u;
+  }
+
+  // Stores (s, last_a_, reward, next, terminal) with the reward scaled, runs the updates and
+  // accumulates the episode's summary (unscaled reward).
+  void learn(const Observation& s, Scalar reward, const Observation& next, bool terminal) noexcept {
+    learner_->observe(s, last_a_, reward * settings_.reward_scale, next, terminal);
+    ++summary_.steps;
+    summary_.episode_return += reward;
+    for (int i = 0; i < settings_.updates_per_step; ++i) {
+      const auto diag = learner_->update();
+      if (diag.status == decltype(diag.status)::Updated) {
+        loss_sum_ += diag.critic_loss;
+        ++summary_.updates;
+      }
+    }
+  }
+
+  void finish_episode(bool violation, bool predicted) noexcept {
+    summary_.soft_violation = violation;
+    summary_.predicted_violation = predicted;
+    summary_.critic_loss = summary_.updates > 0 ? loss_sum_ / Scalar(summary_.updates)
+                                                : std::numeric_limits<Scalar>::quiet_NaN();
+    ++episodes_finished_;
   }
 
   void start_episode() noexcept {
@@ -272,6 +329,7 @@ class RlmpcTrainer {
   Network nnmpc_;
   Learner* learner_;
   SafetySupervisor<Scalar> supervisor_;
+  RecoveryShield<Network, N, Factor> shield_;
   StateEstimator<Scalar> estimator_;
   RandomEngine rng_;
   SineReference<Scalar> signal_{};
@@ -284,6 +342,8 @@ class RlmpcTrainer {
   Input last_a_ = Input::Zero();
   Input last_u_ = Input::Zero();
   Scalar loss_sum_ = 0;
+  Scalar last_voltage_ = 0;
+  Scalar recovery_reference_ = 0;  // the fallback's arm reference now (Recovering/Settling)  // written to the plant at the previous step (the shield's delay model)
   EpisodeSummary<Scalar> summary_{};
 };
 

@@ -7,12 +7,14 @@
 //   Recovering --(in reset range)--> Settling --(dwell steps in reset range)--> Training
 //        ^                               |                                        |
 //        +------(left reset range)-------+                                        |
-//        +------------------ soft violation or episode complete -------------------+
+//        +------- soft violation, predicted violation or episode complete ---------+
 //   any mode --(hard violation or NaN/Inf observation)--> Fault (absorbing: 0 V, stop)
 //
 // Training: the RL policy acts and learns. Recovering: the fallback controller (the NNMPC)
 // drives the plant back towards the origin, nothing is learned. Settling: inside the reset range,
-// counting the dwell time (and optionally small velocities) before a new episode. Fault: the
+// counting the dwell time (and optionally small velocities) before a new episode. A predicted
+// violation is the trainer's recovery shield (control/recovery_shield.hpp) rejecting this
+// step's RL action through intervene(): treated like a soft violation. Fault: the
 // output must be 0 V and the run stops; nothing observed in or after a fault is ever learned.
 // update() never allocates or throws.
 #pragma once
@@ -35,6 +37,7 @@ enum class SupervisorEvent : std::uint8_t {
   EpisodeStarted,   // Settling -> Training: this observation is the first state of an episode
   EpisodeComplete,  // Training -> Recovering/Settling after episode_steps: a time limit, not terminal
   SoftViolation,    // Training -> Recovering: this observation violates the soft range (terminal)
+  PredictedViolation,  // Training -> Recovering by intervene(): the shield rejected the RL action (terminal)
   HardViolation,    // -> Fault
   NonFinite,        // -> Fault: NaN/Inf in the observation
   ReachedReset,     // Recovering -> Settling
@@ -57,6 +60,7 @@ enum class SupervisorEvent : std::uint8_t {
     case SupervisorEvent::EpisodeStarted: return "episode started";
     case SupervisorEvent::EpisodeComplete: return "episode complete";
     case SupervisorEvent::SoftViolation: return "soft violation";
+    case SupervisorEvent::PredictedViolation: return "predicted violation";
     case SupervisorEvent::HardViolation: return "hard violation";
     case SupervisorEvent::NonFinite: return "non-finite observation";
     case SupervisorEvent::ReachedReset: return "reached reset range";
@@ -95,6 +99,7 @@ struct SupervisorDecision {
 struct SupervisorCounters {
   long episodes = 0;          // episodes started
   long soft_violations = 0;
+  long predicted_violations = 0;  // RL actions rejected by the recovery shield (not in soft_violations)
   long hard_violations = 0;
   long non_finite = 0;
   long training_steps = 0;
@@ -166,6 +171,24 @@ class SafetySupervisor {
     } else {
       ++counters_.recovery_steps;
     }
+    return d;
+  }
+
+  // The edge Training -> Recovering (Settling if x is in the reset range) for an RL action the
+  // recovery shield rejected after update() returned Training for this step: the episode ends
+  // like a soft violation. Returns the new decision; outside Training nothing changes (the
+  // returned decision has event None).
+  SupervisorDecision intervene(ConstraintZone zone) noexcept {
+    SupervisorDecision d;
+    d.zone = zone;
+    if (mode_ == SupervisorMode::Training) {
+      d.event = SupervisorEvent::PredictedViolation;
+      ++counters_.predicted_violations;
+      --counters_.training_steps;  // this step is the fallback's after all
+      ++counters_.recovery_steps;
+      enter_recovery(zone);
+    }
+    d.mode = mode_;
     return d;
   }
 
