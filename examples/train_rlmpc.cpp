@@ -19,6 +19,11 @@
 // first seed and every run's episode returns go to --out as CSV.
 //
 // Defaults are short for CI: 3 pre-training and 5 lab episodes. --full: 50 + 300.
+// Safety and speed (docs/rlmpc.md, "Recovery shield" and "Speed"): the recovery shield with the
+// nonlinear nominal model and a 0.5 rad/s recovery reference, Warm Start RL's actor anchored to
+// the NNMPC (--anchor 1000), the 11-128-1 critic with TD3, subnormals flushed to zero; each is a
+// flag (--no-shield, --shield-linear, --recovery-rate inf, --anchor 0, --critic 2, --ddpg,
+// --denormals) so that every choice can be re-measured; --trace prints the states before a fault.
 // The NNMPC: --nnmpc FILE (an rlmpc weight file of the 10-128-1 float network), default
 // examples/weights/nnmpc_qube_float.rlw; if absent, a stand-in (an LQR tracking law written as a
 // 10-128-1 network, printed as such) so that the example runs before the NNMPC ships.
@@ -28,6 +33,7 @@
 #pragma GCC diagnostic ignored "-Wrestrict"
 #endif
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -38,6 +44,10 @@
 #include <memory>
 #include <string>
 #include <vector>
+#if defined(__SSE__)
+#include <pmmintrin.h>
+#include <xmmintrin.h>
+#endif
 
 #include <Eigen/Dense>
 
@@ -59,11 +69,14 @@
 namespace {
 
 using Net = rlmpc::DdpgActor<float, 10, 1, 128>;  // = the NNMPC's 10-128-1 network
-using Critic = rlmpc::DdpgCritic<float, 10, 1, 128>;
+using CriticTwoHidden = rlmpc::DdpgCritic<float, 10, 1, 128>;
+using CriticOneHidden = rlmpc::DdpgCriticOneHidden<float, 10, 1, 128>;
 constexpr int kCapacity = 1 << 18;
 constexpr int kBatch = 64;
+template <typename Critic>
 using Learner = rlmpc::Ddpg<float, Net, Critic, kCapacity, kBatch>;
-using Trainer = rlmpc::RlmpcTrainer<Learner, Net>;
+template <typename Critic>
+using Trainer = rlmpc::RlmpcTrainer<Learner<Critic>, Net>;
 using Arch = rlmpc::RlmpcArchitecture;
 using Plant = rlmpc::SimulatedQube<double>;
 
@@ -79,6 +92,18 @@ struct Options {
   float actor_lr = 1e-5f;       // Adam step of the actor in the lab
   float reward_scale = 0.1f;    // rewards are stored x this (critic scale)
   float lookahead = 0.0f;       // soft-range lookahead [s] (0: the paper's table)
+  bool shield = true;           // recovery shield (control/recovery_shield.hpp); --no-shield: off
+  int shield_horizon = 50;      // its prediction horizon [steps]
+  float recovery_rate = 0.5f;   // [rad/s] of the recovery reference (--recovery-rate inf: the paper's reset)
+  float shield_alpha = 0.45f;   // limits of its predicted fallback trajectory [rad]
+  float shield_theta = 1.8f;
+  bool shield_nonlinear = true; // nonlinear nominal model in the shield (--shield-linear: A, B)
+  bool trace = false;           // --trace: print the last plant states before a fault
+  float anchor = 1000.0f;       // actor anchor weight (DdpgSettings::anchor_weight), Warm Start RL only
+  float warm_actor_lr = 1e-5f;  // Adam step of the Warm Start RL actor in the lab
+  int critic_layers = 1;        // hidden layers of the critic: 1 (1x128, default: docs/rlmpc.md) or 2 (2x128)
+  bool flush_denormals = true;  // FTZ/DAZ on (x86); --denormals keeps IEEE subnormals
+  int updates_per_step = 1;     // learner updates per training step (0: profile the loop without learning)
   std::filesystem::path out = "build/results/rlmpc";
   std::filesystem::path nnmpc = std::filesystem::path(RLMPC_SOURCE_DIR) / "examples/weights/nnmpc_qube_float.rlw";
 };
@@ -87,7 +112,11 @@ struct Options {
   std::fprintf(stderr,
                "usage: %s [--arch warm|plus] [--full | --episodes N] [--pretrain N] [--seed S]\n"
                "          [--evaluate [--seeds K]] [--out DIR] [--nnmpc FILE] [--quiet]\n"
-               "          [--ddpg] [--actor-lr LR] [--reward-scale S] [--lookahead SECONDS]\n",
+               "          [--ddpg] [--actor-lr LR] [--reward-scale S] [--lookahead SECONDS]\n"
+               "          [--no-shield] [--shield-horizon STEPS] [--anchor W] [--warm-actor-lr LR]\n"
+               "          [--critic 1|2] [--denormals] [--updates-per-step N]\n"
+               "          [--shield-alpha RAD] [--shield-theta RAD] [--trace] [--recovery-rate RAD_PER_S]\n"
+               "          [--shield-linear]\n",
                argv0);
   std::exit(2);
 }
@@ -132,6 +161,30 @@ Options parse(int argc, char** argv) {
       o.lookahead = static_cast<float>(std::atof(next()));
     } else if (a == "--reward-scale") {
       o.reward_scale = static_cast<float>(std::atof(next()));
+    } else if (a == "--no-shield") {
+      o.shield = false;
+    } else if (a == "--shield-horizon") {
+      o.shield_horizon = std::atoi(next());
+    } else if (a == "--shield-alpha") {
+      o.shield_alpha = static_cast<float>(std::atof(next()));
+    } else if (a == "--shield-theta") {
+      o.shield_theta = static_cast<float>(std::atof(next()));
+    } else if (a == "--recovery-rate") {
+      o.recovery_rate = static_cast<float>(std::atof(next()));
+    } else if (a == "--shield-linear") {
+      o.shield_nonlinear = false;
+    } else if (a == "--trace") {
+      o.trace = true;
+    } else if (a == "--anchor") {
+      o.anchor = static_cast<float>(std::atof(next()));
+    } else if (a == "--warm-actor-lr") {
+      o.warm_actor_lr = static_cast<float>(std::atof(next()));
+    } else if (a == "--critic") {
+      o.critic_layers = std::atoi(next());
+    } else if (a == "--updates-per-step") {
+      o.updates_per_step = std::atoi(next());
+    } else if (a == "--denormals") {
+      o.flush_denormals = false;
     } else if (a == "--quiet") {
       o.quiet = true;
     } else {
@@ -140,7 +193,7 @@ Options parse(int argc, char** argv) {
   }
   if (full && !episodes_given) o.episodes = 300;
   if (full && !pretrain_given) o.pretrain = 50;
-  if (o.episodes < 1 || o.pretrain < 0 || o.seeds < 1) usage(argv[0]);
+  if (o.episodes < 1 || o.pretrain < 0 || o.seeds < 1 || (o.critic_layers != 1 && o.critic_layers != 2)) usage(argv[0]);
   return o;
 }
 
@@ -263,7 +316,8 @@ rlmpc::DdpgSettings<float> learner_settings(Arch arch, std::uint64_t seed, bool 
   s.action_bound = warm ? 15.0f : 3.0f;
   s.discount = 0.99f;
   s.target_smoothing = 0.005f;
-  s.actor_learning_rate = train_actor ? o.actor_lr : 0.0f;
+  s.actor_learning_rate = train_actor ? (warm ? o.warm_actor_lr : o.actor_lr) : 0.0f;
+  s.anchor_weight = warm ? o.anchor : 0.0f;
   s.twin_delayed = o.td3;
   s.critic_learning_rate = 1e-3f;
   s.warmup_steps = 1000;
@@ -277,12 +331,28 @@ rlmpc::DdpgSettings<float> learner_settings(Arch arch, std::uint64_t seed, bool 
   return s;
 }
 
-rlmpc::RlmpcTrainerSettings<float> trainer_settings(Arch arch, std::uint64_t seed, const Options& o) {
+// The shield predicts with the controller's own knowledge: the nominal model (nonlinear by
+// default, the MPC's linearisation with --shield-linear), never the lab profile's parameters,
+// and the plant's actuation delay (the lab rig's one sample, a measurable property of the I/O).
+rlmpc::RlmpcTrainerSettings<float> trainer_settings(Arch arch, std::uint64_t seed, const Options& o,
+                                                    const rlmpc::SimulatedQubeSettings<double>& plant) {
   rlmpc::RlmpcTrainerSettings<float> s;
   s.architecture = arch;
   s.seed = seed;
   s.reward_scale = o.reward_scale;
+  s.updates_per_step = o.updates_per_step;
   s.supervisor.constraints.soft_lookahead = o.lookahead;
+  s.shield.enabled = o.shield;
+  s.recovery_reference_rate = o.recovery_rate;
+  s.shield.horizon = o.shield_horizon;
+  s.shield.alpha_limit = o.shield_alpha;
+  s.shield.theta_limit = o.shield_theta;
+  s.shield.actuation_delay = plant.actuation_delay > 0 ? 1 : 0;
+  const auto model = rlmpc::discretize_zoh(rlmpc::QubeServo2<double>().linearized(), kTs).cast<float>();
+  s.shield.a = model.A;
+  s.shield.b = model.B;
+  s.shield.nonlinear = o.shield_nonlinear;
+  s.shield.sample_time = static_cast<float>(kTs);
   return s;
 }
 
@@ -309,9 +379,32 @@ Eigen::Matrix<float, 10, Eigen::Dynamic> nnmpc_observations(const Net& nnmpc) {
   return m;
 }
 
+// The plant with a ring of its last true states and written voltages, printed (--trace) after
+// a fault or a soft/predicted violation: what the fallback faced.
+struct TracingPlant {
+  static constexpr int kKeep = 40;
+  Plant& plant;
+  std::array<Eigen::Vector4d, kKeep> truth{};
+  std::array<double, kKeep> voltage{};
+  long steps = 0;
+  rlmpc::Measurement<double> read() noexcept { return plant.read(); }
+  rlmpc::IoStatus step(double u) noexcept {
+    truth[static_cast<std::size_t>(steps % kKeep)] = plant.true_state();
+    voltage[static_cast<std::size_t>(steps % kKeep)] = u;
+    ++steps;
+    return plant.step(u);
+  }
+  void print() const {
+    for (long k = std::max(0L, steps - kKeep); k < steps; ++k) {
+      const auto& x = truth[static_cast<std::size_t>(k % kKeep)];
+      std::printf("    k %ld  x = [%7.3f %7.3f %8.3f %8.3f]  u %7.3f\n", k, x(0), x(1), x(2), x(3),
+                  voltage[static_cast<std::size_t>(k % kKeep)]);
+    }
+  }
+};
+
 struct TrainingRun {
   Net actor;
-  Critic critic;
   std::vector<rlmpc::EpisodeSummary<float>> pretrain_returns, lab_returns;
   rlmpc::SupervisorCounters lab_counters, sim_counters;
   bool fault = false;
@@ -326,26 +419,32 @@ void print_episode(const char* phase, const rlmpc::EpisodeSummary<float>& e,
   const std::size_t n = std::min<std::size_t>(10, history.size());
   for (std::size_t i = history.size() - n; i < history.size(); ++i) mean10 += history[i].episode_return / n;
   const double eta = history.empty() ? 0.0 : elapsed / history.size() * (total - static_cast<long>(history.size()));
-  std::printf("%s episode %4ld/%ld  return %9.2f  mean10 %9.2f  steps %3d%s  soft %ld hard %ld  loss %.3g  ETA %.0f s\n",
-              phase, e.index + 1, total, e.episode_return, mean10, e.steps, e.soft_violation ? " (soft violation)" : "",
-              c.soft_violations, c.hard_violations, static_cast<double>(e.critic_loss), eta);
+  std::printf("%s episode %4ld/%ld  return %9.2f  mean10 %9.2f  steps %3d%s  soft %ld shield %ld hard %ld  loss %.3g  ETA %.0f s\n",
+              phase, e.index + 1, total, e.episode_return, mean10, e.steps,
+              e.predicted_violation ? " (shield)" : (e.soft_violation ? " (soft violation)" : ""), c.soft_violations,
+              c.predicted_violations, c.hard_violations, static_cast<double>(e.critic_loss), eta);
   std::fflush(stdout);
 }
 
+// One training run; saves the lab critic to `critic_file` if given.
+template <typename Critic>
 TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Eigen::Dynamic>& observations,
-                  const Options& o, std::uint64_t seed) {
+                  const Options& o, std::uint64_t seed, const std::filesystem::path* critic_file) {
+  using LearnerT = Learner<Critic>;
+  using TrainerT = Trainer<Critic>;
   TrainingRun run;
   const auto start = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
   const long max_steps = 200000000;
   Net initial_actor;
+  Critic critic;
   {
     // 1. Simulation: the nominal model, the actor frozen, the critic learns Q of the initial policy.
-    auto sim = std::make_unique<Learner>(learner_settings(arch, seed, false, o));
+    auto sim = std::make_unique<LearnerT>(learner_settings(arch, seed, false, o));
     sim->set_observation_normalization(nnmpc.input_offset(), nnmpc.input_scale());
     if (arch == Arch::WarmStartRl) sim->set_actor(rlmpc::warm_start_actor(nnmpc, 15.0f, observations));
-    Trainer trainer(trainer_settings(arch, seed, o), nnmpc, *sim);
     Plant plant(rlmpc::nominal_profile<double>());
+    TrainerT trainer(trainer_settings(arch, seed, o, rlmpc::nominal_profile<double>()), nnmpc, *sim);
     if (o.pretrain > 0) {
       const auto mode = trainer.run(plant, o.pretrain, max_steps, [&](const rlmpc::EpisodeSummary<float>& e) {
         run.pretrain_returns.push_back(e);
@@ -354,20 +453,25 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
       run.fault = run.fault || mode == rlmpc::SupervisorMode::Fault;
     }
     run.sim_counters = trainer.supervisor().counters();
-    run.critic = sim->critic();
+    critic = sim->critic();
     initial_actor = sim->actor();
     run.updates += sim->critic_updates();
   }
   // 2. Transfer to the lab plant: critic and actor copied, a fresh replay buffer and optimiser.
-  auto lab = std::make_unique<Learner>(learner_settings(arch, seed + 1000, true, o));
+  auto lab = std::make_unique<LearnerT>(learner_settings(arch, seed + 1000, true, o));
   lab->set_observation_normalization(nnmpc.input_offset(), nnmpc.input_scale());
   lab->set_actor(initial_actor);
-  if (o.pretrain > 0) lab->set_critic(run.critic);
-  Trainer trainer(trainer_settings(arch, seed + 1000, o), nnmpc, *lab);
+  if (o.pretrain > 0) lab->set_critic(critic);
   Plant plant(rlmpc::lab_profile<double>());
+  TrainerT trainer(trainer_settings(arch, seed + 1000, o, rlmpc::lab_profile<double>()), nnmpc, *lab);
   const double lab_start = elapsed();
-  const auto mode = trainer.run(plant, o.episodes, max_steps, [&](const rlmpc::EpisodeSummary<float>& e) {
+  TracingPlant traced{plant};
+  const auto mode = trainer.run(traced, o.episodes, max_steps, [&](const rlmpc::EpisodeSummary<float>& e) {
     run.lab_returns.push_back(e);
+    if (o.trace && e.soft_violation) {
+      std::printf("  episode %ld ended by a %s:\n", e.index + 1, e.predicted_violation ? "shield intervention" : "soft violation");
+      traced.print();
+    }
     if (!o.quiet) print_episode("lab", e, run.lab_returns, o.episodes, trainer.supervisor().counters(), elapsed() - lab_start);
   });
   run.fault = run.fault || mode == rlmpc::SupervisorMode::Fault;
@@ -375,13 +479,20 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
     const auto& x = trainer.last_observation();
     std::printf("  lab run stopped by a fault at x = [%.3f %.3f %.3f %.3f] after %zu episodes\n", x(0), x(1), x(2), x(3),
                 run.lab_returns.size());
+    if (o.trace) traced.print();
   }
   run.lab_counters = trainer.supervisor().counters();
   run.actor = lab->actor();
-  run.critic = lab->critic();
+  if (critic_file != nullptr) rlmpc::save_weights(lab->critic(), critic_file->string());
   run.updates += lab->critic_updates();
   run.seconds = elapsed();
   return run;
+}
+
+TrainingRun train_any(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Eigen::Dynamic>& observations,
+                      const Options& o, std::uint64_t seed, const std::filesystem::path* critic_file) {
+  return o.critic_layers == 1 ? train<CriticOneHidden>(arch, nnmpc, observations, o, seed, critic_file)
+                              : train<CriticTwoHidden>(arch, nnmpc, observations, o, seed, critic_file);
 }
 
 void write_returns(const TrainingRun& run, const std::filesystem::path& path) {
@@ -433,6 +544,15 @@ std::vector<double> evaluate_actor(Arch arch, const Net& nnmpc, const Net& actor
 
 int main(int argc, char** argv) {
   const Options o = parse(argc, argv);
+#if defined(__SSE__)
+  // Flush subnormals to zero: Adam's second moments of rarely active weights and the tiny
+  // outputs of the near-zero last layers decay into the subnormal range during a run, where
+  // every float operation on them is microcoded and many times slower.
+  if (o.flush_denormals) {
+    _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+    _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+  }
+#endif
   std::filesystem::create_directories(o.out);
   bool stand_in = false;
   const Net nnmpc = load_nnmpc(o, stand_in);
@@ -453,15 +573,16 @@ int main(int argc, char** argv) {
   if (!o.evaluate) {
     std::printf("training %s: %d simulation + %d lab episodes, seed %llu\n", rlmpc::to_string(o.arch), o.pretrain,
                 o.episodes, static_cast<unsigned long long>(o.seed));
-    const TrainingRun run = train(o.arch, nnmpc, observations, o, o.seed);
+    const std::filesystem::path critic_file = o.out / run_file(o.arch, o.seed, "critic.rlw");
+    const TrainingRun run = train_any(o.arch, nnmpc, observations, o, o.seed, &critic_file);
     write_returns(run, o.out / run_file(o.arch, o.seed, "returns.csv"));
     rlmpc::save_weights(run.actor, (o.out / run_file(o.arch, o.seed, "actor.rlw")).string());
-    rlmpc::save_weights(run.critic, (o.out / run_file(o.arch, o.seed, "critic.rlw")).string());
     const long lab_steps = static_cast<long>(run.lab_returns.size());
     std::printf("done in %.2f s (%ld updates, %.1f us per control step incl. update); lab: %ld episodes, %ld soft "
-                "violations, %ld hard violations%s\n",
+                "violations, %ld shield interventions, %ld hard violations%s\n",
                 run.seconds, run.updates, 1e6 * run.seconds / std::max<long>(1, run.lab_counters.training_steps + run.lab_counters.recovery_steps + run.sim_counters.training_steps + run.sim_counters.recovery_steps),
-                lab_steps, run.lab_counters.soft_violations, run.lab_counters.hard_violations, run.fault ? " FAULT" : "");
+                lab_steps, run.lab_counters.soft_violations, run.lab_counters.predicted_violations,
+                run.lab_counters.hard_violations, run.fault ? " FAULT" : "");
     const std::vector<double> amps{1.0};
     const double j_rl = evaluate_actor(o.arch, nnmpc, run.actor, amps, nullptr)[0];
     rlmpc::WarmStartRl<Net> nn_policy(nnmpc);  // the NNMPC itself: u = network(s)
@@ -512,7 +633,7 @@ int main(int argc, char** argv) {
       const std::uint64_t seed = static_cast<std::uint64_t>(s + 1);
       Options quiet = o;
       quiet.quiet = true;
-      const TrainingRun run = train(arch, nnmpc, observations, quiet, seed);
+      const TrainingRun run = train_any(arch, nnmpc, observations, quiet, seed, nullptr);
       total_seconds += run.seconds;
       ++runs;
       any_fault = any_fault || run.fault || run.lab_counters.hard_violations > 0 || run.sim_counters.hard_violations > 0;
@@ -522,9 +643,9 @@ int main(int argc, char** argv) {
       double last10 = 0;
       const std::size_t n = std::min<std::size_t>(10, run.lab_returns.size());
       for (std::size_t i = run.lab_returns.size() - n; i < run.lab_returns.size(); ++i) last10 += run.lab_returns[i].episode_return / n;
-      std::printf("%-13s seed %d: %.1f s, lab soft violations %ld, hard %ld, first-10 mean return %.1f, last-10 %.1f, J_ac sin(t) %.4f\n",
+      std::printf("%-13s seed %d: %.1f s, lab soft violations %ld, shield %ld, hard %ld, first-10 mean return %.1f, last-10 %.1f, J_ac sin(t) %.4f\n",
                   rlmpc::to_string(arch), s + 1, run.seconds, run.lab_counters.soft_violations,
-                  run.lab_counters.hard_violations,
+                  run.lab_counters.predicted_violations, run.lab_counters.hard_violations,
                   [&] {
                     double f = 0;
                     const std::size_t m = std::min<std::size_t>(10, run.lab_returns.size());
