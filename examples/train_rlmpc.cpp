@@ -99,7 +99,8 @@ struct Options {
   float shield_theta = 1.8f;
   bool shield_nonlinear = true; // nonlinear nominal model in the shield (--shield-linear: A, B)
   bool trace = false;           // --trace: print the last plant states before a fault
-  float anchor = 1000.0f;       // actor anchor weight (DdpgSettings::anchor_weight), Warm Start RL only
+  float anchor = 1000.0f;       // actor anchor weight (DdpgSettings::anchor_weight), Warm Start RL
+  float plus_anchor = 0.0f;     // the same for RL + MPC's correction (anchor: the initial ~0 correction)
   float warm_actor_lr = 1e-5f;  // Adam step of the Warm Start RL actor in the lab
   int critic_layers = 1;        // hidden layers of the critic: 1 (1x128, default: docs/rlmpc.md) or 2 (2x128)
   bool flush_denormals = true;  // FTZ/DAZ on (x86); --denormals keeps IEEE subnormals
@@ -116,7 +117,7 @@ struct Options {
                "          [--no-shield] [--shield-horizon STEPS] [--anchor W] [--warm-actor-lr LR]\n"
                "          [--critic 1|2] [--denormals] [--updates-per-step N]\n"
                "          [--shield-alpha RAD] [--shield-theta RAD] [--trace] [--recovery-rate RAD_PER_S]\n"
-               "          [--shield-linear]\n",
+               "          [--shield-linear] [--plus-anchor W]\n",
                argv0);
   std::exit(2);
 }
@@ -177,6 +178,8 @@ Options parse(int argc, char** argv) {
       o.trace = true;
     } else if (a == "--anchor") {
       o.anchor = static_cast<float>(std::atof(next()));
+    } else if (a == "--plus-anchor") {
+      o.plus_anchor = static_cast<float>(std::atof(next()));
     } else if (a == "--warm-actor-lr") {
       o.warm_actor_lr = static_cast<float>(std::atof(next()));
     } else if (a == "--critic") {
@@ -317,7 +320,7 @@ rlmpc::DdpgSettings<float> learner_settings(Arch arch, std::uint64_t seed, bool 
   s.discount = 0.99f;
   s.target_smoothing = 0.005f;
   s.actor_learning_rate = train_actor ? (warm ? o.warm_actor_lr : o.actor_lr) : 0.0f;
-  s.anchor_weight = warm ? o.anchor : 0.0f;
+  s.anchor_weight = warm ? o.anchor : o.plus_anchor;
   s.twin_delayed = o.td3;
   s.critic_learning_rate = 1e-3f;
   s.warmup_steps = 1000;
