@@ -41,6 +41,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -99,6 +100,7 @@ struct Options {
   float shield_theta = 1.8f;
   bool shield_nonlinear = true; // nonlinear nominal model in the shield (--shield-linear: A, B)
   bool trace = false;           // --trace: print the last plant states before a fault
+  bool keep_best = true;        // deploy the lab actor of the best 10-episode mean return (--keep-last: the final one)
   float anchor = 1000.0f;       // actor anchor weight (DdpgSettings::anchor_weight), Warm Start RL
   float plus_anchor = 0.0f;     // the same for RL + MPC's correction (anchor: the initial ~0 correction)
   float warm_actor_lr = 1e-5f;  // Adam step of the Warm Start RL actor in the lab
@@ -117,7 +119,7 @@ struct Options {
                "          [--no-shield] [--shield-horizon STEPS] [--anchor W] [--warm-actor-lr LR]\n"
                "          [--critic 1|2] [--denormals] [--updates-per-step N]\n"
                "          [--shield-alpha RAD] [--shield-theta RAD] [--trace] [--recovery-rate RAD_PER_S]\n"
-               "          [--shield-linear] [--plus-anchor W]\n",
+               "          [--shield-linear] [--plus-anchor W] [--keep-last]\n",
                argv0);
   std::exit(2);
 }
@@ -176,6 +178,8 @@ Options parse(int argc, char** argv) {
       o.shield_nonlinear = false;
     } else if (a == "--trace") {
       o.trace = true;
+    } else if (a == "--keep-last") {
+      o.keep_best = false;
     } else if (a == "--anchor") {
       o.anchor = static_cast<float>(std::atof(next()));
     } else if (a == "--plus-anchor") {
@@ -407,7 +411,8 @@ struct TracingPlant {
 };
 
 struct TrainingRun {
-  Net actor;
+  Net actor;         // the deployed actor: the best 10-episode window's (keep_best) or the final one
+  long kept_episode = 0;  // the lab episode after which `actor` was taken
   std::vector<rlmpc::EpisodeSummary<float>> pretrain_returns, lab_returns;
   rlmpc::SupervisorCounters lab_counters, sim_counters;
   bool fault = false;
@@ -469,8 +474,23 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
   TrainerT trainer(trainer_settings(arch, seed + 1000, o, rlmpc::lab_profile<double>()), nnmpc, *lab);
   const double lab_start = elapsed();
   TracingPlant traced{plant};
+  // Checkpoint: online DDPG drifts after it has improved (docs/rlmpc.md), so the actor at the end
+  // of the best window of 10 lab episodes (mean return, penalties included) is kept. It uses
+  // only the training returns, no extra evaluation episodes.
+  double best_mean10 = -std::numeric_limits<double>::infinity();
+  run.actor = initial_actor;
   const auto mode = trainer.run(traced, o.episodes, max_steps, [&](const rlmpc::EpisodeSummary<float>& e) {
     run.lab_returns.push_back(e);
+    const std::size_t n = run.lab_returns.size();
+    if (o.keep_best && n >= 10) {
+      double mean10 = 0;
+      for (std::size_t i = n - 10; i < n; ++i) mean10 += run.lab_returns[i].episode_return / 10.0;
+      if (mean10 > best_mean10) {
+        best_mean10 = mean10;
+        run.actor = lab->actor();
+        run.kept_episode = static_cast<long>(n);
+      }
+    }
     if (o.trace && e.soft_violation) {
       std::printf("  episode %ld ended by a %s:\n", e.index + 1, e.predicted_violation ? "shield intervention" : "soft violation");
       traced.print();
@@ -485,7 +505,10 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
     if (o.trace) traced.print();
   }
   run.lab_counters = trainer.supervisor().counters();
-  run.actor = lab->actor();
+  if (!o.keep_best || run.kept_episode == 0) {
+    run.actor = lab->actor();
+    run.kept_episode = static_cast<long>(run.lab_returns.size());
+  }
   if (critic_file != nullptr) rlmpc::save_weights(lab->critic(), critic_file->string());
   run.updates += lab->critic_updates();
   run.seconds = elapsed();
@@ -592,6 +615,8 @@ int main(int argc, char** argv) {
     const double j_nn = evaluate_lab(network_actor(nn_policy), 1.0, nullptr);
     std::printf("lab plant, sin(t), J_ac 7-14 s: NNMPC %.4f, %s %.4f (%+.1f %%)\n", j_nn, rlmpc::to_string(o.arch),
                 j_rl, 100.0 * (j_rl - j_nn) / j_nn);
+    std::printf("deployed actor: after lab episode %ld (%s)\n", run.kept_episode,
+                o.keep_best ? "best 10-episode mean return" : "the final one");
     std::printf("wrote %s/%s\n", o.out.string().c_str(), run_file(o.arch, o.seed, "{returns.csv,actor.rlw,critic.rlw}").c_str());
     return run.fault ? 1 : 0;
   }
@@ -646,8 +671,8 @@ int main(int argc, char** argv) {
       double last10 = 0;
       const std::size_t n = std::min<std::size_t>(10, run.lab_returns.size());
       for (std::size_t i = run.lab_returns.size() - n; i < run.lab_returns.size(); ++i) last10 += run.lab_returns[i].episode_return / n;
-      std::printf("%-13s seed %d: %.1f s, lab soft violations %ld, shield %ld, hard %ld, first-10 mean return %.1f, last-10 %.1f, J_ac sin(t) %.4f\n",
-                  rlmpc::to_string(arch), s + 1, run.seconds, run.lab_counters.soft_violations,
+      std::printf("%-13s seed %d: %.1f s, actor of episode %ld, lab soft violations %ld, shield %ld, hard %ld, first-10 mean return %.1f, last-10 %.1f, J_ac sin(t) %.4f\n",
+                  rlmpc::to_string(arch), s + 1, run.seconds, run.kept_episode, run.lab_counters.soft_violations,
                   run.lab_counters.predicted_violations, run.lab_counters.hard_violations,
                   [&] {
                     double f = 0;
