@@ -1,7 +1,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# rlmpc_add_test(<name> SOURCES <files...> [LABELS <labels...>])
+# rlmpc_add_test(<name> SOURCES <files...> [LABELS <label>])
 #   One GoogleTest executable. Keep executables per module or per concept: template-heavy code
 #   compiles slowly and this lets the two cores build several at once.
 function(rlmpc_add_test name)
@@ -11,9 +11,13 @@ function(rlmpc_add_test name)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE RLMPC_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
-  # PROPERTIES is itself a list: escape the labels' separators or only the first label sticks.
-  string(REPLACE ";" "\\;" labels "${ARG_LABELS}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}")
+  # One label (the module): gtest_discover_tests flattens PROPERTIES into one list, so a second
+  # label would silently become a property name. Refuse it instead of dropping it.
+  list(LENGTH ARG_LABELS label_count)
+  if(label_count GREATER 1)
+    message(FATAL_ERROR "rlmpc_add_test(${name}): one label only, got '${ARG_LABELS}'")
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
 endfunction()
 
 # rlmpc_count_allocations(<target>)

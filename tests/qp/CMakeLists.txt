@@ -10,8 +10,8 @@ rlmpc_add_test(qp_maros_meszaros_tests
 # Replaces the global operator new: one translation unit, its own executable.
 rlmpc_add_test(qp_allocation_tests
   SOURCES test_qp_allocation.cpp
-  LABELS qp allocation)
+  LABELS qp)
 rlmpc_count_allocations(qp_allocation_tests)
 rlmpc_add_test(qp_bounds_only_tests
   SOURCES test_bounds_only.cpp
-  LABELS qp mpc)
+  LABELS qp)

@@ -7,7 +7,7 @@ rlmpc_add_test(rl_ddpg_tests
 # allocation_counter.hpp replaces the global operator new: its own executable.
 rlmpc_add_test(rl_allocation_tests
   SOURCES test_ddpg_allocation.cpp
-  LABELS rl allocation)
+  LABELS rl)
 rlmpc_count_allocations(rl_allocation_tests)
 rlmpc_add_test(rl_learning_tests
   SOURCES test_ddpg_learning.cpp
