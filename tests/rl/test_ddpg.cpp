@@ -50,6 +50,25 @@ Learner::Sample make_batch(std::uint64_t seed) {
 Eigen::Vector4d join(const Eigen::Vector3d& s, double a) { return {s(0), s(1), s(2), a}; }
 
 // The TD loss 1/M sum (Q(s_i, a_i) - y_i)^2 evaluated sample by sample with forward(x).
+// Worst relative error of `analytic` against central differences (step h) of loss(net) over
+// every parameter of `net` (perturbed in place and restored).
+template <typename Net, typename Loss>
+double worst_finite_difference_error(Net net, const Vec& analytic, Loss&& loss) {
+  const double h = 1e-6;
+  double worst = 0;
+  for (int k = 0; k < Net::kParameterCount; ++k) {
+    const double p = net.parameters()(k);
+    net.parameters()(k) = p + h;
+    const double up = loss(net);
+    net.parameters()(k) = p - h;
+    const double down = loss(net);
+    net.parameters()(k) = p;
+    const double numeric = (up - down) / (2 * h);
+    worst = std::max(worst, std::abs(numeric - analytic(k)) / (1e-6 + std::abs(numeric)));
+  }
+  return worst;
+}
+
 double td_loss(const Critic& critic, const Learner::Sample& b, const Learner::Row& y) {
   double loss = 0;
   for (int j = 0; j < kBatch; ++j) {
@@ -169,19 +188,9 @@ TEST(Ddpg, CriticGradientMatchesFiniteDifferencesOfTheTdLoss) {
   const double loss = learner->compute_critic_gradient(0, b);
   EXPECT_NEAR(loss, td_loss(learner->critic(), b, y), 1e-12);
   const Vec analytic = learner->critic_gradient(0);
-  Critic probe = learner->critic();
-  const double h = 1e-6;
-  double worst = 0;
-  for (int k = 0; k < Critic::kParameterCount; ++k) {
-    const double p = probe.parameters()(k);
-    probe.parameters()(k) = p + h;
-    const double up = td_loss(probe, b, y);
-    probe.parameters()(k) = p - h;
-    const double down = td_loss(probe, b, y);
-    probe.parameters()(k) = p;
-    const double numeric = (up - down) / (2 * h);
-    worst = std::max(worst, std::abs(numeric - analytic(k)) / (1e-6 + std::abs(numeric)));
-  }
+  const double worst = worst_finite_difference_error(learner->critic(), analytic, [&](const Critic& net) {
+    return td_loss(net, b, y);
+  });
   EXPECT_LT(worst, 1e-5);
 }
 
@@ -193,19 +202,9 @@ TEST(Ddpg, ActorGradientMatchesFiniteDifferencesOfQOfMu) {
   EXPECT_NEAR(-objective, negative_objective(learner->actor(), learner->critic(), b.states), 1e-12);
   const Vec analytic = learner->actor_gradient();
   ASSERT_GT(analytic.norm(), 1e-6);  // a vanishing gradient would pass trivially
-  Actor probe = learner->actor();
-  const double h = 1e-6;
-  double worst = 0;
-  for (int k = 0; k < Actor::kParameterCount; ++k) {
-    const double p = probe.parameters()(k);
-    probe.parameters()(k) = p + h;
-    const double up = negative_objective(probe, learner->critic(), b.states);
-    probe.parameters()(k) = p - h;
-    const double down = negative_objective(probe, learner->critic(), b.states);
-    probe.parameters()(k) = p;
-    const double numeric = (up - down) / (2 * h);
-    worst = std::max(worst, std::abs(numeric - analytic(k)) / (1e-6 + std::abs(numeric)));
-  }
+  const double worst = worst_finite_difference_error(learner->actor(), analytic, [&](const Actor& net) {
+    return negative_objective(net, learner->critic(), b.states);
+  });
   EXPECT_LT(worst, 1e-5);
 }
 
@@ -239,19 +238,9 @@ TEST(Ddpg, AnchorGradientMatchesFiniteDifferencesOfTheFullActorLoss) {
   auto loss = [&](const Actor& a) {
     return negative_objective(a, learner->critic(), b.states) + anchor_term(a, other.actor(), b.states, 3.0, 2.0);
   };
-  Actor probe = learner->actor();
-  const double h = 1e-6;
-  double worst = 0;
-  for (int k = 0; k < Actor::kParameterCount; ++k) {
-    const double p = probe.parameters()(k);
-    probe.parameters()(k) = p + h;
-    const double up = loss(probe);
-    probe.parameters()(k) = p - h;
-    const double down = loss(probe);
-    probe.parameters()(k) = p;
-    const double numeric = (up - down) / (2 * h);
-    worst = std::max(worst, std::abs(numeric - analytic(k)) / (1e-6 + std::abs(numeric)));
-  }
+  const double worst = worst_finite_difference_error(learner->actor(), analytic, [&](const Actor& net) {
+    return loss(net);
+  });
   EXPECT_LT(worst, 1e-5);
   // The same networks and anchor with anchor_weight 0: the paper's DDPG gradient, which differs.
   auto plain = std::make_unique<Learner>(small_settings());
