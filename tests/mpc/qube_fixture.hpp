@@ -5,6 +5,7 @@
 #include <random>
 
 #include <Eigen/Core>
+#include <Eigen/LU>  // inverse() of the 1 x 1 Riccati term
 
 #include "rlmpc/model/qube_servo2.hpp"
 #include "rlmpc/model/zoh_discretization.hpp"

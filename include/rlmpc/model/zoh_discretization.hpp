@@ -8,14 +8,14 @@
 #include <stdexcept>
 
 #include <Eigen/Core>
-#include <unsupported/Eigen/MatrixFunctions>
 
 #include "rlmpc/model/lti_model.hpp"
+#include "rlmpc/model/matrix_exponential.hpp"
 
 namespace rlmpc {
 
 // Returns the ZOH discretization of `model` with sample time `sample_time` (> 0, finite).
-// The exponential is always evaluated in double (Eigen's Pade/scaling-and-squaring expm), then
+// The exponential is always evaluated in double (model/matrix_exponential.hpp), then
 // cast to Scalar, so a float model gets correctly rounded float matrices.
 // Throws std::invalid_argument on a non-positive/non-finite sample time or non-finite matrices.
 // Set-up code: allocates nothing for fixed sizes but is not meant for the hot path.
@@ -34,7 +34,7 @@ template <int NX, int NU, typename Scalar>
   Augmented m = Augmented::Zero();
   m.template topLeftCorner<NX, NX>() = model.A.template cast<double>() * T;
   m.template topRightCorner<NX, NU>() = model.B.template cast<double>() * T;
-  const Augmented e = m.exp();
+  const Augmented e = matrix_exponential(m);
   DiscreteLtiModel<NX, NU, Scalar> discrete;
   discrete.A = e.template topLeftCorner<NX, NX>().template cast<Scalar>();
   discrete.B = e.template topRightCorner<NX, NU>().template cast<Scalar>();
