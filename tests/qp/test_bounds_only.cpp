@@ -67,14 +67,24 @@ void expect_clamped_solutions(ActiveSetSolver<NV, NC>& solver, int n, unsigned s
       const double expected = std::clamp(-f(i) / h(i), lb(i), ub(i));
       EXPECT_NEAR(s.z(i), expected, 1e-13 * (1 + std::abs(expected)));
       EXPECT_NEAR(s.yb(i), -(h(i) * expected + f(i)), 1e-12 * (1 + std::abs(f(i))));
+      // The working set reports the clamped side.
+      const ConstraintState state = solver.bound_states()[static_cast<std::size_t>(i)];
+      if (expected == lb(i)) {
+        EXPECT_EQ(state, ConstraintState::AtLower);
+      } else if (expected == ub(i)) {
+        EXPECT_EQ(state, ConstraintState::AtUpper);
+      } else {
+        EXPECT_EQ(state, ConstraintState::Inactive);
+      }
     }
     EXPECT_LE(test::kkt_residuals(qp, s.z, s.yb, s.yc).max(), kKktTolerance);
   }
 }
 
+// 12 x 0 as in RandomDenseProblemsSatisfyKkt: one static bounds-only instantiation for both.
 TEST(BoundsOnly, StaticDiagonalProblemsMatchClamping) {
-  ActiveSetSolver<8, 0> solver;
-  expect_clamped_solutions(solver, 8, 21);
+  ActiveSetSolver<12, 0> solver;
+  expect_clamped_solutions(solver, 12, 21);
 }
 
 TEST(BoundsOnly, DynamicDiagonalProblemsMatchClamping) {

@@ -73,9 +73,12 @@ void report(const char* name, const Stats& s) {
               s.worst_solution_error);
 }
 
-TEST(RandomQps, TinyStatic) {
-  ActiveSetSolver<3, 2> solver;
-  report("3 x 2 static", run_random_problems(solver, 3, 2, 1000, 11, 1e2));
+// Fixed sizes: 10 x 15 (all storage in the object) and 50 x 100 (the MPC's size, Gram matrix on
+// the heap); tiny problems through the Dynamic solver (each fixed size is another slow-to-compile
+// instantiation, and the 3 x 2 code paths are the Dynamic ones with other loop bounds).
+TEST(RandomQps, Tiny) {
+  ActiveSetSolver<Eigen::Dynamic, Eigen::Dynamic> solver(3, 2);
+  report("3 x 2 dynamic", run_random_problems(solver, 3, 2, 1000, 11, 1e2));
 }
 
 TEST(RandomQps, SmallStatic) {
