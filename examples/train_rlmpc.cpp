@@ -11,6 +11,7 @@
 //   train_rlmpc [--arch warm|plus] [--full | --episodes N] [--pretrain N] [--seed S]
 //               [--out DIR] [--nnmpc FILE] [--quiet]
 //   train_rlmpc --evaluate [--full | --episodes N] [--seeds K] [--out DIR] [--nnmpc FILE]
+//   selection of the deployed actor: [--select eval|return|last] [--eval-every N] [--trace-eval]
 //
 // --evaluate: the Table III analog on the lab plant. MPC, NNMPC, Warm Start RL and RL + MPC
 // track 0.5, 0.8, 1.0, 1.2, 1.4 sin(t) from x = 0 for 14 s; J_ac over 7-14 s on the true state
@@ -19,6 +20,9 @@
 // first seed and every run's episode returns go to --out as CSV.
 //
 // Defaults are short for CI: 3 pre-training and 5 lab episodes. --full: 50 + 300.
+// The deployed actor (saved, evaluated): the one with the lowest cost in a noise-free evaluation
+// episode every 10 lab episodes (--select eval, default; docs/rlmpc.md "Checkpoint selection"),
+// --select return (best 10-episode mean training return) or --select last.
 // Safety and speed (docs/rlmpc.md, "Recovery shield" and "Speed"): the recovery shield with the
 // nonlinear nominal model and a 0.5 rad/s recovery reference, Warm Start RL's actor anchored to
 // the NNMPC (--anchor 1000), the 11-128-1 critic with TD3, subnormals flushed to zero; each is a
@@ -81,6 +85,14 @@ using Trainer = rlmpc::RlmpcTrainer<Learner<Critic>, Net>;
 using Arch = rlmpc::RlmpcArchitecture;
 using Plant = rlmpc::SimulatedQube<double>;
 
+// Which of the lab actors a run deploys (docs/rlmpc.md, "Checkpoint selection"): online DDPG
+// improves and then drifts, so the final actor is rarely the best one seen.
+enum class Selection {
+  Evaluation,  // lowest cost of a noise-free evaluation episode every eval_every lab episodes
+  Return,      // best mean training return of 10 consecutive lab episodes
+  Last,        // the final actor
+};
+
 struct Options {
   Arch arch = Arch::RlPlusMpc;
   bool evaluate = false;
@@ -100,7 +112,10 @@ struct Options {
   float shield_theta = 1.8f;
   bool shield_nonlinear = true; // nonlinear nominal model in the shield (--shield-linear: A, B)
   bool trace = false;           // --trace: print the last plant states before a fault
-  bool keep_best = true;        // deploy the lab actor of the best 10-episode mean return (--keep-last: the final one)
+  Selection select = Selection::Evaluation;  // which lab actor is deployed (--select eval|return|last)
+  int eval_every = 10;          // --select eval: lab episodes between two evaluation episodes
+  double eval_phase = 1.0;      // [rad] phase of the evaluation episode's sin reference (Table III uses 0)
+  bool trace_eval = false;      // --trace-eval: print every evaluation episode's cost
   float anchor = 1000.0f;       // actor anchor weight (DdpgSettings::anchor_weight), Warm Start RL
   float plus_anchor = 0.0f;     // the same for RL + MPC's correction (anchor: the initial ~0 correction)
   float warm_actor_lr = 1e-5f;  // Adam step of the Warm Start RL actor in the lab
@@ -119,7 +134,8 @@ struct Options {
                "          [--no-shield] [--shield-horizon STEPS] [--anchor W] [--warm-actor-lr LR]\n"
                "          [--critic 1|2] [--denormals] [--updates-per-step N]\n"
                "          [--shield-alpha RAD] [--shield-theta RAD] [--trace] [--recovery-rate RAD_PER_S]\n"
-               "          [--shield-linear] [--plus-anchor W] [--keep-last]\n",
+               "          [--shield-linear] [--plus-anchor W] [--select eval|return|last]\n"
+               "          [--eval-every EPISODES] [--eval-phase RAD] [--trace-eval]\n",
                argv0);
   std::exit(2);
 }
@@ -178,8 +194,20 @@ Options parse(int argc, char** argv) {
       o.shield_nonlinear = false;
     } else if (a == "--trace") {
       o.trace = true;
-    } else if (a == "--keep-last") {
-      o.keep_best = false;
+    } else if (a == "--select") {
+      const std::string v = next();
+      if (v == "eval") o.select = Selection::Evaluation;
+      else if (v == "return") o.select = Selection::Return;
+      else if (v == "last") o.select = Selection::Last;
+      else usage(argv[0]);
+    } else if (a == "--keep-last") {  // the flag of session 2, = --select last
+      o.select = Selection::Last;
+    } else if (a == "--eval-every") {
+      o.eval_every = std::atoi(next());
+    } else if (a == "--eval-phase") {
+      o.eval_phase = std::atof(next());
+    } else if (a == "--trace-eval") {
+      o.trace_eval = true;
     } else if (a == "--anchor") {
       o.anchor = static_cast<float>(std::atof(next()));
     } else if (a == "--plus-anchor") {
@@ -200,7 +228,8 @@ Options parse(int argc, char** argv) {
   }
   if (full && !episodes_given) o.episodes = 300;
   if (full && !pretrain_given) o.pretrain = 50;
-  if (o.episodes < 1 || o.pretrain < 0 || o.seeds < 1 || (o.critic_layers != 1 && o.critic_layers != 2)) usage(argv[0]);
+  if (o.episodes < 1 || o.pretrain < 0 || o.seeds < 1 || (o.critic_layers != 1 && o.critic_layers != 2) ||
+      o.eval_every < 1) usage(argv[0]);
   return o;
 }
 
@@ -263,16 +292,16 @@ struct Trajectory {
   std::vector<double> t, theta, alpha, theta_dot, alpha_dot, u, ref;
 };
 
-// Runs `act(x_estimated, t) -> u` on a fresh lab plant for 14 s from x = 0 on A sin(t);
+// Runs `act(x_estimated, t) -> u` on a fresh lab plant for 14 s from x = 0 on A sin(t + phase);
 // returns J_ac over 7-14 s on the true state; fills `traj` (7-14 s) if given.
 template <typename Act>
-double evaluate_lab(Act&& act, double amplitude, Trajectory* traj) {
+double evaluate_lab(Act&& act, double amplitude, Trajectory* traj, double phase = 0.0) {
   Plant plant(rlmpc::lab_profile<double>());
   plant.reset(Plant::State::Zero());
   rlmpc::StateEstimator<double> estimator;
   estimator.reset(plant.read());
   rlmpc::AverageCost<double> cost(7.0, 14.0, kTs);
-  const rlmpc::SineReference<double> ref{amplitude, 1.0, 0.0, 0.0};
+  const rlmpc::SineReference<double> ref{amplitude, 1.0, phase, 0.0};
   for (int k = 0; k < kEvalSteps; ++k) {
     const double t = k * kTs;
     const Eigen::Vector4d x = estimator.update(plant.read());
@@ -313,6 +342,17 @@ auto network_actor(PolicyT& policy) {
     const auto a = policy.act_from_points(x.cast<float>(), points);
     return a.status == rlmpc::PolicyStatus::Ok ? static_cast<double>(a.u(0)) : 0.0;
   };
+}
+
+// J_ac of a trained actor in its architecture (evaluate_lab).
+double evaluate_rl(Arch arch, const Net& nnmpc, const Net& actor, double amplitude, Trajectory* traj,
+                   double phase = 0.0) {
+  if (arch == Arch::WarmStartRl) {
+    rlmpc::WarmStartRl<Net> policy(actor);
+    return evaluate_lab(network_actor(policy), amplitude, traj, phase);
+  }
+  rlmpc::RlPlusMpc<Net, Net> policy(nnmpc, actor);
+  return evaluate_lab(network_actor(policy), amplitude, traj, phase);
 }
 
 // ---- training ------------------------------------------------------------------------------
@@ -411,8 +451,9 @@ struct TracingPlant {
 };
 
 struct TrainingRun {
-  Net actor;         // the deployed actor: the best 10-episode window's (keep_best) or the final one
+  Net actor;              // the deployed actor (Options::select)
   long kept_episode = 0;  // the lab episode after which `actor` was taken
+  double kept_score = 0;  // its selection score (evaluation cost or 10-episode mean return)
   std::vector<rlmpc::EpisodeSummary<float>> pretrain_returns, lab_returns;
   rlmpc::SupervisorCounters lab_counters, sim_counters;
   bool fault = false;
@@ -474,21 +515,41 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
   TrainerT trainer(trainer_settings(arch, seed + 1000, o, rlmpc::lab_profile<double>()), nnmpc, *lab);
   const double lab_start = elapsed();
   TracingPlant traced{plant};
-  // Checkpoint: online DDPG drifts after it has improved (docs/rlmpc.md), so the actor at the end
-  // of the best window of 10 lab episodes (mean return, penalties included) is kept. It uses
-  // only the training returns, no extra evaluation episodes.
-  double best_mean10 = -std::numeric_limits<double>::infinity();
+  // Checkpoint: online DDPG drifts after it has improved (docs/rlmpc.md), so the deployed actor is
+  // chosen among the lab actors. Selection::Evaluation: every eval_every episodes the current
+  // actor runs one noise-free 14 s episode on the lab plant (from rest, sin(t + eval_phase),
+  // nothing learned; in the lab an extra episode between two training episodes) and the one
+  // with the lowest J over 7-14 s is kept, the initial (episode 0) and the final actor included,
+  // so a run never deploys an actor that evaluated worse than the one it started from. Selection::Return:
+  // the end of the best window of 10 lab episodes by mean training return (no extra episodes).
+  double best_score = o.select == Selection::Evaluation
+                          ? evaluate_rl(arch, nnmpc, initial_actor, 1.0, nullptr, o.eval_phase)
+                          : -std::numeric_limits<double>::infinity();
   run.actor = initial_actor;
+  run.kept_score = best_score;
+  if (o.trace_eval && o.select == Selection::Evaluation) std::printf("  eval episode 0: J %.4f\n", best_score);
   const auto mode = trainer.run(traced, o.episodes, max_steps, [&](const rlmpc::EpisodeSummary<float>& e) {
     run.lab_returns.push_back(e);
     const std::size_t n = run.lab_returns.size();
-    if (o.keep_best && n >= 10) {
+    if (o.select == Selection::Return && n >= 10) {
       double mean10 = 0;
       for (std::size_t i = n - 10; i < n; ++i) mean10 += run.lab_returns[i].episode_return / 10.0;
-      if (mean10 > best_mean10) {
-        best_mean10 = mean10;
+      if (mean10 > best_score) {
+        best_score = mean10;
         run.actor = lab->actor();
         run.kept_episode = static_cast<long>(n);
+        run.kept_score = best_score;
+      }
+    }
+    if (o.select == Selection::Evaluation &&
+        (n % static_cast<std::size_t>(o.eval_every) == 0 || n == static_cast<std::size_t>(o.episodes))) {
+      const double j = evaluate_rl(arch, nnmpc, lab->actor(), 1.0, nullptr, o.eval_phase);
+      if (o.trace_eval) std::printf("  eval episode %zu: J %.4f%s\n", n, j, j < best_score ? " (best)" : "");
+      if (j < best_score) {
+        best_score = j;
+        run.actor = lab->actor();
+        run.kept_episode = static_cast<long>(n);
+        run.kept_score = best_score;
       }
     }
     if (o.trace && e.soft_violation) {
@@ -505,7 +566,7 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
     if (o.trace) traced.print();
   }
   run.lab_counters = trainer.supervisor().counters();
-  if (!o.keep_best || run.kept_episode == 0) {
+  if (o.select == Selection::Last || (o.select == Selection::Return && run.kept_episode == 0)) {
     run.actor = lab->actor();
     run.kept_episode = static_cast<long>(run.lab_returns.size());
   }
@@ -533,6 +594,15 @@ void write_returns(const TrainingRun& run, const std::filesystem::path& path) {
   }
 }
 
+const char* selection_name(Selection s) {
+  switch (s) {
+    case Selection::Evaluation: return "lowest cost of the evaluation episodes";
+    case Selection::Return: return "best 10-episode mean return";
+    case Selection::Last: return "the final one";
+  }
+  return "?";
+}
+
 const char* arch_file(Arch a) { return a == Arch::WarmStartRl ? "warm" : "plus"; }
 
 // "rlmpc_<arch>_seed<seed>_<what>" (snprintf: g++ 12 -O3 warns falsely on chained string +).
@@ -548,14 +618,7 @@ std::vector<double> evaluate_actor(Arch arch, const Net& nnmpc, const Net& actor
   std::vector<double> j;
   for (double a : amplitudes) {
     Trajectory tr;
-    double value;
-    if (arch == Arch::WarmStartRl) {
-      rlmpc::WarmStartRl<Net> policy(actor);
-      value = evaluate_lab(network_actor(policy), a, traj_dir ? &tr : nullptr);
-    } else {
-      rlmpc::RlPlusMpc<Net, Net> policy(nnmpc, actor);
-      value = evaluate_lab(network_actor(policy), a, traj_dir ? &tr : nullptr);
-    }
+    const double value = evaluate_rl(arch, nnmpc, actor, a, traj_dir ? &tr : nullptr);
     if (traj_dir) {
       char name[64];
       std::snprintf(name, sizeof name, "trajectory_%s_%.1fsin.csv", arch_file(arch), a);
@@ -615,8 +678,7 @@ int main(int argc, char** argv) {
     const double j_nn = evaluate_lab(network_actor(nn_policy), 1.0, nullptr);
     std::printf("lab plant, sin(t), J_ac 7-14 s: NNMPC %.4f, %s %.4f (%+.1f %%)\n", j_nn, rlmpc::to_string(o.arch),
                 j_rl, 100.0 * (j_rl - j_nn) / j_nn);
-    std::printf("deployed actor: after lab episode %ld (%s)\n", run.kept_episode,
-                o.keep_best ? "best 10-episode mean return" : "the final one");
+    std::printf("deployed actor: after lab episode %ld (%s)\n", run.kept_episode, selection_name(o.select));
     std::printf("wrote %s/%s\n", o.out.string().c_str(), run_file(o.arch, o.seed, "{returns.csv,actor.rlw,critic.rlw}").c_str());
     return run.fault ? 1 : 0;
   }
