@@ -4,6 +4,7 @@
 
 // model: plant parameters, nonlinear dynamics, linearization, ZOH discretization, RK4
 #include "rlmpc/model/lti_model.hpp"
+#include "rlmpc/model/matrix_exponential.hpp"
 #include "rlmpc/model/qube_servo2.hpp"
 #include "rlmpc/model/rk4.hpp"
 #include "rlmpc/model/zoh_discretization.hpp"
