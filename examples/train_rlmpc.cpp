@@ -453,7 +453,6 @@ struct TracingPlant {
 struct TrainingRun {
   Net actor;              // the deployed actor (Options::select)
   long kept_episode = 0;  // the lab episode after which `actor` was taken
-  double kept_score = 0;  // its selection score (evaluation cost or 10-episode mean return)
   std::vector<rlmpc::EpisodeSummary<float>> pretrain_returns, lab_returns;
   rlmpc::SupervisorCounters lab_counters, sim_counters;
   bool fault = false;
@@ -526,7 +525,6 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
                           ? evaluate_rl(arch, nnmpc, initial_actor, 1.0, nullptr, o.eval_phase)
                           : -std::numeric_limits<double>::infinity();
   run.actor = initial_actor;
-  run.kept_score = best_score;
   if (o.trace_eval && o.select == Selection::Evaluation) std::printf("  eval episode 0: J %.4f\n", best_score);
   const auto mode = trainer.run(traced, o.episodes, max_steps, [&](const rlmpc::EpisodeSummary<float>& e) {
     run.lab_returns.push_back(e);
@@ -538,7 +536,6 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
         best_score = mean10;
         run.actor = lab->actor();
         run.kept_episode = static_cast<long>(n);
-        run.kept_score = best_score;
       }
     }
     if (o.select == Selection::Evaluation &&
@@ -549,7 +546,6 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
         best_score = j;
         run.actor = lab->actor();
         run.kept_episode = static_cast<long>(n);
-        run.kept_score = best_score;
       }
     }
     if (o.trace && e.soft_violation) {
