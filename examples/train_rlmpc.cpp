@@ -49,10 +49,6 @@
 #include <memory>
 #include <string>
 #include <vector>
-#if defined(__SSE__)
-#include <pmmintrin.h>
-#include <xmmintrin.h>
-#endif
 
 #include <Eigen/Dense>
 
@@ -67,6 +63,7 @@
 #include <rlmpc/model/zoh_discretization.hpp>
 #include <rlmpc/mpc/linear_mpc.hpp>
 #include <rlmpc/mpc/qube_paper_settings.hpp>
+#include <rlmpc/nn/flush_denormals.hpp>
 #include <rlmpc/nn/weight_file.hpp>
 #include <rlmpc/reference/horizon_window.hpp>
 #include <rlmpc/rl/ddpg.hpp>
@@ -374,6 +371,7 @@ rlmpc::DdpgSettings<float> learner_settings(Arch arch, std::uint64_t seed, bool 
   s.noise.time_step = 0.01f;
   s.noise.episode_decay = 0.99f;
   s.noise.min_scale = warm ? 0.005f : 0.025f;
+  s.flush_denormals = o.flush_denormals;
   s.seed = seed;
   return s;
 }
@@ -629,15 +627,10 @@ std::vector<double> evaluate_actor(Arch arch, const Net& nnmpc, const Net& actor
 
 int main(int argc, char** argv) {
   const Options o = parse(argc, argv);
-#if defined(__SSE__)
-  // Flush subnormals to zero: Adam's second moments of rarely active weights and the tiny
-  // outputs of the near-zero last layers decay into the subnormal range during a run, where
-  // every float operation on them is microcoded and many times slower.
-  if (o.flush_denormals) {
-    _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
-    _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
-  }
-#endif
+  // Flush subnormals to zero for the whole run, not only inside the learner's update (which
+  // does so itself, DdpgSettings::flush_denormals): the tiny outputs of the near-zero last
+  // layers reach the subnormal range in the forward passes of the simulation too.
+  const rlmpc::ScopedFlushDenormals flush(o.flush_denormals);
   std::filesystem::create_directories(o.out);
   bool stand_in = false;
   const Net nnmpc = load_nnmpc(o, stand_in);

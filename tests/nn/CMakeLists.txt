@@ -1,4 +1,4 @@
-rlmpc_add_test(nn_tests SOURCES test_activation.cpp test_optimizer.cpp LABELS nn)
+rlmpc_add_test(nn_tests SOURCES test_activation.cpp test_flush_denormals.cpp test_optimizer.cpp LABELS nn)
 
 # Gradient checks split in three executables so that each compiles in well under a minute.
 foreach(set 1 2 3)

@@ -1,6 +1,6 @@
 // Ddpg: TD targets and soft updates against hand computation, critic and actor gradients
 // against central finite differences, TD3's delayed updates, warm-up, non-finite guard, warm
-// start, exploration bounds and determinism under a fixed seed.
+// start, exploration bounds, determinism under a fixed seed and the floating-point mode.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -324,6 +324,23 @@ TEST(Ddpg, NonFiniteBatchChangesNothing) {
   EXPECT_TRUE(learner->critic() == critic);
   EXPECT_TRUE(learner->target_critic() == critic);
   EXPECT_EQ(learner->critic_updates(), 0);
+}
+
+// update() flushes subnormals only while it runs (settings.flush_denormals): the caller's mode
+// is the same before and after, whether the caller flushes or not.
+TEST(Ddpg, UpdateRestoresTheCallersFloatingPointMode) {
+  for (const bool flush : {true, false}) {
+    auto s = small_settings();
+    s.flush_denormals = flush;
+    auto learner = std::make_unique<Learner>(s);
+    ASSERT_FALSE(ScopedFlushDenormals::active());
+    EXPECT_EQ(learner->update(make_batch(3)).status, DdpgStatus::Updated);
+    EXPECT_FALSE(ScopedFlushDenormals::active());
+    if (!ScopedFlushDenormals::kSupported) continue;
+    const ScopedFlushDenormals caller_flushes;
+    EXPECT_EQ(learner->update(make_batch(4)).status, DdpgStatus::Updated);
+    EXPECT_TRUE(ScopedFlushDenormals::active());
+  }
 }
 
 TEST(Ddpg, GradientClippingBoundsTheAppliedGradient) {

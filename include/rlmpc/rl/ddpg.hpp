@@ -31,6 +31,7 @@
 
 #include "rlmpc/nn/activation.hpp"
 #include "rlmpc/nn/dense.hpp"
+#include "rlmpc/nn/flush_denormals.hpp"
 #include "rlmpc/nn/mlp.hpp"
 #include "rlmpc/nn/optimizer.hpp"
 #include "rlmpc/nn/parameter_transfer.hpp"
@@ -183,7 +184,9 @@ class Ddpg {
   }
 
   // One step on a given minibatch (for tests and for users with their own sampling).
+  // Subnormals are flushed to zero for the duration of the call (settings.flush_denormals).
   DdpgDiagnostics<Scalar> update(const Sample& batch) noexcept {
+    const ScopedFlushDenormals flush(settings_.flush_denormals);
     DdpgDiagnostics<Scalar> d;
     const int critics = twin() ? 2 : 1;
     compute_td_targets(batch);

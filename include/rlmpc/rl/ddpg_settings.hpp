@@ -57,6 +57,12 @@ struct DdpgSettings {
   Scalar target_noise_clip = Scalar(0.5);    // the smoothing noise is clipped to +-this fraction
   int policy_delay = 2;                      // actor and targets updated every policy_delay updates
 
+  // Flush subnormal floats to zero during update() (nn/flush_denormals.hpp: a scope that
+  // restores the caller's mode on return). Adam's moments of weights with zero gradient decay
+  // into the subnormal range in long runs, where every operation on them is microcoded: the
+  // update then slows down several times. false keeps IEEE gradual underflow.
+  bool flush_denormals = true;
+
   // Seeds the networks' initialization, the replay sampling and both noise processes.
   std::uint64_t seed = 0;
 };
