@@ -49,8 +49,9 @@ TEST(Tanh, InfinityAndNaN) {
   EXPECT_NEAR(Tanh::apply(-std::numeric_limits<double>::infinity()), -1.0, kDoubleBound);
   EXPECT_TRUE(std::isnan(Tanh::apply(std::numeric_limits<float>::quiet_NaN())));
   EXPECT_TRUE(std::isnan(Tanh::apply(std::numeric_limits<double>::quiet_NaN())));
-  EXPECT_TRUE(std::isnan(ReLU::apply(std::numeric_limits<double>::quiet_NaN())) ||
-              ReLU::apply(std::numeric_limits<double>::quiet_NaN()) == 0.0);
+  // ReLU propagates NaN too (a NaN must reach the output, where the policies detect it).
+  EXPECT_TRUE(std::isnan(ReLU::apply(std::numeric_limits<double>::quiet_NaN())));
+  EXPECT_TRUE(std::isnan(ReLU::apply(std::numeric_limits<float>::quiet_NaN())));
 }
 
 TEST(Tanh, SmallArgumentsKeepRelativeAccuracy) {

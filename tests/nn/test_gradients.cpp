@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <random>
 #include <type_traits>
@@ -165,6 +166,21 @@ TYPED_TEST(Gradients, BatchForwardMatchesSingleSampleForward) {
 }
 
 #if RLMPC_NN_GRADIENT_SET == 1
+// A NaN anywhere in a hidden layer reaches the output of both forward paths (ReLU propagates
+// NaN), so the policies' finiteness check on the output sees it.
+TEST(Gradients, NanHiddenWeightReachesTheOutput) {
+  using Net = Paper<float>;
+  auto net = std::make_unique<Net>();
+  net->initialize(5);
+  Net::Input x = Net::Input::Constant(0.3f);
+  ASSERT_TRUE(net->forward(x).allFinite());
+  net->weights<0>()(17, 3) = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_TRUE(std::isnan(net->forward(x)(0)));
+  auto tape = std::make_unique<Net::Tape<2>>();
+  net->forward(Eigen::Matrix<float, 10, 2>::Constant(0.3f), *tape);
+  EXPECT_TRUE(std::isnan(tape->output()(0, 0)) && std::isnan(tape->output()(0, 1)));
+}
+
 TEST(Gradients, NoInputGradientRequestedGivesSameParameterGradient) {
   using Net = Deep<double>;
   std::mt19937 rng(7);

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <memory>
+#include <type_traits>
+#include <vector>
 
 #include "rlmpc/nn/mlp.hpp"
 #include "rlmpc/nn/optimizer.hpp"
@@ -57,6 +59,43 @@ TEST(Adam, FloatStepOnAMappedNetwork) {
     EXPECT_NEAR(net.parameters()(i) - before(i), expected, 2e-7f) << i;
   }
 }
+
+// The chunked one-pass step against the textbook formulas (mhat = m / (1 - b1^t), vhat = v /
+// (1 - b2^t), p -= lr mhat / (sqrt(vhat) + eps)) element by element in long double, over 50
+// steps of varying gradients, on a size with whole chunks and a tail (float: 64-wide chunks,
+// double: 32-wide).
+template <typename S>
+void expect_adam_matches_textbook() {
+  constexpr int kSize = 2 * 64 + 7;
+  Adam<S, kSize> adam;
+  adam.settings.learning_rate = S(0.01);
+  Eigen::Matrix<S, kSize, 1> p = Eigen::Matrix<S, kSize, 1>::LinSpaced(S(-1), S(1));
+  std::vector<long double> ref_p(kSize), ref_m(kSize, 0), ref_v(kSize, 0);
+  for (int i = 0; i < kSize; ++i) ref_p[static_cast<std::size_t>(i)] = p(i);
+  const long double b1 = adam.settings.beta1, b2 = adam.settings.beta2, lr = adam.settings.learning_rate,
+                    eps = adam.settings.epsilon;
+  for (int t = 1; t <= 50; ++t) {
+    Eigen::Matrix<S, kSize, 1> g;
+    for (int i = 0; i < kSize; ++i) g(i) = static_cast<S>(std::sin(0.37 * i + 0.91 * t) * (i % 5 == 0 ? 0 : 1));
+    adam.step(p, g);
+    for (std::size_t i = 0; i < static_cast<std::size_t>(kSize); ++i) {
+      const long double gi = g(static_cast<int>(i));
+      ref_m[i] = b1 * ref_m[i] + (1 - b1) * gi;
+      ref_v[i] = b2 * ref_v[i] + (1 - b2) * gi * gi;
+      const long double mhat = ref_m[i] / (1 - std::pow(b1, t));
+      const long double vhat = ref_v[i] / (1 - std::pow(b2, t));
+      ref_p[i] -= lr * mhat / (std::sqrt(vhat) + eps);
+    }
+  }
+  // 50 steps of size <= lr each: rounding of S accumulates to a few ulp of |p| <= 1.5.
+  const double tol = std::is_same_v<S, float> ? 2e-6 : 1e-13;
+  for (int i = 0; i < kSize; ++i) {
+    EXPECT_NEAR(static_cast<double>(p(i)), static_cast<double>(ref_p[static_cast<std::size_t>(i)]), tol) << i;
+  }
+}
+
+TEST(Adam, ChunkedStepMatchesTextbookFormulaFloat) { expect_adam_matches_textbook<float>(); }
+TEST(Adam, ChunkedStepMatchesTextbookFormulaDouble) { expect_adam_matches_textbook<double>(); }
 
 TEST(Sgd, PlainAndMomentum) {
   Sgd<double, 2> sgd;

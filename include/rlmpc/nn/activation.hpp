@@ -34,9 +34,11 @@ struct Identity {
 struct ReLU {
   static constexpr std::uint32_t kCode = 1;
   static constexpr const char* kName = "ReLU";
+  // max(x, 0) with NaN propagated (a NaN pre-activation must reach the output, where the
+  // policies detect it), the semantics of std::max(x, 0) and of Eigen's vectorized cwiseMax.
   template <class S>
   static S apply(S x) noexcept {
-    return x > S(0) ? x : S(0);
+    return x < S(0) ? S(0) : x;
   }
   // The subgradient at 0 is taken as 0 (y = 0 for every x <= 0).
   template <class S>

@@ -68,6 +68,17 @@ inline void apply_activation(Scalar* values, int count) noexcept {
   }
 }
 
+// f applied to a small fixed-size vector held in registers: ReLU as Eigen's vectorized max
+// (the same values as ReLU::apply, NaN included), the others element by element.
+template <typename Act, typename Vector>
+inline void activate_in_registers(Vector& z) noexcept {
+  if constexpr (std::is_same_v<Act, ReLU>) {
+    z = z.cwiseMax(typename Vector::Scalar(0));
+  } else if constexpr (!std::is_same_v<Act, Identity>) {
+    for (int i = 0; i < z.size(); ++i) z(i) = Act::apply(z(i));
+  }
+}
+
 // delta[i] *= f'(y[i]).
 template <typename Act, typename Scalar>
 inline void multiply_activation_derivative(Scalar* delta, const Scalar* outputs, int count) noexcept {
@@ -305,44 +316,103 @@ class Mlp {
     (initialize_layer<L>(rng, scheme), ...);
   }
 
+  // Layers with at most this many inputs (the first layers of the actor and the critic: 10 and
+  // 11) run their batch products sample by sample with register-resident accumulators instead of
+  // Eigen's blocked GEMM, which packs both operands on every call: measured 3x faster for the
+  // forward product and 2.4x for the weight gradient at 128 x 10 x 64 (docs/nn.md); wider
+  // layers (128 x 128) go through the GEMM, which is faster there.
+  static constexpr int kNarrowInputs = 32;
+
+  // Rows of layer L computed per pass of the single-sample kernels: up to 512 bytes of outputs
+  // (8 AVX-512 registers) stay in vector registers while all kIn inputs are added in, instead of
+  // going through memory once per input; 0 when the width does not split into such chunks.
+  template <int L>
+  static constexpr int chunk_rows() {
+    constexpr int kOut = Layer<L>::kOutputs;
+    constexpr int kMaxRows = 512 / static_cast<int>(sizeof(Scalar));
+    if constexpr (kOut <= kMaxRows) {
+      return kOut;
+    } else {
+      return kOut % kMaxRows == 0 ? kMaxRows : 0;
+    }
+  }
+
+  // Rows r .. r + Rows - 1 of z = W a + b for one sample, accumulated column by column.
+  template <int L, int Rows, typename InVec>
+  Eigen::Matrix<Scalar, Rows, 1> affine_rows(const InVec& a, int r) const noexcept {
+    constexpr int kIn = Layer<L>::kInputs;
+    constexpr int kOut = Layer<L>::kOutputs;
+    const Scalar* w = parameters_.data() + kLayerOffsets[L];
+    Eigen::Matrix<Scalar, Rows, 1> acc = Eigen::Map<const Eigen::Matrix<Scalar, Rows, 1>>(w + kIn * kOut + r);
+    for (int j = 0; j < kIn; ++j) acc += Eigen::Map<const Eigen::Matrix<Scalar, Rows, 1>>(w + j * kOut + r) * a(j);
+    return acc;
+  }
+
   // z = W a + b for one sample, written to vectorize along the output dimension.
   template <int L, typename InVec>
   Eigen::Matrix<Scalar, Layer<L>::kOutputs, 1> affine(const InVec& a) const noexcept {
     constexpr int kIn = Layer<L>::kInputs;
     constexpr int kOut = Layer<L>::kOutputs;
-    constexpr int kChunk = 256 / static_cast<int>(sizeof(Scalar));  // 4 AVX-512 registers
+    constexpr int kRows = chunk_rows<L>();
     Eigen::Matrix<Scalar, kOut, 1> z;
     const Scalar* w = parameters_.data() + kLayerOffsets[L];
-    const Eigen::Map<const Eigen::Matrix<Scalar, kOut, 1>> b(w + kIn * kOut);
     if constexpr (kOut == 1) {
       // A single output row is contiguous: a vectorized dot product (tree-reduced).
-      z(0) = Eigen::Map<const Eigen::Matrix<Scalar, kIn, 1>>(w).dot(a) + b(0);
-    } else if constexpr (kOut % kChunk == 0 && kOut > kChunk) {
-      // Wide layers in chunks of kChunk rows (4 vector registers): the chunk's accumulator stays in
-      // registers over all kIn column updates instead of going through memory each time.
-      for (int r = 0; r < kOut; r += kChunk) {
-        Eigen::Matrix<Scalar, kChunk, 1> acc = b.template segment<kChunk>(r);
-        for (int j = 0; j < kIn; ++j) {
-          acc += Eigen::Map<const Eigen::Matrix<Scalar, kChunk, 1>>(w + j * kOut + r) * a(j);
-        }
-        z.template segment<kChunk>(r) = acc;
-      }
+      z(0) = Eigen::Map<const Eigen::Matrix<Scalar, kIn, 1>>(w).dot(a) + w[kIn];
+    } else if constexpr (kRows > 0) {
+      for (int r = 0; r < kOut; r += kRows) z.template segment<kRows>(r) = affine_rows<L, kRows>(a, r);
     } else {
       // Column by column: kOut-wide FMAs.
-      z = b;
+      z = Eigen::Map<const Eigen::Matrix<Scalar, kOut, 1>>(w + kIn * kOut);
       for (int j = 0; j < kIn; ++j) z += Eigen::Map<const Eigen::Matrix<Scalar, kOut, 1>>(w + j * kOut) * a(j);
     }
     return z;
   }
 
+  // The pre-activation of the single output of layer L + 1 (the last layer) from the input a of
+  // hidden layer L, without storing the hidden activations: each chunk of rows is computed,
+  // activated and multiplied into the last layer's weight row while it is in registers.
+  template <int L, typename InVec>
+  Scalar hidden_to_single_output(const InVec& a) const noexcept {
+    constexpr int kOut = Layer<L>::kOutputs;
+    constexpr int kRows = chunk_rows<L>();
+    const Scalar* v = parameters_.data() + kLayerOffsets[L + 1];  // 1 x kOut, then the bias
+    Eigen::Matrix<Scalar, kRows, 1> partial = Eigen::Matrix<Scalar, kRows, 1>::Zero();
+    for (int r = 0; r < kOut; r += kRows) {
+      Eigen::Matrix<Scalar, kRows, 1> h = affine_rows<L, kRows>(a, r);
+      detail::activate_in_registers<typename Layer<L>::ActivationType>(h);
+      partial += h.cwiseProduct(Eigen::Map<const Eigen::Matrix<Scalar, kRows, 1>>(v + r));
+    }
+    return partial.sum() + v[kOut];
+  }
+
+  // True if layer L is the hidden layer before a single-output last layer that fits the
+  // chunked kernel (the NNMPC's and the actor's 10-128-1): hidden_to_single_output applies.
+  template <int L>
+  static constexpr bool feeds_single_output() {
+    if constexpr (L + 2 == kLayerCount) {
+      return Layer<L + 1>::kOutputs == 1 && chunk_rows<L>() > 0;
+    } else {
+      return false;
+    }
+  }
+
   template <int L, typename InVec>
   Output forward_layer(const InVec& a) const noexcept {
-    auto z = affine<L>(a);
-    detail::apply_activation<typename Layer<L>::ActivationType>(z.data(), Layer<L>::kOutputs);
-    if constexpr (L + 1 == kLayerCount) {
-      return z.cwiseProduct(output_scale_);
+    if constexpr (feeds_single_output<L>()) {
+      // A hidden layer followed by a single-output last layer (the NNMPC and the actor).
+      Output y;
+      y(0) = hidden_to_single_output<L>(a);
+      detail::apply_activation<typename Layer<L + 1>::ActivationType>(y.data(), 1);
+      return y.cwiseProduct(output_scale_);
     } else {
-      return forward_layer<L + 1>(z);
+      auto z = affine<L>(a);
+      detail::apply_activation<typename Layer<L>::ActivationType>(z.data(), Layer<L>::kOutputs);
+      if constexpr (L + 1 == kLayerCount) {
+        return z.cwiseProduct(output_scale_);
+      } else {
+        return forward_layer<L + 1>(z);
+      }
     }
   }
 
@@ -351,10 +421,55 @@ class Mlp {
     using LayerL = Layer<L>;
     auto in = tape.template slot<LayerL::kInputs>(L);
     auto out = tape.template slot<LayerL::kOutputs>(L + 1);
-    out.noalias() = weights<L>() * in;
-    out.colwise() += bias<L>();
-    detail::apply_activation<typename LayerL::ActivationType>(out.data(), LayerL::kOutputs * Batch);
+    if constexpr (LayerL::kInputs <= kNarrowInputs && chunk_rows<L>() > 0) {
+      // Sample by sample with the single-sample kernel: bias, products and activation in
+      // registers, one store per output.
+      constexpr int kRows = chunk_rows<L>();
+      for (int j = 0; j < Batch; ++j) {
+        for (int r = 0; r < LayerL::kOutputs; r += kRows) {
+          Eigen::Matrix<Scalar, kRows, 1> h = affine_rows<L, kRows>(in.col(j), r);
+          detail::activate_in_registers<typename LayerL::ActivationType>(h);
+          out.col(j).template segment<kRows>(r) = h;
+        }
+      }
+    } else {
+      out.noalias() = weights<L>() * in;
+      out.colwise() += bias<L>();
+      detail::apply_activation<typename LayerL::ActivationType>(out.data(), LayerL::kOutputs * Batch);
+    }
     if constexpr (L + 1 < kLayerCount) forward_batch_layer<L + 1>(tape);
+  }
+
+  // Rows of grad_W per pass of narrow_parameter_gradient: one 64-byte vector register per
+  // accumulator column, or the whole layer if it is narrower; 0: use the GEMM.
+  template <int L>
+  static constexpr int narrow_gradient_rows() {
+    constexpr int kOut = Layer<L>::kOutputs;
+    constexpr int kRegisterRows = 64 / static_cast<int>(sizeof(Scalar));
+    if constexpr (kOut % kRegisterRows == 0) {
+      return kRegisterRows;
+    } else {
+      return kOut <= kRegisterRows ? kOut : 0;
+    }
+  }
+
+  // grad_W = delta in^T and grad_b = delta 1 of a layer with few inputs: for each chunk of
+  // output rows, the kIn + 1 accumulator columns stay in registers over the whole batch.
+  template <int L, int Batch, typename Delta, typename In, typename GradW, typename GradB>
+  static void narrow_parameter_gradient(const Delta& delta, const In& in, GradW& grad_w, GradB& grad_b) noexcept {
+    constexpr int kIn = Layer<L>::kInputs;
+    constexpr int kOut = Layer<L>::kOutputs;
+    constexpr int kRows = narrow_gradient_rows<L>();
+    for (int r = 0; r < kOut; r += kRows) {
+      Eigen::Matrix<Scalar, kRows, kIn + 1> acc = Eigen::Matrix<Scalar, kRows, kIn + 1>::Zero();
+      for (int j = 0; j < Batch; ++j) {
+        const Eigen::Matrix<Scalar, kRows, 1> d = delta.col(j).template segment<kRows>(r);
+        for (int k = 0; k < kIn; ++k) acc.col(k) += d * in(k, j);
+        acc.col(kIn) += d;
+      }
+      grad_w.template middleRows<kRows>(r) = acc.template leftCols<kIn>();
+      grad_b.template segment<kRows>(r) = acc.col(kIn);
+    }
   }
 
   // On entry tape.delta(L % 2) holds dLoss/d(output of layer L).
@@ -370,8 +485,12 @@ class Mlp {
     const auto in = tape.template slot<kIn>(L);
     Eigen::Map<Eigen::Matrix<Scalar, kOut, kIn>> grad_w(gradient + kLayerOffsets[L]);
     Eigen::Map<Eigen::Matrix<Scalar, kOut, 1>> grad_b(gradient + kLayerOffsets[L] + LayerL::kWeightCount);
-    grad_w.noalias() = delta * in.transpose();
-    grad_b.noalias() = delta.rowwise().sum();
+    if constexpr (kIn <= kNarrowInputs && narrow_gradient_rows<L>() > 0) {
+      narrow_parameter_gradient<L, Batch>(delta, in, grad_w, grad_b);
+    } else {
+      grad_w.noalias() = delta * in.transpose();
+      grad_b.noalias() = delta.rowwise().sum();
+    }
     if constexpr (L > 0) {
       auto previous = tape.template delta<kIn>((L - 1) % 2);
       previous.noalias() = weights<L>().transpose() * delta;

@@ -73,10 +73,6 @@ class Adam {
   template <typename Params, typename Gradient>
   void step(Params&& params, const Gradient& gradient) noexcept {
     eigen_assert(params.size() == Size && gradient.size() == Size);
-    Eigen::Map<Array> p(params.data());
-    const Eigen::Map<const Array> g(gradient.data());
-    Eigen::Map<Array> m(m_.data());
-    Eigen::Map<Array> v(v_.data());
     const Scalar b1 = settings.beta1;
     const Scalar b2 = settings.beta2;
     beta1_power_ *= b1;
@@ -85,11 +81,18 @@ class Adam {
     // lr * mhat / (sqrt(vhat) + eps) = step_size * m / (sqrt(v) + eps * sqrt(1 - b2^t)),
     // the rearrangement Kingma & Ba give in section 2 (exact in real arithmetic).
     const Scalar correction2 = std::sqrt(Scalar(1) - beta2_power_);
-    const Scalar step_size = settings.learning_rate * correction2 / (Scalar(1) - beta1_power_);
-    const Scalar eps = settings.epsilon * correction2;
-    m = b1 * m + (Scalar(1) - b1) * g;
-    v = b2 * v + (Scalar(1) - b2) * g.square();
-    p -= step_size * m / (v.sqrt() + eps);
+    const Coefficients c{b1, b2, settings.learning_rate * correction2 / (Scalar(1) - beta1_power_),
+                         settings.epsilon * correction2};
+    // One pass over the parameters in register-sized chunks (m, v and p of a chunk are updated
+    // while it is in registers), then the tail: three separate array statements would stream
+    // the four arrays through memory three times.
+    Scalar* p = params.data();
+    const Scalar* g = gradient.data();
+    int i = 0;
+    for (; i + kChunk <= Size; i += kChunk) update<kChunk>(c, p + i, g + i, m_.data() + i, v_.data() + i);
+    if constexpr (Size % kChunk != 0) {
+      update<Size % kChunk>(c, p + i, g + i, m_.data() + i, v_.data() + i);
+    }
   }
 
   [[nodiscard]] long steps() const noexcept { return steps_; }
@@ -97,6 +100,27 @@ class Adam {
   [[nodiscard]] Eigen::Map<const Array> second_moment() const noexcept { return Eigen::Map<const Array>(v_.data()); }
 
  private:
+  static constexpr int kChunk = 256 / static_cast<int>(sizeof(Scalar));  // 4 AVX-512 registers
+
+  struct Coefficients {
+    Scalar beta1, beta2, step_size, epsilon;
+  };
+
+  template <int N>
+  static void update(const Coefficients& c, Scalar* params, const Scalar* gradient, Scalar* first,
+                     Scalar* second) noexcept {
+    using Chunk = Eigen::Array<Scalar, N, 1>;
+    const Eigen::Map<const Chunk> g(gradient);
+    Eigen::Map<Chunk> m(first);
+    Eigen::Map<Chunk> v(second);
+    Eigen::Map<Chunk> p(params);
+    const Chunk m_new = c.beta1 * m + (Scalar(1) - c.beta1) * g;
+    const Chunk v_new = c.beta2 * v + (Scalar(1) - c.beta2) * g.square();
+    m = m_new;
+    v = v_new;
+    p -= c.step_size * m_new / (v_new.sqrt() + c.epsilon);
+  }
+
   alignas(64) std::array<Scalar, Size> m_;
   alignas(64) std::array<Scalar, Size> v_;
   Scalar beta1_power_;
