@@ -22,6 +22,8 @@
 #include <rlmpc/reference/horizon_window.hpp>
 #include <rlmpc/rl/ddpg.hpp>
 
+#include "fma_peak.hpp"
+
 namespace {
 
 using Net = rlmpc::DdpgActor<float, 10>;  // the NNMPC's and the actor's 10-128-1 network
@@ -202,5 +204,8 @@ void BM_TrainerStep(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_TrainerStep)->Name("RLMPC/trainer_step/plus_lab_batch64")->Unit(benchmark::kMicrosecond);
+
+// This machine's FMA peak in the same run (fma_peak.hpp): read the update times against it.
+BENCHMARK(rlmpc_bench::BM_FmaPeak)->Name("Calibration/FmaPeak/float");
 
 }  // namespace

@@ -8,6 +8,8 @@
 
 #include <rlmpc/rl/ddpg.hpp>
 
+#include "fma_peak.hpp"
+
 namespace {
 
 constexpr int kStates = 10;  // [x (4), downsampled reference C(1,:) (6)]
@@ -75,5 +77,8 @@ void BM_DdpgExplore(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_DdpgExplore);
+
+// This machine's FMA peak in the same run (fma_peak.hpp): read the update times against it.
+BENCHMARK(rlmpc_bench::BM_FmaPeak)->Name("Calibration/FmaPeak/float");
 
 }  // namespace

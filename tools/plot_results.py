@@ -188,6 +188,14 @@ def main():
                 f.write("| step | rlmpc median CPU time [us] | paper [us] |\n|---|---|---|\n")
                 for label, us, paper in rows:
                     f.write(f"| {label} | {us:.4g} | {paper if paper is not None else '-'} |\n")
+                if "calibration" in config:
+                    file, name = config["calibration"]
+                    data = json.loads((args.results / file).read_text())
+                    peaks = [b["GFLOPs"] for b in data["benchmarks"]
+                             if b["name"].startswith(name) and b.get("aggregate_name", "median") == "median"]
+                    if peaks:
+                        f.write(f"\nThis machine's single-core float FMA peak in the same run ({name}): "
+                                f"{peaks[0] / 1e9:.1f} GFLOP/s.\n")
     for line in failures:
         print("plot_results: cannot draw", line, file=sys.stderr)
     return 1 if failures else 0

@@ -98,8 +98,10 @@ cat >"$out/plots.json" <<JSON
     ["NNMPC", "bench_control.json", "TableIV/NNMPC/latency", 0.0838],
     ["Warm Start RL", "bench_control.json", "TableIV/WarmStartRL/latency", 0.0850],
     ["RL + MPC", "bench_control.json", "TableIV/RLplusMPC/latency", 0.2513],
-    ["DDPG update (batch 64)", "bench_control.json", "TableIV/DDPGupdate/critic_2x128/batch_64", null]
-  ]
+    ["DDPG update (batch 64, critic 2x128)", "bench_control.json", "TableIV/DDPGupdate/critic_2x128/batch_64", null],
+    ["DDPG update (batch 64, critic 1x128)", "bench_control.json", "TableIV/DDPGupdate/critic_1x128/batch_64", null]
+  ],
+  "calibration": ["bench_control.json", "Calibration/FmaPeak/float"]
 }
 JSON
 /usr/bin/python3 tools/plot_results.py --results "$out" --img "$img" --config "$out/plots.json" \
