@@ -31,6 +31,7 @@
 // nn: fixed-size MLP, training, weight files
 #include "rlmpc/nn/activation.hpp"
 #include "rlmpc/nn/dense.hpp"
+#include "rlmpc/nn/flatten.hpp"
 #include "rlmpc/nn/flush_denormals.hpp"
 #include "rlmpc/nn/mlp.hpp"
 #include "rlmpc/nn/optimizer.hpp"

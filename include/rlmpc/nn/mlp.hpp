@@ -26,6 +26,7 @@
 
 #include "rlmpc/nn/activation.hpp"
 #include "rlmpc/nn/dense.hpp"
+#include "rlmpc/nn/flatten.hpp"
 
 namespace rlmpc {
 
@@ -339,7 +340,7 @@ class Mlp {
 
   // Rows r .. r + Rows - 1 of z = W a + b for one sample, accumulated column by column.
   template <int L, int Rows, typename InVec>
-  Eigen::Matrix<Scalar, Rows, 1> affine_rows(const InVec& a, int r) const noexcept {
+  RLMPC_FLATTEN Eigen::Matrix<Scalar, Rows, 1> affine_rows(const InVec& a, int r) const noexcept {
     constexpr int kIn = Layer<L>::kInputs;
     constexpr int kOut = Layer<L>::kOutputs;
     const Scalar* w = parameters_.data() + kLayerOffsets[L];
@@ -373,7 +374,7 @@ class Mlp {
   // hidden layer L, without storing the hidden activations: each chunk of rows is computed,
   // activated and multiplied into the last layer's weight row while it is in registers.
   template <int L, typename InVec>
-  Scalar hidden_to_single_output(const InVec& a) const noexcept {
+  RLMPC_FLATTEN Scalar hidden_to_single_output(const InVec& a) const noexcept {
     constexpr int kOut = Layer<L>::kOutputs;
     constexpr int kRows = chunk_rows<L>();
     const Scalar* v = parameters_.data() + kLayerOffsets[L + 1];  // 1 x kOut, then the bias
@@ -422,22 +423,27 @@ class Mlp {
     auto in = tape.template slot<LayerL::kInputs>(L);
     auto out = tape.template slot<LayerL::kOutputs>(L + 1);
     if constexpr (LayerL::kInputs <= kNarrowInputs && chunk_rows<L>() > 0) {
-      // Sample by sample with the single-sample kernel: bias, products and activation in
-      // registers, one store per output.
-      constexpr int kRows = chunk_rows<L>();
-      for (int j = 0; j < Batch; ++j) {
-        for (int r = 0; r < LayerL::kOutputs; r += kRows) {
-          Eigen::Matrix<Scalar, kRows, 1> h = affine_rows<L, kRows>(in.col(j), r);
-          detail::activate_in_registers<typename LayerL::ActivationType>(h);
-          out.col(j).template segment<kRows>(r) = h;
-        }
-      }
+      narrow_forward<L, Batch>(in, out);
     } else {
       out.noalias() = weights<L>() * in;
       out.colwise() += bias<L>();
       detail::apply_activation<typename LayerL::ActivationType>(out.data(), LayerL::kOutputs * Batch);
     }
     if constexpr (L + 1 < kLayerCount) forward_batch_layer<L + 1>(tape);
+  }
+
+  // The batch forward of a layer with few inputs, sample by sample with the single-sample
+  // kernel: bias, products and activation in registers, one store per output.
+  template <int L, int Batch, typename In, typename Out>
+  RLMPC_FLATTEN void narrow_forward(const In& in, Out& out) const noexcept {
+    constexpr int kRows = chunk_rows<L>();
+    for (int j = 0; j < Batch; ++j) {
+      for (int r = 0; r < Layer<L>::kOutputs; r += kRows) {
+        Eigen::Matrix<Scalar, kRows, 1> h = affine_rows<L, kRows>(in.col(j), r);
+        detail::activate_in_registers<typename Layer<L>::ActivationType>(h);
+        out.col(j).template segment<kRows>(r) = h;
+      }
+    }
   }
 
   // Rows of grad_W per pass of narrow_parameter_gradient: one 64-byte vector register per
@@ -456,7 +462,8 @@ class Mlp {
   // grad_W = delta in^T and grad_b = delta 1 of a layer with few inputs: for each chunk of
   // output rows, the kIn + 1 accumulator columns stay in registers over the whole batch.
   template <int L, int Batch, typename Delta, typename In, typename GradW, typename GradB>
-  static void narrow_parameter_gradient(const Delta& delta, const In& in, GradW& grad_w, GradB& grad_b) noexcept {
+  RLMPC_FLATTEN static void narrow_parameter_gradient(const Delta& delta, const In& in, GradW& grad_w,
+                                                      GradB& grad_b) noexcept {
     constexpr int kIn = Layer<L>::kInputs;
     constexpr int kOut = Layer<L>::kOutputs;
     constexpr int kRows = narrow_gradient_rows<L>();

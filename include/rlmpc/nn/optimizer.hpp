@@ -13,6 +13,8 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/nn/flatten.hpp"
+
 namespace rlmpc {
 
 template <typename Scalar>
@@ -107,8 +109,8 @@ class Adam {
   };
 
   template <int N>
-  static void update(const Coefficients& c, Scalar* params, const Scalar* gradient, Scalar* first,
-                     Scalar* second) noexcept {
+  RLMPC_FLATTEN static void update(const Coefficients& c, Scalar* params, const Scalar* gradient,
+                                   Scalar* first, Scalar* second) noexcept {
     using Chunk = Eigen::Array<Scalar, N, 1>;
     const Eigen::Map<const Chunk> g(gradient);
     Eigen::Map<Chunk> m(first);
