@@ -118,16 +118,22 @@ def training_figure(results, img, stamp, runs):
     plt.close(fig)
 
 
+def median_benchmark(results, file, name):
+    """The median aggregate (or the single run) of benchmark `name` in Google Benchmark JSON;
+    None if the file has no such benchmark."""
+    data = json.loads((results / file).read_text())
+    match = [b for b in data["benchmarks"]
+             if b["name"].startswith(name) and b.get("aggregate_name", "median") == "median"]
+    return match[0] if match else None
+
+
 def latency_figure(results, img, stamp, picks):
     """picks: list of (label, json file, benchmark name, paper figure in us or None)."""
     labels, ours, paper = [], [], []
     for label, file, name, paper_us in picks:
-        data = json.loads((results / file).read_text())
-        match = [b for b in data["benchmarks"]
-                 if b["name"].startswith(name) and b.get("aggregate_name", "median") == "median"]
-        if not match:
+        b = median_benchmark(results, file, name)
+        if b is None:
             raise ValueError(f"benchmark {name} not found in {file}")
-        b = match[0]
         scale = {"ns": 1e-3, "us": 1.0, "ms": 1e3}[b["time_unit"]]
         labels.append(label)
         ours.append(b["cpu_time"] * scale)  # CPU time: robust to a shared machine
@@ -190,12 +196,10 @@ def main():
                     f.write(f"| {label} | {us:.4g} | {paper if paper is not None else '-'} |\n")
                 if "calibration" in config:
                     file, name = config["calibration"]
-                    data = json.loads((args.results / file).read_text())
-                    peaks = [b["GFLOPs"] for b in data["benchmarks"]
-                             if b["name"].startswith(name) and b.get("aggregate_name", "median") == "median"]
-                    if peaks:
+                    peak = median_benchmark(args.results, file, name)
+                    if peak is not None:
                         f.write(f"\nThis machine's single-core float FMA peak in the same run ({name}): "
-                                f"{peaks[0] / 1e9:.1f} GFLOP/s.\n")
+                                f"{peak['GFLOPs'] / 1e9:.1f} GFLOP/s.\n")
     for line in failures:
         print("plot_results: cannot draw", line, file=sys.stderr)
     return 1 if failures else 0
