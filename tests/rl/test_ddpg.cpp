@@ -312,6 +312,34 @@ TEST(Ddpg, WaitsForTheWarmUpThenUpdates) {
   EXPECT_FALSE(learner->actor() == initial);
 }
 
+// set_learning_rates is a schedule's hook: Adam's step is linear in its rate, so on the same
+// batch half the actor rate moves the actor half as far, an actor rate of 0 freezes it, and the
+// critic (same rate in both) moves identically.
+TEST(Ddpg, SetLearningRatesScalesTheNextAdamSteps) {
+  const auto b = make_batch(11);
+  auto reference = std::make_unique<Learner>(small_settings());
+  auto halved = std::make_unique<Learner>(small_settings());
+  auto frozen = std::make_unique<Learner>(small_settings());
+  const Actor initial = reference->actor();
+  halved->set_learning_rates(0.5 * small_settings().actor_learning_rate, small_settings().critic_learning_rate);
+  frozen->set_learning_rates(0.0, small_settings().critic_learning_rate);
+  EXPECT_EQ(halved->actor_learning_rate(), 0.5 * small_settings().actor_learning_rate);
+  EXPECT_EQ(halved->critic_learning_rate(), small_settings().critic_learning_rate);
+  EXPECT_EQ(halved->settings().actor_learning_rate, small_settings().actor_learning_rate);
+  for (auto* l : {reference.get(), halved.get(), frozen.get()}) ASSERT_EQ(l->update(b).status, DdpgStatus::Updated);
+  const Vec step = reference->actor().parameters() - initial.parameters();
+  const Vec half_step = halved->actor().parameters() - initial.parameters();
+  ASSERT_GT(step.norm(), 0.0);
+  EXPECT_LT((half_step - 0.5 * step).norm(), 1e-9 * step.norm());
+  EXPECT_TRUE(frozen->actor() == initial);
+  EXPECT_TRUE(halved->critic() == reference->critic());
+  EXPECT_TRUE(frozen->critic() == reference->critic());
+  EXPECT_THROW(halved->set_learning_rates(-1e-3, 1e-3), std::invalid_argument);
+  EXPECT_THROW(halved->set_learning_rates(1e-3, std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);
+  EXPECT_THROW(halved->set_learning_rates(std::numeric_limits<double>::infinity(), 1e-3), std::invalid_argument);
+  EXPECT_EQ(halved->actor_learning_rate(), 0.5 * small_settings().actor_learning_rate);  // unchanged by a refusal
+}
+
 TEST(Ddpg, NonFiniteBatchChangesNothing) {
   auto learner = std::make_unique<Learner>(small_settings());
   auto b = make_batch(7);

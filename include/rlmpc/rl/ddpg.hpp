@@ -364,6 +364,20 @@ class Ddpg {
     for (int i = 0; i < 2; ++i) target_critic_[i] = critic_[i];
   }
 
+  // Adam step sizes of the following updates, for a schedule (e.g. a decay per episode from the
+  // trainer's episode callback); settings() keeps reporting the initial ones. Throws
+  // std::invalid_argument on a negative or non-finite rate.
+  void set_learning_rates(Scalar actor, Scalar critic) {
+    if (!(actor >= 0 && critic >= 0 && actor < std::numeric_limits<Scalar>::infinity() &&
+          critic < std::numeric_limits<Scalar>::infinity())) {
+      throw std::invalid_argument("Ddpg::set_learning_rates: learning rates must be finite and >= 0");
+    }
+    actor_optimizer_.settings.learning_rate = actor;
+    for (auto& o : critic_optimizer_) o.settings.learning_rate = critic;
+  }
+  [[nodiscard]] Scalar actor_learning_rate() const noexcept { return actor_optimizer_.settings.learning_rate; }
+  [[nodiscard]] Scalar critic_learning_rate() const noexcept { return critic_optimizer_[0].settings.learning_rate; }
+
   // Forgets the Adam moments (e.g. after a transfer to the real plant).
   void reset_optimizers() noexcept {
     actor_optimizer_.reset();
