@@ -10,8 +10,9 @@
 //
 //   train_rlmpc [--arch warm|plus] [--full | --episodes N] [--pretrain N] [--seed S]
 //               [--out DIR] [--nnmpc FILE] [--quiet]
-//   train_rlmpc --evaluate [--full | --episodes N] [--seeds K] [--out DIR] [--nnmpc FILE]
-//   selection of the deployed actor: [--select eval|return|last] [--eval-every N] [--trace-eval]
+//   train_rlmpc --evaluate [--full | --episodes N] [--seeds K] [--first-seed S] [--out DIR] [--nnmpc FILE]
+//   selection of the deployed actor: [--select eval|return|last] [--eval-every N] [--eval-phases K]
+//   diagnosis: [--trace-eval [--trace-amplitude A]...] (every evaluation's cost, also on A sin(t))
 //
 // --evaluate: the Table III analog on the lab plant. MPC, NNMPC, Warm Start RL and RL + MPC
 // track 0.5, 0.8, 1.0, 1.2, 1.4 sin(t) from x = 0 for 14 s; J_ac over 7-14 s on the true state
@@ -20,9 +21,10 @@
 // first seed and every run's episode returns go to --out as CSV.
 //
 // Defaults are short for CI: 3 pre-training and 5 lab episodes. --full: 50 + 300.
-// The deployed actor (saved, evaluated): the one with the lowest cost in a noise-free evaluation
-// episode every 10 lab episodes (--select eval, default; docs/rlmpc.md "Checkpoint selection"),
-// --select return (best 10-episode mean training return) or --select last.
+// The deployed actor (saved, evaluated): the one with the lowest mean cost over noise-free
+// evaluation episodes on the training reference sin(t) at 3 phases, every 10 lab episodes
+// (--select eval, default; docs/rlmpc.md "Checkpoint selection"), --select return (best
+// 10-episode mean training return) or --select last.
 // Safety and speed (docs/rlmpc.md, "Recovery shield" and "Speed"): the recovery shield with the
 // nonlinear nominal model and a 0.5 rad/s recovery reference, Warm Start RL's actor anchored to
 // the NNMPC (--anchor 1000), the 11-128-1 critic with TD3, subnormals flushed to zero; each is a
@@ -47,6 +49,7 @@
 #include <fstream>
 #include <limits>
 #include <memory>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -96,10 +99,13 @@ struct Options {
   int episodes = 5;
   int pretrain = 3;
   int seeds = 5;
+  int first_seed = 1;           // --evaluate: seeds first_seed .. first_seed + seeds - 1 (--first-seed)
   std::uint64_t seed = 1;
   bool quiet = false;
   bool td3 = true;              // TD3's twin critics, smoothing and delayed actor (--ddpg: plain DDPG)
   float actor_lr = 1e-5f;       // Adam step of the actor in the lab
+  float critic_lr = 1e-3f;      // --critic-lr: Adam step of the critic(s)
+  float tau = 0.005f;           // --tau: soft target update
   float reward_scale = 0.1f;    // rewards are stored x this (critic scale)
   float lookahead = 0.0f;       // soft-range lookahead [s] (0: the paper's table)
   bool shield = true;           // recovery shield (control/recovery_shield.hpp); --no-shield: off
@@ -112,7 +118,12 @@ struct Options {
   Selection select = Selection::Evaluation;  // which lab actor is deployed (--select eval|return|last)
   int eval_every = 10;          // --select eval: lab episodes between two evaluation episodes
   double eval_phase = 1.0;      // [rad] phase of the evaluation episode's sin reference (Table III uses 0)
+  int eval_phases = 3;          // --eval-phases K: the selection cost is the mean over K phases
+                                // eval_phase + 2 pi k / K (K episodes per evaluation; 1: session 3's rule)
+  double actor_lr_decay = 0;    // --actor-lr-decay T: lab actor step lr / (1 + episode / T) (0: constant)
   bool trace_eval = false;      // --trace-eval: print every evaluation episode's cost
+  std::vector<double> trace_amplitudes;  // --trace-amplitude A (repeatable): with --trace-eval, also
+                                         // print J on A sin(t) (diagnosis only, never selects)
   float anchor = 1000.0f;       // actor anchor weight (DdpgSettings::anchor_weight), Warm Start RL
   float plus_anchor = 0.0f;     // the same for RL + MPC's correction (anchor: the initial ~0 correction)
   float warm_actor_lr = 1e-5f;  // Adam step of the Warm Start RL actor in the lab
@@ -126,13 +137,14 @@ struct Options {
 [[noreturn]] void usage(const char* argv0) {
   std::fprintf(stderr,
                "usage: %s [--arch warm|plus] [--full | --episodes N] [--pretrain N] [--seed S]\n"
-               "          [--evaluate [--seeds K]] [--out DIR] [--nnmpc FILE] [--quiet]\n"
+               "          [--evaluate [--seeds K] [--first-seed S]] [--out DIR] [--nnmpc FILE] [--quiet]\n"
                "          [--ddpg] [--actor-lr LR] [--reward-scale S] [--lookahead SECONDS]\n"
                "          [--no-shield] [--shield-horizon STEPS] [--anchor W] [--warm-actor-lr LR]\n"
                "          [--critic 1|2] [--denormals] [--updates-per-step N]\n"
                "          [--shield-alpha RAD] [--shield-theta RAD] [--trace] [--recovery-rate RAD_PER_S]\n"
                "          [--shield-linear] [--plus-anchor W] [--select eval|return|last]\n"
-               "          [--eval-every EPISODES] [--eval-phase RAD] [--trace-eval]\n",
+               "          [--eval-every EPISODES] [--eval-phase RAD] [--eval-phases K] [--actor-lr-decay EPISODES]\n"
+               "          [--critic-lr LR] [--tau TAU] [--trace-eval [--trace-amplitude A]...]\n",
                argv0);
   std::exit(2);
 }
@@ -163,6 +175,8 @@ Options parse(int argc, char** argv) {
       o.seed = std::strtoull(next(), nullptr, 10);
     } else if (a == "--seeds") {
       o.seeds = std::atoi(next());
+    } else if (a == "--first-seed") {
+      o.first_seed = std::atoi(next());
     } else if (a == "--evaluate") {
       o.evaluate = true;
     } else if (a == "--out") {
@@ -171,6 +185,10 @@ Options parse(int argc, char** argv) {
       o.nnmpc = next();
     } else if (a == "--ddpg") {
       o.td3 = false;
+    } else if (a == "--critic-lr") {
+      o.critic_lr = static_cast<float>(std::atof(next()));
+    } else if (a == "--tau") {
+      o.tau = static_cast<float>(std::atof(next()));
     } else if (a == "--actor-lr") {
       o.actor_lr = static_cast<float>(std::atof(next()));
     } else if (a == "--lookahead") {
@@ -203,8 +221,14 @@ Options parse(int argc, char** argv) {
       o.eval_every = std::atoi(next());
     } else if (a == "--eval-phase") {
       o.eval_phase = std::atof(next());
+    } else if (a == "--eval-phases") {
+      o.eval_phases = std::atoi(next());
+    } else if (a == "--actor-lr-decay") {
+      o.actor_lr_decay = std::atof(next());
     } else if (a == "--trace-eval") {
       o.trace_eval = true;
+    } else if (a == "--trace-amplitude") {
+      o.trace_amplitudes.push_back(std::atof(next()));
     } else if (a == "--anchor") {
       o.anchor = static_cast<float>(std::atof(next()));
     } else if (a == "--plus-anchor") {
@@ -225,8 +249,8 @@ Options parse(int argc, char** argv) {
   }
   if (full && !episodes_given) o.episodes = 300;
   if (full && !pretrain_given) o.pretrain = 50;
-  if (o.episodes < 1 || o.pretrain < 0 || o.seeds < 1 || (o.critic_layers != 1 && o.critic_layers != 2) ||
-      o.eval_every < 1) usage(argv[0]);
+  if (o.episodes < 1 || o.pretrain < 0 || o.seeds < 1 || o.first_seed < 0 || (o.critic_layers != 1 && o.critic_layers != 2) ||
+      o.eval_every < 1 || o.eval_phases < 1 || !(o.actor_lr_decay >= 0)) usage(argv[0]);
   return o;
 }
 
@@ -359,11 +383,11 @@ rlmpc::DdpgSettings<float> learner_settings(Arch arch, std::uint64_t seed, bool 
   const bool warm = arch == Arch::WarmStartRl;
   s.action_bound = warm ? 15.0f : 3.0f;
   s.discount = 0.99f;
-  s.target_smoothing = 0.005f;
+  s.target_smoothing = o.tau;
   s.actor_learning_rate = train_actor ? (warm ? o.warm_actor_lr : o.actor_lr) : 0.0f;
   s.anchor_weight = warm ? o.anchor : o.plus_anchor;
   s.twin_delayed = o.td3;
-  s.critic_learning_rate = 1e-3f;
+  s.critic_learning_rate = o.critic_lr;
   s.warmup_steps = 1000;
   s.gradient_clip_norm = 10.0f;
   s.noise.kind = rlmpc::NoiseKind::OrnsteinUhlenbeck;
@@ -514,19 +538,42 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
   TracingPlant traced{plant};
   // Checkpoint: online DDPG drifts after it has improved (docs/rlmpc.md), so the deployed actor is
   // chosen among the lab actors. Selection::Evaluation: every eval_every episodes the current
-  // actor runs one noise-free 14 s episode on the lab plant (from rest, sin(t + eval_phase),
-  // nothing learned; in the lab an extra episode between two training episodes) and the one
-  // with the lowest J over 7-14 s is kept, the initial (episode 0) and the final actor included,
+  // actor runs eval_phases noise-free 14 s episodes on the lab plant (from rest, sin(t + phase)
+  // for phases spread over the period, nothing learned; in the lab extra episodes between two
+  // training episodes) and the one with the lowest mean J over 7-14 s is kept: one phase is a
+  // noisy estimate of the training reference's cost, and the minimum over 31 noisy estimates
+  // favours a lucky actor (session 4's 0.5 sin(t) miss). The initial (episode 0) and the final actor included,
   // so a run never deploys an actor that evaluated worse than the one it started from. Selection::Return:
   // the end of the best window of 10 lab episodes by mean training return (no extra episodes).
+  auto selection_cost = [&](const Net& actor) {
+    double j = 0;
+    for (int k = 0; k < o.eval_phases; ++k) {
+      const double phase = o.eval_phase + 2.0 * std::numbers::pi * k / o.eval_phases;
+      j += evaluate_rl(arch, nnmpc, actor, 1.0, nullptr, phase) / o.eval_phases;
+    }
+    return j;
+  };
   double best_score = o.select == Selection::Evaluation
-                          ? evaluate_rl(arch, nnmpc, initial_actor, 1.0, nullptr, o.eval_phase)
+                          ? selection_cost(initial_actor)
                           : -std::numeric_limits<double>::infinity();
   run.actor = initial_actor;
-  if (o.trace_eval && o.select == Selection::Evaluation) std::printf("  eval episode 0: J %.4f\n", best_score);
+  // --trace-amplitude: the cost on other references, printed next to the selection's (diagnosis).
+  auto trace_other_amplitudes = [&](const Net& actor) {
+    for (double a : o.trace_amplitudes) std::printf("  %.1f sin(t): %.4f", a, evaluate_rl(arch, nnmpc, actor, a, nullptr));
+    std::printf("\n");
+  };
+  if (o.trace_eval && o.select == Selection::Evaluation) {
+    std::printf("  eval episode 0: J %.4f", best_score);
+    trace_other_amplitudes(initial_actor);
+  }
   const auto mode = trainer.run(traced, o.episodes, max_steps, [&](const rlmpc::EpisodeSummary<float>& e) {
     run.lab_returns.push_back(e);
     const std::size_t n = run.lab_returns.size();
+    if (o.actor_lr_decay > 0) {
+      const double lr0 = lab->settings().actor_learning_rate;
+      const float lr = static_cast<float>(lr0 / (1.0 + static_cast<double>(n) / o.actor_lr_decay));
+      lab->set_learning_rates(lr, lab->critic_learning_rate());
+    }
     if (o.select == Selection::Return && n >= 10) {
       double mean10 = 0;
       for (std::size_t i = n - 10; i < n; ++i) mean10 += run.lab_returns[i].episode_return / 10.0;
@@ -538,8 +585,11 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
     }
     if (o.select == Selection::Evaluation &&
         (n % static_cast<std::size_t>(o.eval_every) == 0 || n == static_cast<std::size_t>(o.episodes))) {
-      const double j = evaluate_rl(arch, nnmpc, lab->actor(), 1.0, nullptr, o.eval_phase);
-      if (o.trace_eval) std::printf("  eval episode %zu: J %.4f%s\n", n, j, j < best_score ? " (best)" : "");
+      const double j = selection_cost(lab->actor());
+      if (o.trace_eval) {
+        std::printf("  eval episode %zu: J %.4f%s", n, j, j < best_score ? " (best)" : "");
+        trace_other_amplitudes(lab->actor());
+      }
       if (j < best_score) {
         best_score = j;
         run.actor = lab->actor();
@@ -709,7 +759,7 @@ int main(int argc, char** argv) {
   for (int ai = 0; ai < 2; ++ai) {
     const Arch arch = ai == 0 ? Arch::WarmStartRl : Arch::RlPlusMpc;
     for (int s = 0; s < o.seeds; ++s) {
-      const std::uint64_t seed = static_cast<std::uint64_t>(s + 1);
+      const std::uint64_t seed = static_cast<std::uint64_t>(o.first_seed + s);
       Options quiet = o;
       quiet.quiet = true;
       const TrainingRun run = train_any(arch, nnmpc, observations, quiet, seed, nullptr);
@@ -723,7 +773,7 @@ int main(int argc, char** argv) {
       const std::size_t n = std::min<std::size_t>(10, run.lab_returns.size());
       for (std::size_t i = run.lab_returns.size() - n; i < run.lab_returns.size(); ++i) last10 += run.lab_returns[i].episode_return / n;
       std::printf("%-13s seed %d: %.1f s, actor of episode %ld, lab soft violations %ld, shield %ld, hard %ld, first-10 mean return %.1f, last-10 %.1f, J_ac sin(t) %.4f\n",
-                  rlmpc::to_string(arch), s + 1, run.seconds, run.kept_episode, run.lab_counters.soft_violations,
+                  rlmpc::to_string(arch), static_cast<int>(seed), run.seconds, run.kept_episode, run.lab_counters.soft_violations,
                   run.lab_counters.predicted_violations, run.lab_counters.hard_violations,
                   [&] {
                     double f = 0;
