@@ -10,6 +10,7 @@
 
 #include <memory>
 
+#include <rlmpc/control/lqr_network.hpp>
 #include <rlmpc/control/rl_plus_mpc.hpp>
 #include <rlmpc/control/rlmpc_trainer.hpp>
 #include <rlmpc/control/warm_start_rl.hpp>
@@ -22,6 +23,7 @@
 #include <rlmpc/reference/horizon_window.hpp>
 #include <rlmpc/rl/ddpg.hpp>
 
+#include "ddpg_fixture.hpp"
 #include "fma_peak.hpp"
 
 namespace {
@@ -136,21 +138,8 @@ void BM_DdpgUpdate(benchmark::State& state) {
   s.warmup_steps = 0;
   s.gradient_clip_norm = 10.0f;
   s.seed = 1;
-  using Learner = rlmpc::Ddpg<float, Net, Critic, 1 << 16, Batch>;
-  auto learner = std::make_unique<Learner>(s);
-  rlmpc::RandomEngine rng(2);
-  typename Learner::State x, next;
-  for (int k = 0; k < (1 << 16); ++k) {
-    for (int i = 0; i < 10; ++i) {
-      x(i) = static_cast<float>(0.5 * rng.normal());
-      next(i) = static_cast<float>(0.5 * rng.normal());
-    }
-    learner->observe(x, learner->explore(x), static_cast<float>(-rng.uniform()), next, k % 700 == 699);
-  }
-  for (auto _ : state) {
-    auto d = learner->update();
-    benchmark::DoNotOptimize(d);
-  }
+  auto learner = rlmpc_bench::filled_learner<rlmpc::Ddpg<float, Net, Critic, 1 << 16, Batch>>(s, 1 << 16, 0.5);
+  rlmpc_bench::time_updates(state, *learner);
 }
 BENCHMARK(BM_DdpgUpdate<Critic2, 64>)->Name("TableIV/DDPGupdate/critic_2x128/batch_64")->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_DdpgUpdate<Critic2, 128>)->Name("TableIV/DDPGupdate/critic_2x128/batch_128")->Unit(benchmark::kMicrosecond);
@@ -168,40 +157,33 @@ void BM_TrainerStep(benchmark::State& state) {
   s.seed = 1;
   auto learner = std::make_unique<Learner>(s);
   rlmpc::RlmpcTrainerSettings<float> ts;
-  auto nnmpc = std::make_unique<Net>();
   // A stabilising NNMPC is needed for the supervisor to train: the LQR law as a network.
-  {
-    const rlmpc::QubeServo2<double> qube;
-    const auto m = rlmpc::discretize_zoh(qube.linearized(), 0.01);
-    Eigen::Matrix4d q = Eigen::Matrix4d::Zero();
-    q.diagonal() << 5, 5, 0, 0;
-    Eigen::Matrix4d p = q;
-    Eigen::RowVector4d k;
-    for (int i = 0; i < 5000; ++i) {
-      k = (m.B.transpose() * p * m.A) / (0.5 + (m.B.transpose() * p * m.B)(0, 0));
-      p = q + m.A.transpose() * p * m.A - (m.A.transpose() * p * m.B) * k;
-    }
-    auto w0 = nnmpc->weights<0>();
-    w0.setZero();
-    for (int j = 0; j < 4; ++j) {
-      w0(0, j) = static_cast<float>(-k(j));
-      w0(1, j) = static_cast<float>(k(j));
-    }
-    w0(0, 4) = static_cast<float>(k(0));
-    w0(1, 4) = static_cast<float>(-k(0));
-    nnmpc->weights<1>().setZero();
-    nnmpc->weights<1>()(0, 0) = 1.0f / 12;
-    nnmpc->weights<1>()(0, 1) = -1.0f / 12;
-    nnmpc->output_scale().setConstant(12.0f);
-  }
+  Eigen::Matrix4d q = Eigen::Matrix4d::Zero();
+  q.diagonal() << 5, 5, 0, 0;
+  const auto k = rlmpc::discrete_lqr_gain(rlmpc::discretize_zoh(rlmpc::QubeServo2<double>().linearized(), 0.01), q,
+                                          Eigen::Matrix<double, 1, 1>::Constant(0.5));
+  auto nnmpc = std::make_unique<Net>(rlmpc::lqr_tracking_network<Net>(k, 12.0f));
   auto trainer = std::make_unique<rlmpc::RlmpcTrainer<Learner, Net>>(ts, *nnmpc, *learner);
   auto plant = std::make_unique<rlmpc::SimulatedQube<double>>(rlmpc::lab_profile<double>());
   trainer->begin(*plant);
   for (int k = 0; k < 2000; ++k) trainer->step(*plant);  // past the warm-up
+  // The paper's settings (no recovery shield) with an untrained actor can reach the hard range on
+  // the lab plant; after a fault the trainer only writes 0 V, which is not a training step. So a
+  // fault restarts the run from rest outside the timing (the learner keeps its buffer and
+  // networks), and the "faults" counter says how often that happened.
+  long faults = 0;
   for (auto _ : state) {
     auto r = trainer->step(*plant);
     benchmark::DoNotOptimize(r);
+    if (r.decision.fault()) {
+      state.PauseTiming();
+      ++faults;
+      plant->reset(rlmpc::SimulatedQube<double>::State::Zero());
+      trainer->begin(*plant);
+      state.ResumeTiming();
+    }
   }
+  state.counters["faults"] = static_cast<double>(faults);
 }
 BENCHMARK(BM_TrainerStep)->Name("RLMPC/trainer_step/plus_lab_batch64")->Unit(benchmark::kMicrosecond);
 

@@ -8,6 +8,7 @@
 
 #include <rlmpc/rl/ddpg.hpp>
 
+#include "ddpg_fixture.hpp"
 #include "fma_peak.hpp"
 
 namespace {
@@ -19,7 +20,7 @@ using Actor = rlmpc::DdpgActor<float, kStates>;
 using Critic2 = rlmpc::DdpgCritic<float, kStates>;
 using Critic1 = rlmpc::DdpgCriticOneHidden<float, kStates>;
 
-// A learner with a full buffer of random transitions, created once per benchmark.
+// A learner with a full buffer of random transitions (ddpg_fixture.hpp), created once per benchmark.
 template <typename Critic, int Batch>
 auto make_learner(bool td3) {
   rlmpc::DdpgSettings<float> s;
@@ -28,28 +29,13 @@ auto make_learner(bool td3) {
   s.twin_delayed = td3;
   s.gradient_clip_norm = 10.0f;
   s.seed = 1;
-  using Learner = rlmpc::Ddpg<float, Actor, Critic, kCapacity, Batch>;
-  auto learner = std::make_unique<Learner>(s);
-  rlmpc::RandomEngine rng(2);
-  typename Learner::State x, next;
-  for (int k = 0; k < kCapacity; ++k) {
-    for (int i = 0; i < kStates; ++i) {
-      x(i) = static_cast<float>(rng.normal());
-      next(i) = static_cast<float>(rng.normal());
-    }
-    const auto a = learner->explore(x);
-    learner->observe(x, a, static_cast<float>(-rng.uniform()), next, k % 700 == 699);
-  }
-  return learner;
+  return rlmpc_bench::filled_learner<rlmpc::Ddpg<float, Actor, Critic, kCapacity, Batch>>(s, kCapacity);
 }
 
 template <typename Critic, int Batch, bool Td3 = false>
 void BM_DdpgUpdate(benchmark::State& state) {
   auto learner = make_learner<Critic, Batch>(Td3);
-  for (auto _ : state) {
-    auto d = learner->update();
-    benchmark::DoNotOptimize(d);
-  }
+  rlmpc_bench::time_updates(state, *learner);
   state.counters["critic_params"] = Critic::kParameterCount;
 }
 BENCHMARK(BM_DdpgUpdate<Critic2, 64>)->Name("BM_DdpgUpdate/critic_2x128/batch_64")->Unit(benchmark::kMicrosecond);

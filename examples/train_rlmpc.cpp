@@ -55,6 +55,7 @@
 
 #include <Eigen/Dense>
 
+#include <rlmpc/control/lqr_network.hpp>
 #include <rlmpc/control/rl_plus_mpc.hpp>
 #include <rlmpc/control/rlmpc_trainer.hpp>
 #include <rlmpc/control/warm_start_rl.hpp>
@@ -257,38 +258,17 @@ Options parse(int argc, char** argv) {
 // ---- the NNMPC ---------------------------------------------------------------------------
 
 // Stand-in NNMPC: u = 12 tanh(-K (x - [c0 0 0 0]) / 12), K the discrete LQR gain of the
-// nominal model with the paper's weights, as two ReLU units of a 10-128-1 network, with an
-// input normalisation of the typical magnitudes (so the actor inherits a sensible one).
+// nominal model with the paper's weights, as two ReLU units of a 10-128-1 network
+// (control/lqr_network.hpp), with an input normalisation of the typical magnitudes (so the
+// actor inherits a sensible one).
 Net stand_in_nnmpc() {
-  const rlmpc::QubeServo2<double> qube;
-  const auto model = rlmpc::discretize_zoh(qube.linearized(), 0.01);
   Eigen::Matrix4d q = Eigen::Matrix4d::Zero();
   q.diagonal() << 5, 5, 0, 0;
-  const double r = 0.5;
-  Eigen::Matrix4d p = q;
-  Eigen::RowVector4d k;
-  for (int i = 0; i < 5000; ++i) {
-    k = (model.B.transpose() * p * model.A) / (r + (model.B.transpose() * p * model.B)(0, 0));
-    p = q + model.A.transpose() * p * model.A - (model.A.transpose() * p * model.B) * k;
-  }
-  Net net;
-  Eigen::Matrix<float, 10, 1> scale;
+  const auto k = rlmpc::discrete_lqr_gain(rlmpc::discretize_zoh(rlmpc::QubeServo2<double>().linearized(), 0.01), q,
+                                          Eigen::Matrix<double, 1, 1>::Constant(0.5));
+  Net::Input scale;
   scale << 1.0f, 5.0f, 0.2f, 0.1f, 1, 1, 1, 1, 1, 1;
-  net.input_scale() = scale;
-  auto w0 = net.weights<0>();
-  w0.setZero();
-  for (int j = 0; j < 4; ++j) {
-    w0(0, j) = static_cast<float>(-k(j)) / scale(j);
-    w0(1, j) = static_cast<float>(k(j)) / scale(j);
-  }
-  w0(0, 4) = static_cast<float>(k(0));
-  w0(1, 4) = static_cast<float>(-k(0));
-  auto w1 = net.weights<1>();
-  w1.setZero();
-  w1(0, 0) = 1.0f / 12.0f;
-  w1(0, 1) = -1.0f / 12.0f;
-  net.output_scale().setConstant(12.0f);
-  return net;
+  return rlmpc::lqr_tracking_network<Net>(k, 12.0f, scale);
 }
 
 Net load_nnmpc(const Options& o, bool& stand_in) {

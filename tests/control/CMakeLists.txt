@@ -3,7 +3,7 @@ rlmpc_add_test(rlmpc_supervisor_tests
   SOURCES test_rlmpc_supervisor.cpp test_recovery_shield.cpp
   LABELS control)
 rlmpc_add_test(rlmpc_architecture_tests
-  SOURCES test_rlmpc_architectures.cpp
+  SOURCES test_rlmpc_architectures.cpp test_lqr_network.cpp
   LABELS control)
 
 # NNMPC (policy, dataset generation, training, shipped weights)

@@ -4,7 +4,7 @@
 // and tools/ab/ddpg-update-ab.sh links both objects with the driver below (AB_DRIVER).
 // Chunks of updates alternate between the versions; the report is the mean of each and their
 // ratio. Learners: actor 10-128-1, critic 11-128-128-1 or 11-128-1, batch 64, float, replay
-// buffer of 10^5 random transitions (the bench_rl set-up).
+// buffer of 10^5 random transitions (bench/ddpg_fixture.hpp, the bench_rl set-up).
 #include <chrono>
 #include <cstdio>
 #include <memory>
@@ -30,6 +30,8 @@ int main() {
 #else
 #include <rlmpc/rl/ddpg.hpp>
 
+#include "../../bench/ddpg_fixture.hpp"
+
 namespace {
 using Actor = rlmpc::DdpgActor<float, 10>;
 
@@ -43,16 +45,7 @@ class Learner {
     s.warmup_steps = 0;
     s.gradient_clip_norm = 10.0f;
     s.seed = 1;
-    learner_ = std::make_unique<Ddpg>(s);
-    rlmpc::RandomEngine rng(2);
-    typename Ddpg::State x, next;
-    for (int k = 0; k < 100000; ++k) {
-      for (int i = 0; i < 10; ++i) {
-        x(i) = static_cast<float>(rng.normal());
-        next(i) = static_cast<float>(rng.normal());
-      }
-      learner_->observe(x, learner_->explore(x), static_cast<float>(-rng.uniform()), next, k % 700 == 699);
-    }
+    learner_ = rlmpc_bench::filled_learner<Ddpg>(s, 100000);
   }
   // Mean wall time of one update over `updates` updates, in microseconds.
   double time(int updates) {
