@@ -158,10 +158,10 @@ void BM_TrainerStep(benchmark::State& state) {
   auto learner = std::make_unique<Learner>(s);
   rlmpc::RlmpcTrainerSettings<float> ts;
   // A stabilising NNMPC is needed for the supervisor to train: the LQR law as a network.
-  Eigen::Matrix4d q = Eigen::Matrix4d::Zero();
-  q.diagonal() << 5, 5, 0, 0;
-  const auto k = rlmpc::discrete_lqr_gain(rlmpc::discretize_zoh(rlmpc::QubeServo2<double>().linearized(), 0.01), q,
-                                          Eigen::Matrix<double, 1, 1>::Constant(0.5));
+  const auto paper = rlmpc::qube_paper_mpc_settings<double>();
+  const auto k = rlmpc::discrete_lqr_gain(
+      rlmpc::discretize_zoh(rlmpc::QubeServo2<double>().linearized(), rlmpc::kQubePaperSampleTime),
+      paper.state_weight, paper.input_weight);
   auto nnmpc = std::make_unique<Net>(rlmpc::lqr_tracking_network<Net>(k, 12.0f));
   auto trainer = std::make_unique<rlmpc::RlmpcTrainer<Learner, Net>>(ts, *nnmpc, *learner);
   auto plant = std::make_unique<rlmpc::SimulatedQube<double>>(rlmpc::lab_profile<double>());

@@ -262,10 +262,9 @@ Options parse(int argc, char** argv) {
 // (control/lqr_network.hpp), with an input normalisation of the typical magnitudes (so the
 // actor inherits a sensible one).
 Net stand_in_nnmpc() {
-  Eigen::Matrix4d q = Eigen::Matrix4d::Zero();
-  q.diagonal() << 5, 5, 0, 0;
-  const auto k = rlmpc::discrete_lqr_gain(rlmpc::discretize_zoh(rlmpc::QubeServo2<double>().linearized(), 0.01), q,
-                                          Eigen::Matrix<double, 1, 1>::Constant(0.5));
+  const auto paper = rlmpc::qube_paper_mpc_settings<double>();
+  const auto k = rlmpc::discrete_lqr_gain(rlmpc::discretize_zoh(rlmpc::QubeServo2<double>().linearized(), rlmpc::kQubePaperSampleTime),
+                                          paper.state_weight, paper.input_weight);
   Net::Input scale;
   scale << 1.0f, 5.0f, 0.2f, 0.1f, 1, 1, 1, 1, 1, 1;
   return rlmpc::lqr_tracking_network<Net>(k, 12.0f, scale);

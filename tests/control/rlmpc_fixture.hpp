@@ -12,16 +12,16 @@
 #include "rlmpc/control/lqr_network.hpp"
 #include "rlmpc/model/qube_servo2.hpp"
 #include "rlmpc/model/zoh_discretization.hpp"
+#include "rlmpc/mpc/qube_paper_settings.hpp"
 #include "rlmpc/nn/mlp.hpp"
 #include "rlmpc/rl/ddpg.hpp"
 
 namespace rlmpc::test {
 
 inline Eigen::Matrix<double, 1, 4> qube_lqr_gain() {
-  Eigen::Matrix4d q = Eigen::Matrix4d::Zero();
-  q.diagonal() << 5, 5, 0, 0;
-  return discrete_lqr_gain(discretize_zoh(QubeServo2<double>().linearized(), 0.01), q,
-                           Eigen::Matrix<double, 1, 1>::Constant(0.5));
+  const auto paper = qube_paper_mpc_settings<double>();  // the weights of the header comment
+  return discrete_lqr_gain(discretize_zoh(QubeServo2<double>().linearized(), kQubePaperSampleTime),
+                           paper.state_weight, paper.input_weight);
 }
 
 // The LQR-as-network of the header comment; `Hidden` >= 2 (unused units stay dead).
