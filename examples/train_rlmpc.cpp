@@ -24,7 +24,9 @@
 // The deployed actor (saved, evaluated): the one with the lowest mean cost over noise-free
 // evaluation episodes on the training reference sin(t) at 3 phases, every 10 lab episodes
 // (--select eval, default; docs/rlmpc.md "Checkpoint selection"), --select return (best
-// 10-episode mean training return) or --select last.
+// 10-episode mean training return) or --select last. RL + MPC's learner is rolled back to the
+// best evaluated one when an evaluation costs more than 1.1 x the best, and its actor's step is
+// halved (--revert 0.1 --revert-lr 0.5; --revert 0: off; Warm Start RL: --warm-revert, off).
 // Safety and speed (docs/rlmpc.md, "Recovery shield" and "Speed"): the recovery shield with the
 // nonlinear nominal model and a 0.5 rad/s recovery reference, Warm Start RL's actor anchored to
 // the NNMPC (--anchor 1000), the 11-128-1 critic with TD3, subnormals flushed to zero; each is a
@@ -122,6 +124,11 @@ struct Options {
   int eval_phases = 3;          // --eval-phases K: the selection cost is the mean over K phases
                                 // eval_phase + 2 pi k / K (K episodes per evaluation; 1: session 3's rule)
   double actor_lr_decay = 0;    // --actor-lr-decay T: lab actor step lr / (1 + episode / T) (0: constant)
+  double revert = 0.1;          // --revert F, RL + MPC: an evaluation costing > (1 + F) x the best so far
+                                // restores the best learner (Ddpg::restore) and scales the actor's step
+                                // (0: never; docs/rlmpc.md "Rolling back a drifting learner")
+  double warm_revert = 0;       // --warm-revert F: the same for Warm Start RL (off: it lost 1-3 points)
+  double revert_lr = 0.5;       // --revert-lr G: the actor's step is multiplied by G at each revert
   bool trace_eval = false;      // --trace-eval: print every evaluation episode's cost
   std::vector<double> trace_amplitudes;  // --trace-amplitude A (repeatable): with --trace-eval, also
                                          // print J on A sin(t) (diagnosis only, never selects)
@@ -145,7 +152,8 @@ struct Options {
                "          [--shield-alpha RAD] [--shield-theta RAD] [--trace] [--recovery-rate RAD_PER_S]\n"
                "          [--shield-linear] [--plus-anchor W] [--select eval|return|last]\n"
                "          [--eval-every EPISODES] [--eval-phase RAD] [--eval-phases K] [--actor-lr-decay EPISODES]\n"
-               "          [--critic-lr LR] [--tau TAU] [--trace-eval [--trace-amplitude A]...]\n",
+               "          [--critic-lr LR] [--tau TAU] [--trace-eval [--trace-amplitude A]...]\n"
+               "          [--revert F] [--warm-revert F] [--revert-lr G]\n",
                argv0);
   std::exit(2);
 }
@@ -226,6 +234,12 @@ Options parse(int argc, char** argv) {
       o.eval_phases = std::atoi(next());
     } else if (a == "--actor-lr-decay") {
       o.actor_lr_decay = std::atof(next());
+    } else if (a == "--revert") {
+      o.revert = std::atof(next());
+    } else if (a == "--warm-revert") {
+      o.warm_revert = std::atof(next());
+    } else if (a == "--revert-lr") {
+      o.revert_lr = std::atof(next());
     } else if (a == "--trace-eval") {
       o.trace_eval = true;
     } else if (a == "--trace-amplitude") {
@@ -251,7 +265,8 @@ Options parse(int argc, char** argv) {
   if (full && !episodes_given) o.episodes = 300;
   if (full && !pretrain_given) o.pretrain = 50;
   if (o.episodes < 1 || o.pretrain < 0 || o.seeds < 1 || o.first_seed < 0 || (o.critic_layers != 1 && o.critic_layers != 2) ||
-      o.eval_every < 1 || o.eval_phases < 1 || !(o.actor_lr_decay >= 0)) usage(argv[0]);
+      o.eval_every < 1 || o.eval_phases < 1 || !(o.actor_lr_decay >= 0) ||
+      !(o.revert >= 0) || !(o.warm_revert >= 0) || !(o.revert_lr > 0 && o.revert_lr <= 1)) usage(argv[0]);
   return o;
 }
 
@@ -454,6 +469,11 @@ struct TracingPlant {
 struct TrainingRun {
   Net actor;              // the deployed actor (Options::select)
   long kept_episode = 0;  // the lab episode after which `actor` was taken
+  int reverts = 0;        // --revert: how often the learner was rolled back to the best one
+  // --select eval: the best and the last selection cost (how far the final learner is from the
+  // best one it passed: the learner's convergence), NaN otherwise.
+  double best_cost = std::numeric_limits<double>::quiet_NaN();
+  double final_cost = std::numeric_limits<double>::quiet_NaN();
   std::vector<rlmpc::EpisodeSummary<float>> pretrain_returns, lab_returns;
   rlmpc::SupervisorCounters lab_counters, sim_counters;
   bool fault = false;
@@ -536,6 +556,11 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
                           ? selection_cost(initial_actor)
                           : -std::numeric_limits<double>::infinity();
   run.actor = initial_actor;
+  // --revert / --warm-revert: the learner state of the best evaluation so far, to roll back to.
+  const double revert = arch == Arch::WarmStartRl ? o.warm_revert : o.revert;
+  auto best_learner = std::make_unique<typename LearnerT::Checkpoint>();
+  lab->save(*best_learner);
+  double actor_lr_scale = 1.0;  // product of the --revert-lr factors so far
   // --trace-amplitude: the cost on other references, printed next to the selection's (diagnosis).
   auto trace_other_amplitudes = [&](const Net& actor) {
     for (double a : o.trace_amplitudes) std::printf("  %.1f sin(t): %.4f", a, evaluate_rl(arch, nnmpc, actor, a, nullptr));
@@ -548,10 +573,10 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
   const auto mode = trainer.run(traced, o.episodes, max_steps, [&](const rlmpc::EpisodeSummary<float>& e) {
     run.lab_returns.push_back(e);
     const std::size_t n = run.lab_returns.size();
-    if (o.actor_lr_decay > 0) {
-      const double lr0 = lab->settings().actor_learning_rate;
-      const float lr = static_cast<float>(lr0 / (1.0 + static_cast<double>(n) / o.actor_lr_decay));
-      lab->set_learning_rates(lr, lab->critic_learning_rate());
+    if (o.actor_lr_decay > 0 || actor_lr_scale != 1.0) {
+      const double decay = o.actor_lr_decay > 0 ? 1.0 + static_cast<double>(n) / o.actor_lr_decay : 1.0;
+      const double lr = lab->settings().actor_learning_rate * actor_lr_scale / decay;
+      lab->set_learning_rates(static_cast<float>(lr), lab->critic_learning_rate());
     }
     if (o.select == Selection::Return && n >= 10) {
       double mean10 = 0;
@@ -565,6 +590,7 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
     if (o.select == Selection::Evaluation &&
         (n % static_cast<std::size_t>(o.eval_every) == 0 || n == static_cast<std::size_t>(o.episodes))) {
       const double j = selection_cost(lab->actor());
+      run.final_cost = j;
       if (o.trace_eval) {
         std::printf("  eval episode %zu: J %.4f%s", n, j, j < best_score ? " (best)" : "");
         trace_other_amplitudes(lab->actor());
@@ -573,6 +599,14 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
         best_score = j;
         run.actor = lab->actor();
         run.kept_episode = static_cast<long>(n);
+        lab->save(*best_learner);
+      } else if (revert > 0 && j > (1.0 + revert) * best_score) {
+        // The learner drifted (docs/rlmpc.md): continue from the best one, with a smaller actor step.
+        lab->restore(*best_learner);
+        actor_lr_scale *= o.revert_lr;
+        lab->set_learning_rates(static_cast<float>(lab->actor_learning_rate() * o.revert_lr), lab->critic_learning_rate());
+        ++run.reverts;
+        if (o.trace_eval) std::printf("  reverted to the learner of episode %ld\n", run.kept_episode);
       }
     }
     if (o.trace && e.soft_violation) {
@@ -589,6 +623,7 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
     if (o.trace) traced.print();
   }
   run.lab_counters = trainer.supervisor().counters();
+  if (o.select == Selection::Evaluation) run.best_cost = best_score;
   if (o.select == Selection::Last || (o.select == Selection::Return && run.kept_episode == 0)) {
     run.actor = lab->actor();
     run.kept_episode = static_cast<long>(run.lab_returns.size());
@@ -696,7 +731,7 @@ int main(int argc, char** argv) {
     const double j_nn = evaluate_lab(network_actor(nn_policy), 1.0, nullptr);
     std::printf("lab plant, sin(t), J_ac 7-14 s: NNMPC %.4f, %s %.4f (%+.1f %%)\n", j_nn, rlmpc::to_string(o.arch),
                 j_rl, 100.0 * (j_rl - j_nn) / j_nn);
-    std::printf("deployed actor: after lab episode %ld (%s)\n", run.kept_episode, selection_name(o.select));
+    std::printf("deployed actor: after lab episode %ld (%s), %d reverts\n", run.kept_episode, selection_name(o.select), run.reverts);
     std::printf("wrote %s/%s\n", o.out.string().c_str(), run_file(o.arch, o.seed, "{returns.csv,actor.rlw,critic.rlw}").c_str());
     return run.fault ? 1 : 0;
   }
@@ -751,8 +786,8 @@ int main(int argc, char** argv) {
       double last10 = 0;
       const std::size_t n = std::min<std::size_t>(10, run.lab_returns.size());
       for (std::size_t i = run.lab_returns.size() - n; i < run.lab_returns.size(); ++i) last10 += run.lab_returns[i].episode_return / n;
-      std::printf("%-13s seed %d: %.1f s, actor of episode %ld, lab soft violations %ld, shield %ld, hard %ld, first-10 mean return %.1f, last-10 %.1f, J_ac sin(t) %.4f\n",
-                  rlmpc::to_string(arch), static_cast<int>(seed), run.seconds, run.kept_episode, run.lab_counters.soft_violations,
+      std::printf("%-13s seed %d: %.1f s, actor of episode %ld, reverts %d, lab soft violations %ld, shield %ld, hard %ld, first-10 mean return %.1f, last-10 %.1f, selection J best %.4f final %.4f, J_ac sin(t) %.4f\n",
+                  rlmpc::to_string(arch), static_cast<int>(seed), run.seconds, run.kept_episode, run.reverts, run.lab_counters.soft_violations,
                   run.lab_counters.predicted_violations, run.lab_counters.hard_violations,
                   [&] {
                     double f = 0;
@@ -760,7 +795,7 @@ int main(int argc, char** argv) {
                     for (std::size_t i = 0; i < m; ++i) f += run.lab_returns[i].episode_return / m;
                     return f;
                   }(),
-                  last10, j_rl[ai].back()[2]);
+                  last10, run.best_cost, run.final_cost, j_rl[ai].back()[2]);
       std::fflush(stdout);
     }
   }

@@ -340,6 +340,40 @@ TEST(Ddpg, SetLearningRatesScalesTheNextAdamSteps) {
   EXPECT_EQ(halved->actor_learning_rate(), 0.5 * small_settings().actor_learning_rate);  // unchanged by a refusal
 }
 
+// Rolling back (train_rlmpc --revert): after restore() the learner continues exactly as one that
+// never took the steps in between, with the learning rates in force at the restore. TD3 with its
+// smoothing noise clipped to 0 (deterministic targets) covers both critics, their targets and
+// Adam moments; an even number of steps in between keeps the policy delay's phase.
+TEST(Ddpg, RestoreReturnsToTheSavedLearner) {
+  auto s = small_settings();
+  s.twin_delayed = true;
+  s.target_noise_clip = 0;
+  auto rolled_back = std::make_unique<Learner>(s);
+  auto straight = std::make_unique<Learner>(s);
+  auto checkpoint = std::make_unique<Learner::Checkpoint>();
+  for (std::uint64_t k = 0; k < 3; ++k) {
+    for (auto* l : {rolled_back.get(), straight.get()}) ASSERT_EQ(l->update(make_batch(200 + k)).status, DdpgStatus::Updated);
+  }
+  rolled_back->save(*checkpoint);
+  for (std::uint64_t k = 0; k < 4; ++k) ASSERT_EQ(rolled_back->update(make_batch(300 + k)).status, DdpgStatus::Updated);
+  ASSERT_FALSE(rolled_back->actor() == straight->actor());
+  ASSERT_FALSE(rolled_back->critic(1) == straight->critic(1));
+  rolled_back->set_learning_rates(0.5 * s.actor_learning_rate, 0.25 * s.critic_learning_rate);
+  straight->set_learning_rates(0.5 * s.actor_learning_rate, 0.25 * s.critic_learning_rate);
+  rolled_back->restore(*checkpoint);
+  EXPECT_EQ(rolled_back->actor_learning_rate(), 0.5 * s.actor_learning_rate);
+  EXPECT_EQ(rolled_back->critic_learning_rate(), 0.25 * s.critic_learning_rate);
+  for (std::uint64_t k = 0; k < 2; ++k) {
+    for (auto* l : {rolled_back.get(), straight.get()}) ASSERT_EQ(l->update(make_batch(400 + k)).status, DdpgStatus::Updated);
+  }
+  EXPECT_TRUE(rolled_back->actor() == straight->actor());
+  EXPECT_TRUE(rolled_back->target_actor() == straight->target_actor());
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_TRUE(rolled_back->critic(i) == straight->critic(i)) << "critic " << i;
+    EXPECT_TRUE(rolled_back->target_critic(i) == straight->target_critic(i)) << "target critic " << i;
+  }
+}
+
 TEST(Ddpg, NonFiniteBatchChangesNothing) {
   auto learner = std::make_unique<Learner>(small_settings());
   auto b = make_batch(7);

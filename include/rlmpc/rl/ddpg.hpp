@@ -378,6 +378,45 @@ class Ddpg {
   [[nodiscard]] Scalar actor_learning_rate() const noexcept { return actor_optimizer_.settings.learning_rate; }
   [[nodiscard]] Scalar critic_learning_rate() const noexcept { return critic_optimizer_[0].settings.learning_rate; }
 
+  // What the learner has learned so far: the networks, their targets and the Adam moments (not
+  // the replay buffer, the anchor, the noise, the random streams nor the update counters). For
+  // rolling back to an earlier, better actor (train_rlmpc --revert, docs/rlmpc.md). Large (two
+  // copies of every network and the optimiser moments): keep one with std::make_unique.
+  struct Checkpoint {
+    Actor actor;
+    Actor target_actor;
+    Critic critic[2];
+    Critic target_critic[2];
+    Adam<Scalar, Actor::kParameterCount> actor_optimizer;
+    Adam<Scalar, Critic::kParameterCount> critic_optimizer[2];
+  };
+  void save(Checkpoint& checkpoint) const noexcept {
+    checkpoint.actor = actor_;
+    checkpoint.target_actor = target_actor_;
+    for (int i = 0; i < 2; ++i) {
+      checkpoint.critic[i] = critic_[i];
+      checkpoint.target_critic[i] = target_critic_[i];
+      checkpoint.critic_optimizer[i] = critic_optimizer_[i];
+    }
+    checkpoint.actor_optimizer = actor_optimizer_;
+  }
+  // Restores a save()d state. The learning rates in force stay (a schedule owns them), and so
+  // does everything save() does not keep.
+  void restore(const Checkpoint& checkpoint) noexcept {
+    const Scalar actor_rate = actor_learning_rate();
+    const Scalar critic_rate = critic_learning_rate();
+    actor_ = checkpoint.actor;
+    target_actor_ = checkpoint.target_actor;
+    for (int i = 0; i < 2; ++i) {
+      critic_[i] = checkpoint.critic[i];
+      target_critic_[i] = checkpoint.target_critic[i];
+      critic_optimizer_[i] = checkpoint.critic_optimizer[i];
+      critic_optimizer_[i].settings.learning_rate = critic_rate;
+    }
+    actor_optimizer_ = checkpoint.actor_optimizer;
+    actor_optimizer_.settings.learning_rate = actor_rate;
+  }
+
   // Forgets the Adam moments (e.g. after a transfer to the real plant).
   void reset_optimizers() noexcept {
     actor_optimizer_.reset();
