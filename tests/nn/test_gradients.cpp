@@ -165,6 +165,52 @@ TYPED_TEST(Gradients, BatchForwardMatchesSingleSampleForward) {
   }
 }
 
+// backward_inputs (a block of input rows, no parameter gradient) gives the same rows as
+// backward's full input gradient, and backward gives the same parameter gradient with or
+// without the input gradient: on shapes that take the fused one-hidden-layer kernels (Paper,
+// TanhNet in float) and on shapes that do not.
+TYPED_TEST(Gradients, InputRowsAndParameterGradientAgreeAcrossEntryPoints) {
+  using Net = typename TypeParam::Net;
+  using S = typename Net::ScalarType;
+  constexpr int kBatch = TypeParam::kBatch;
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto net = std::make_unique<Net>();
+  randomize(*net, rng);
+  Eigen::Matrix<S, Net::kInputs, kBatch> x;
+  Eigen::Matrix<S, Net::kOutputs, kBatch> c;
+  for (int i = 0; i < x.size(); ++i) x(i) = static_cast<S>(1.5 * u(rng));
+  for (int i = 0; i < c.size(); ++i) c(i) = static_cast<S>(u(rng));
+  auto tape = std::make_unique<typename Net::template Tape<kBatch>>();
+  net->forward(x, *tape);
+  Eigen::Matrix<S, Eigen::Dynamic, 1> with_inputs(Net::kParameterCount);
+  Eigen::Matrix<S, Eigen::Dynamic, 1> without_inputs(Net::kParameterCount);
+  Eigen::Matrix<S, Net::kInputs, kBatch> input_grad;
+  net->backward(*tape, c, with_inputs, &input_grad);
+  net->backward(*tape, c, without_inputs, static_cast<Eigen::Matrix<S, Net::kInputs, kBatch>*>(nullptr));
+  // Same products; the compiler may contract a * b + c into an FMA differently at the two call
+  // sites, so equal to a few ulp rather than bit for bit.
+  const double tol = std::is_same_v<S, float> ? 1e-6 : 1e-14;
+  EXPECT_LE((with_inputs - without_inputs).cwiseAbs().maxCoeff(), tol * with_inputs.cwiseAbs().maxCoeff());
+
+  constexpr int kFirst = Net::kInputs / 2;
+  constexpr int kRows = Net::kInputs - kFirst;
+  Eigen::Matrix<S, kRows, kBatch> rows;
+  net->template backward_inputs<kFirst, kRows>(*tape, c, rows);
+  // Same products, possibly summed in another order (per-sample sums vs a GEMM).
+  const double scale = input_grad.cwiseAbs().maxCoeff();
+  for (int j = 0; j < kBatch; ++j) {
+    for (int k = 0; k < kRows; ++k) {
+      EXPECT_NEAR(rows(k, j), input_grad(kFirst + k, j), tol * scale) << "row " << kFirst + k << " sample " << j;
+    }
+  }
+  Eigen::Matrix<S, 1, kBatch> last_row;
+  net->template backward_inputs<Net::kInputs - 1, 1>(*tape, c, last_row);
+  for (int j = 0; j < kBatch; ++j) {
+    EXPECT_NEAR(last_row(0, j), input_grad(Net::kInputs - 1, j), tol * scale) << "sample " << j;
+  }
+}
+
 #if RLMPC_NN_GRADIENT_SET == 1
 // A NaN anywhere in a hidden layer reaches the output of both forward paths (ReLU propagates
 // NaN), so the policies' finiteness check on the output sees it.

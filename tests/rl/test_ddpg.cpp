@@ -17,6 +17,9 @@ constexpr int kBatch = 6;
 using Actor = DdpgActor<double, kS, 1, 8>;
 using Critic = DdpgCritic<double, kS, 1, 8>;
 using Learner = Ddpg<double, Actor, Critic, 64, kBatch>;
+// The one-hidden-layer critic: its backward runs Mlp's fused hidden-layer kernels.
+using CriticOneHidden = DdpgCriticOneHidden<double, kS, 1, 8>;
+using LearnerOneHidden = Ddpg<double, Actor, CriticOneHidden, 64, kBatch>;
 using Vec = Eigen::VectorXd;
 
 DdpgSettings<double> small_settings() {
@@ -69,7 +72,8 @@ double worst_finite_difference_error(Net net, const Vec& analytic, Loss&& loss) 
   return worst;
 }
 
-double td_loss(const Critic& critic, const Learner::Sample& b, const Learner::Row& y) {
+template <typename CriticNet>
+double td_loss(const CriticNet& critic, const Learner::Sample& b, const Learner::Row& y) {
   double loss = 0;
   for (int j = 0; j < kBatch; ++j) {
     const double e = critic.forward(join(b.states.col(j), b.actions(0, j)))(0) - y(j);
@@ -79,7 +83,8 @@ double td_loss(const Critic& critic, const Learner::Sample& b, const Learner::Ro
 }
 
 // -J = -1/M sum Q(s_i, mu(s_i)), sample by sample.
-double negative_objective(const Actor& actor, const Critic& critic, const Learner::StateBatch& s) {
+template <typename CriticNet>
+double negative_objective(const Actor& actor, const CriticNet& critic, const Learner::StateBatch& s) {
   double sum = 0;
   for (int j = 0; j < kBatch; ++j) {
     const Eigen::Vector3d sj = s.col(j);
@@ -89,7 +94,8 @@ double negative_objective(const Actor& actor, const Critic& critic, const Learne
 }
 
 // A few updates so that the online networks and their targets differ.
-void diverge_targets(Learner& learner) {
+template <typename AnyLearner>
+void diverge_targets(AnyLearner& learner) {
   for (int k = 0; k < 3; ++k) learner.update(make_batch(100 + static_cast<std::uint64_t>(k)));
   ASSERT_FALSE(learner.actor() == learner.target_actor());
   ASSERT_FALSE(learner.critic() == learner.target_critic());
@@ -202,6 +208,35 @@ TEST(Ddpg, ActorGradientMatchesFiniteDifferencesOfQOfMu) {
   EXPECT_NEAR(-objective, negative_objective(learner->actor(), learner->critic(), b.states), 1e-12);
   const Vec analytic = learner->actor_gradient();
   ASSERT_GT(analytic.norm(), 1e-6);  // a vanishing gradient would pass trivially
+  const double worst = worst_finite_difference_error(learner->actor(), analytic, [&](const Actor& net) {
+    return negative_objective(net, learner->critic(), b.states);
+  });
+  EXPECT_LT(worst, 1e-5);
+}
+
+TEST(Ddpg, OneHiddenLayerCriticGradientMatchesFiniteDifferencesOfTheTdLoss) {
+  auto learner = std::make_unique<LearnerOneHidden>(small_settings());
+  diverge_targets(*learner);
+  const auto b = make_batch(5);
+  learner->compute_td_targets(b);
+  const Learner::Row y = learner->targets();
+  const double loss = learner->compute_critic_gradient(0, b);
+  EXPECT_NEAR(loss, td_loss(learner->critic(), b, y), 1e-12);
+  const Vec analytic = learner->critic_gradient(0);
+  const double worst = worst_finite_difference_error(learner->critic(), analytic, [&](const CriticOneHidden& net) {
+    return td_loss(net, b, y);
+  });
+  EXPECT_LT(worst, 1e-5);
+}
+
+TEST(Ddpg, ActorGradientThroughAOneHiddenLayerCriticMatchesFiniteDifferences) {
+  auto learner = std::make_unique<LearnerOneHidden>(small_settings());
+  diverge_targets(*learner);
+  const auto b = make_batch(6);
+  const double objective = learner->compute_actor_gradient(b.states);
+  EXPECT_NEAR(-objective, negative_objective(learner->actor(), learner->critic(), b.states), 1e-12);
+  const Vec analytic = learner->actor_gradient();
+  ASSERT_GT(analytic.norm(), 1e-6);
   const double worst = worst_finite_difference_error(learner->actor(), analytic, [&](const Actor& net) {
     return negative_objective(net, learner->critic(), b.states);
   });

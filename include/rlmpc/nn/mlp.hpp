@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <numbers>
 #include <tuple>
@@ -77,6 +78,45 @@ inline void activate_in_registers(Vector& z) noexcept {
     z = z.cwiseMax(typename Vector::Scalar(0));
   } else if constexpr (!std::is_same_v<Act, Identity>) {
     for (int i = 0; i < z.size(); ++i) z(i) = Act::apply(z(i));
+  }
+}
+
+// d * ReLU'(y) = d * (y > 0 ? 1 : 0) as an Eigen functor with a packet version, so that the
+// product stays in Eigen's full-width vector registers. The same product written as a scalar
+// loop is vectorized by GCC at 256 bits and then re-read at 512 bits through the stack (a
+// store-forwarding stall: it made the fused backward slower than the unfused one).
+struct ReluDerivativeProduct {
+  template <typename Scalar>
+  Scalar operator()(const Scalar& d, const Scalar& y) const noexcept {
+    return d * ReLU::derivative_from_output(y);
+  }
+  template <typename Packet>
+  Packet packetOp(const Packet& d, const Packet& y) const noexcept {
+    using namespace Eigen::internal;
+    // All-ones bits where 0 < y (false for NaN, as in derivative_from_output), masked onto 1.
+    return pmul(d, pand(pcmp_lt(pzero(y), y), pset1<Packet>(1)));
+  }
+};
+
+}  // namespace detail
+}  // namespace rlmpc
+
+template <>
+struct Eigen::internal::functor_traits<rlmpc::detail::ReluDerivativeProduct> {
+  enum { Cost = 3 * NumTraits<float>::AddCost, PacketAccess = true };
+};
+
+namespace rlmpc {
+namespace detail {
+
+// d *= f'(y) for small fixed-size vectors held in registers (the same arithmetic as
+// multiply_activation_derivative below, which works on arrays in memory).
+template <typename Act, typename Vector, typename Outputs>
+inline void multiply_derivative_in_registers(Vector& d, const Outputs& y) noexcept {
+  if constexpr (std::is_same_v<Act, ReLU>) {
+    d = d.binaryExpr(y, ReluDerivativeProduct{});
+  } else if constexpr (!std::is_same_v<Act, Identity>) {
+    for (int i = 0; i < d.size(); ++i) d(i) *= Act::derivative_from_output(y(i));
   }
 }
 
@@ -264,8 +304,23 @@ class Mlp {
     static_assert(Derived::RowsAtCompileTime == kInputs && Derived::ColsAtCompileTime == Batch,
                   "Mlp::forward: the input batch must be kInputs x Batch");
     auto normalized = tape.template slot<kInputs>(0);
-    normalized.noalias() = ((x.derived().colwise() - input_offset_).array().colwise() * input_scale_.array()).matrix();
-    forward_batch_layer<0>(tape);
+    if constexpr (narrow_layer<0>()) {
+      // The first layer's per-sample kernel normalises each raw column as it reads it (a
+      // separate pass over the kInputs x Batch input does not vectorize for odd kInputs).
+      const auto& raw = x.derived();
+      narrow_forward<0>(
+          [&](int j) {
+            const Input a = (raw.col(j) - input_offset_).cwiseProduct(input_scale_);
+            normalized.col(j) = a;
+            return a;
+          },
+          tape);
+      forward_batch_after<0>(tape);
+    } else {
+      normalized.noalias() =
+          ((x.derived().colwise() - input_offset_).array().colwise() * input_scale_.array()).matrix();
+      forward_batch_layer<0>(tape);
+    }
     auto out = tape.template slot<kOutputs>(kLayerCount + 1);
     out.noalias() = (tape.template slot<kOutputs>(kLayerCount).array().colwise() * output_scale_.array()).matrix();
   }
@@ -287,7 +342,22 @@ class Mlp {
     constexpr int kLast = kLayerCount - 1;
     auto delta = tape.template delta<Layer<kLast>::kOutputs>(kLast % 2);
     delta.noalias() = (output_gradient.derived().array().colwise() * output_scale_.array()).matrix();
-    backward_layer<kLast>(tape, gradient, input_gradient);
+    backward_layer<kLast, true, 0, kInputs>(tape, gradient, input_gradient);
+  }
+
+  // dLoss/dx w.r.t. the raw inputs First .. First + Rows - 1 only, per sample, without the
+  // parameter gradient (about a third of backward's work saved): e.g. dQ/da of a critic whose
+  // input is [s; a], for the deterministic policy gradient. output_gradient as in backward.
+  template <int First, int Rows, int Batch, typename GradDerived>
+  void backward_inputs(const Tape<Batch>& tape, const Eigen::MatrixBase<GradDerived>& output_gradient,
+                       Eigen::Matrix<Scalar, Rows, Batch>& input_gradient) const noexcept {
+    static_assert(First >= 0 && Rows > 0 && First + Rows <= kInputs, "Mlp::backward_inputs: rows out of range");
+    static_assert(GradDerived::RowsAtCompileTime == kOutputs && GradDerived::ColsAtCompileTime == Batch,
+                  "Mlp::backward_inputs: the output gradient must be kOutputs x Batch");
+    constexpr int kLast = kLayerCount - 1;
+    auto delta = tape.template delta<Layer<kLast>::kOutputs>(kLast % 2);
+    delta.noalias() = (output_gradient.derived().array().colwise() * output_scale_.array()).matrix();
+    backward_layer<kLast, false, First, Rows>(tape, nullptr, &input_gradient);
   }
 
   friend bool operator==(const Mlp& a, const Mlp& b) noexcept {
@@ -338,14 +408,21 @@ class Mlp {
     }
   }
 
-  // Rows r .. r + Rows - 1 of z = W a + b for one sample, accumulated column by column.
-  template <int L, int Rows, typename InVec>
-  RLMPC_FLATTEN Eigen::Matrix<Scalar, Rows, 1> affine_rows(const InVec& a, int r) const noexcept {
+  // Rows r .. r + Rows - 1 of z = W a + b for the N samples in the columns of a (N = 1: the
+  // single-sample forward), accumulated column by column of W. Each chunk of W that is loaded
+  // feeds N products: the batch forward takes samples in pairs (kBlockSamples), which halves the
+  // loads per FMA and keeps two independent accumulation chains in flight.
+  template <int L, int Rows, int N = 1, typename InBlock>
+  RLMPC_FLATTEN Eigen::Matrix<Scalar, Rows, N> affine_rows(const InBlock& a, int r) const noexcept {
     constexpr int kIn = Layer<L>::kInputs;
     constexpr int kOut = Layer<L>::kOutputs;
+    using Chunk = Eigen::Map<const Eigen::Matrix<Scalar, Rows, 1>>;
     const Scalar* w = parameters_.data() + kLayerOffsets[L];
-    Eigen::Matrix<Scalar, Rows, 1> acc = Eigen::Map<const Eigen::Matrix<Scalar, Rows, 1>>(w + kIn * kOut + r);
-    for (int j = 0; j < kIn; ++j) acc += Eigen::Map<const Eigen::Matrix<Scalar, Rows, 1>>(w + j * kOut + r) * a(j);
+    Eigen::Matrix<Scalar, Rows, N> acc;
+    for (int s = 0; s < N; ++s) acc.col(s) = Chunk(w + kIn * kOut + r);
+    for (int j = 0; j < kIn; ++j) {
+      for (int s = 0; s < N; ++s) acc.col(s) += Chunk(w + j * kOut + r) * a(j, s);
+    }
     return acc;
   }
 
@@ -370,21 +447,32 @@ class Mlp {
     return z;
   }
 
-  // The pre-activation of the single output of layer L + 1 (the last layer) from the input a of
-  // hidden layer L, without storing the hidden activations: each chunk of rows is computed,
-  // activated and multiplied into the last layer's weight row while it is in registers.
-  template <int L, typename InVec>
-  RLMPC_FLATTEN Scalar hidden_to_single_output(const InVec& a) const noexcept {
+  // The pre-activations of the single output of layer L + 1 (the last layer) for the N samples
+  // in the columns of a, the inputs of hidden layer L: each chunk of rows is computed, activated
+  // and multiplied into the last layer's weight row while it is in registers. With a Scalar*
+  // `hidden`, the hidden activations are also stored there (kOut values per sample, one sample
+  // after the other): the batch forward keeps them for backward. The single-sample forward
+  // passes nullptr, so that the stores are compiled out (and the result is a plain std::array,
+  // returned in registers, as a 1 x 1 Eigen matrix would not be).
+  template <int L, int N = 1, typename InBlock, typename HiddenOut = std::nullptr_t>
+  RLMPC_FLATTEN std::array<Scalar, N> hidden_to_single_output(const InBlock& a, HiddenOut hidden = nullptr) const noexcept {
     constexpr int kOut = Layer<L>::kOutputs;
     constexpr int kRows = chunk_rows<L>();
     const Scalar* v = parameters_.data() + kLayerOffsets[L + 1];  // 1 x kOut, then the bias
-    Eigen::Matrix<Scalar, kRows, 1> partial = Eigen::Matrix<Scalar, kRows, 1>::Zero();
+    const Eigen::Map<const Eigen::Matrix<Scalar, kOut, 1>> v_row(v);
+    std::array<Scalar, N> y;
+    y.fill(v[kOut]);
     for (int r = 0; r < kOut; r += kRows) {
-      Eigen::Matrix<Scalar, kRows, 1> h = affine_rows<L, kRows>(a, r);
+      Eigen::Matrix<Scalar, kRows, N> h = affine_rows<L, kRows, N>(a, r);
       detail::activate_in_registers<typename Layer<L>::ActivationType>(h);
-      partial += h.cwiseProduct(Eigen::Map<const Eigen::Matrix<Scalar, kRows, 1>>(v + r));
+      for (int s = 0; s < N; ++s) {
+        if constexpr (!std::is_null_pointer_v<HiddenOut>) {
+          Eigen::Map<Eigen::Matrix<Scalar, kRows, 1>>(hidden + s * kOut + r) = h.col(s);
+        }
+        y[s] += h.col(s).cwiseProduct(v_row.template segment<kRows>(r)).sum();
+      }
     }
-    return partial.sum() + v[kOut];
+    return y;
   }
 
   // True if layer L is the hidden layer before a single-output last layer that fits the
@@ -403,7 +491,7 @@ class Mlp {
     if constexpr (feeds_single_output<L>()) {
       // A hidden layer followed by a single-output last layer (the NNMPC and the actor).
       Output y;
-      y(0) = hidden_to_single_output<L>(a);
+      y(0) = hidden_to_single_output<L>(a)[0];
       detail::apply_activation<typename Layer<L + 1>::ActivationType>(y.data(), 1);
       return y.cwiseProduct(output_scale_);
     } else {
@@ -417,31 +505,81 @@ class Mlp {
     }
   }
 
+  // True if the batch forward of layer L runs sample by sample (narrow_forward).
+  template <int L>
+  static constexpr bool narrow_layer() {
+    return Layer<L>::kInputs <= kNarrowInputs && chunk_rows<L>() > 0;
+  }
+
   template <int L, int Batch>
   void forward_batch_layer(Tape<Batch>& tape) const noexcept {
     using LayerL = Layer<L>;
-    auto in = tape.template slot<LayerL::kInputs>(L);
-    auto out = tape.template slot<LayerL::kOutputs>(L + 1);
-    if constexpr (LayerL::kInputs <= kNarrowInputs && chunk_rows<L>() > 0) {
-      narrow_forward<L, Batch>(in, out);
+    if constexpr (narrow_layer<L>()) {
+      const auto in = tape.template slot<LayerL::kInputs>(L);
+      narrow_forward<L>([&](int j) { return Eigen::Matrix<Scalar, LayerL::kInputs, 1>(in.col(j)); }, tape);
     } else {
-      out.noalias() = weights<L>() * in;
-      out.colwise() += bias<L>();
+      auto out = tape.template slot<LayerL::kOutputs>(L + 1);
+      const auto in = tape.template slot<LayerL::kInputs>(L);
+      if constexpr (LayerL::kOutputs == 1) {
+        // A single output after a wide layer (the two-hidden-layer critic): one vectorized dot
+        // product per sample (affine), instead of Eigen's matrix-vector product for this shape.
+        for (int j = 0; j < Batch; ++j) out.col(j) = affine<L>(in.col(j));
+      } else {
+        out.noalias() = weights<L>() * in;
+        out.colwise() += bias<L>();
+      }
       detail::apply_activation<typename LayerL::ActivationType>(out.data(), LayerL::kOutputs * Batch);
     }
-    if constexpr (L + 1 < kLayerCount) forward_batch_layer<L + 1>(tape);
+    forward_batch_after<L>(tape);
   }
 
-  // The batch forward of a layer with few inputs, sample by sample with the single-sample
-  // kernel: bias, products and activation in registers, one store per output.
-  template <int L, int Batch, typename In, typename Out>
-  RLMPC_FLATTEN void narrow_forward(const In& in, Out& out) const noexcept {
+  // The layers after layer L, or after L + 1 when narrow_forward computed that one too.
+  template <int L, int Batch>
+  void forward_batch_after(Tape<Batch>& tape) const noexcept {
+    constexpr int kNext = narrow_layer<L>() && feeds_single_output<L>() ? L + 2 : L + 1;
+    if constexpr (kNext < kLayerCount) forward_batch_layer<kNext>(tape);
+  }
+
+  // Samples per block of the batch forward's narrow kernel (affine_rows).
+  static constexpr int kBlockSamples = 2;
+
+  // The batch forward of narrow layer L, in blocks of kBlockSamples samples with the
+  // single-sample kernels: bias, products and activation in registers, one store per output.
+  // input(j) returns sample j's input column. When a single-output last layer follows, its
+  // output is computed in the same pass while the hidden values are in registers (instead of a
+  // 1 x kOut x Batch product that reads them back) and written to its tape slot (activated,
+  // before output scaling).
+  template <int L, int Batch, typename InputColumn>
+  RLMPC_FLATTEN void narrow_forward(const InputColumn& input, Tape<Batch>& tape) const noexcept {
+    constexpr int kFullBlocks = Batch / kBlockSamples * kBlockSamples;
+    int j = 0;
+    for (; j < kFullBlocks; j += kBlockSamples) narrow_forward_block<L, kBlockSamples>(input, tape, j);
+    if constexpr (kFullBlocks < Batch) {
+      for (; j < Batch; ++j) narrow_forward_block<L, 1>(input, tape, j);
+    }
+    if constexpr (feeds_single_output<L>()) {
+      // The output layer's activation over the whole row at once (vectorized; per sample, the
+      // rational tanh ran as scalar code).
+      detail::apply_activation<typename Layer<L + 1>::ActivationType>(tape.template slot<1>(L + 2).data(), Batch);
+    }
+  }
+
+  // Samples j .. j + N - 1 of narrow_forward.
+  template <int L, int N, int Batch, typename InputColumn>
+  RLMPC_FLATTEN void narrow_forward_block(const InputColumn& input, Tape<Batch>& tape, int j) const noexcept {
+    constexpr int kOut = Layer<L>::kOutputs;
     constexpr int kRows = chunk_rows<L>();
-    for (int j = 0; j < Batch; ++j) {
-      for (int r = 0; r < Layer<L>::kOutputs; r += kRows) {
-        Eigen::Matrix<Scalar, kRows, 1> h = affine_rows<L, kRows>(in.col(j), r);
+    Eigen::Matrix<Scalar, Layer<L>::kInputs, N> a;
+    for (int s = 0; s < N; ++s) a.col(s) = input(j + s);
+    auto out = tape.template slot<kOut>(L + 1);
+    if constexpr (feeds_single_output<L>()) {
+      const std::array<Scalar, N> z = hidden_to_single_output<L, N>(a, out.col(j).data());
+      for (int s = 0; s < N; ++s) tape.template slot<1>(L + 2)(j + s) = z[s];  // activated in narrow_forward
+    } else {
+      for (int r = 0; r < kOut; r += kRows) {
+        Eigen::Matrix<Scalar, kRows, N> h = affine_rows<L, kRows, N>(a, r);
         detail::activate_in_registers<typename Layer<L>::ActivationType>(h);
-        out.col(j).template segment<kRows>(r) = h;
+        out.template block<kRows, N>(r, j) = h;
       }
     }
   }
@@ -459,10 +597,41 @@ class Mlp {
     }
   }
 
+  // True if layer L's weight gradient runs in narrow_parameter_gradient.
+  template <int L>
+  static constexpr bool narrow_gradient_layer() {
+    return Layer<L>::kInputs <= kNarrowInputs && narrow_gradient_rows<L>() > 0;
+  }
+
+  // True for a network of one hidden layer with few inputs and a single output (the actor and
+  // the one-hidden-layer critic): the hidden layer's delta v d_j .* f'(h_j) (v the output
+  // layer's weight row, d_j the output's delta) is then formed in registers where it is used,
+  // chunk by chunk (hidden_delta_rows), never stored.
+  static constexpr bool fuses_hidden_delta() {
+    if constexpr (kLayerCount == 2) {
+      return kOutputs == 1 && narrow_gradient_layer<0>();
+    } else {
+      return false;
+    }
+  }
+
+  // Rows r .. r + Rows - 1 of the hidden layer's delta for sample j (fuses_hidden_delta), from
+  // the output's delta d_j: the same products as the generic W^T delta .* f'(h).
+  template <int Rows, int Batch>
+  Eigen::Matrix<Scalar, Rows, 1> hidden_delta_rows(const Tape<Batch>& tape, Scalar output_delta, int j,
+                                                   int r) const noexcept {
+    const Scalar* v = parameters_.data() + kLayerOffsets[1];
+    Eigen::Matrix<Scalar, Rows, 1> d = Eigen::Map<const Eigen::Matrix<Scalar, Rows, 1>>(v + r) * output_delta;
+    const auto h = tape.template slot<Layer<0>::kOutputs>(1).col(j).template segment<Rows>(r);
+    detail::multiply_derivative_in_registers<typename Layer<0>::ActivationType>(d, h);
+    return d;
+  }
+
   // grad_W = delta in^T and grad_b = delta 1 of a layer with few inputs: for each chunk of
   // output rows, the kIn + 1 accumulator columns stay in registers over the whole batch.
-  template <int L, int Batch, typename Delta, typename In, typename GradW, typename GradB>
-  RLMPC_FLATTEN static void narrow_parameter_gradient(const Delta& delta, const In& in, GradW& grad_w,
+  // delta_rows(j, r) returns rows r .. r + kRows - 1 of sample j's delta.
+  template <int L, int Batch, typename DeltaRows, typename In, typename GradW, typename GradB>
+  RLMPC_FLATTEN static void narrow_parameter_gradient(const DeltaRows& delta_rows, const In& in, GradW& grad_w,
                                                       GradB& grad_b) noexcept {
     constexpr int kIn = Layer<L>::kInputs;
     constexpr int kOut = Layer<L>::kOutputs;
@@ -470,7 +639,7 @@ class Mlp {
     for (int r = 0; r < kOut; r += kRows) {
       Eigen::Matrix<Scalar, kRows, kIn + 1> acc = Eigen::Matrix<Scalar, kRows, kIn + 1>::Zero();
       for (int j = 0; j < Batch; ++j) {
-        const Eigen::Matrix<Scalar, kRows, 1> d = delta.col(j).template segment<kRows>(r);
+        const Eigen::Matrix<Scalar, kRows, 1> d = delta_rows(j, r);
         for (int k = 0; k < kIn; ++k) acc.col(k) += d * in(k, j);
         acc.col(kIn) += d;
       }
@@ -479,33 +648,72 @@ class Mlp {
     }
   }
 
-  // On entry tape.delta(L % 2) holds dLoss/d(output of layer L).
-  template <int L, int Batch>
+  // The hidden layer's part of backward for fuses_hidden_delta() networks, once the output
+  // layer is done (its delta in tape.delta(1)): the weight gradient (kParameters) and the input
+  // gradient rows First .. First + Rows - 1 (if input_gradient is not null), each from
+  // hidden_delta_rows. The input gradient goes sample by sample: kRows x Rows accumulators, one
+  // horizontal sum per row and sample.
+  template <bool kParameters, int First, int Rows, int Batch>
+  RLMPC_FLATTEN void backward_fused_hidden_layer(const Tape<Batch>& tape, Scalar* gradient,
+                                                 Eigen::Matrix<Scalar, Rows, Batch>* input_gradient) const noexcept {
+    constexpr int kHidden = Layer<0>::kOutputs;
+    constexpr int kRows = narrow_gradient_rows<0>();
+    const auto output_delta = tape.template delta<1>(1);
+    const auto delta_rows = [&](int j, int r) { return hidden_delta_rows<kRows>(tape, output_delta(0, j), j, r); };
+    if constexpr (kParameters) {
+      Eigen::Map<Eigen::Matrix<Scalar, kHidden, kInputs>> grad_w(gradient);
+      Eigen::Map<Eigen::Matrix<Scalar, kHidden, 1>> grad_b(gradient + Layer<0>::kWeightCount);
+      narrow_parameter_gradient<0, Batch>(delta_rows, tape.template slot<kInputs>(0), grad_w, grad_b);
+    }
+    if (input_gradient != nullptr) {
+      const auto w = weights<0>().template middleCols<Rows>(First);
+      for (int j = 0; j < Batch; ++j) {
+        Eigen::Matrix<Scalar, kRows, Rows> acc = Eigen::Matrix<Scalar, kRows, Rows>::Zero();
+        for (int r = 0; r < kHidden; r += kRows) {
+          const Eigen::Matrix<Scalar, kRows, 1> d = delta_rows(j, r);
+          for (int k = 0; k < Rows; ++k) acc.col(k) += w.col(k).template segment<kRows>(r).cwiseProduct(d);
+        }
+        input_gradient->col(j) =
+            acc.colwise().sum().transpose().cwiseProduct(input_scale_.template segment<Rows>(First));
+      }
+    }
+  }
+
+  // On entry tape.delta(L % 2) holds dLoss/d(output of layer L). Writes the parameter gradient
+  // of layers L .. 0 (if kParameters) and the raw-input gradient rows First .. First + Rows - 1
+  // (if input_gradient is not null).
+  template <int L, bool kParameters, int First, int Rows, int Batch>
   void backward_layer(const Tape<Batch>& tape, Scalar* gradient,
-                      Eigen::Matrix<Scalar, kInputs, Batch>* input_gradient) const noexcept {
+                      Eigen::Matrix<Scalar, Rows, Batch>* input_gradient) const noexcept {
     using LayerL = Layer<L>;
     constexpr int kIn = LayerL::kInputs;
     constexpr int kOut = LayerL::kOutputs;
     auto delta = tape.template delta<kOut>(L % 2);
     detail::multiply_activation_derivative<typename LayerL::ActivationType>(
         delta.data(), tape.template slot<kOut>(L + 1).data(), kOut * Batch);
-    const auto in = tape.template slot<kIn>(L);
-    Eigen::Map<Eigen::Matrix<Scalar, kOut, kIn>> grad_w(gradient + kLayerOffsets[L]);
-    Eigen::Map<Eigen::Matrix<Scalar, kOut, 1>> grad_b(gradient + kLayerOffsets[L] + LayerL::kWeightCount);
-    if constexpr (kIn <= kNarrowInputs && narrow_gradient_rows<L>() > 0) {
-      narrow_parameter_gradient<L, Batch>(delta, in, grad_w, grad_b);
-    } else {
-      grad_w.noalias() = delta * in.transpose();
-      grad_b.noalias() = delta.rowwise().sum();
+    if constexpr (kParameters) {
+      const auto in = tape.template slot<kIn>(L);
+      Eigen::Map<Eigen::Matrix<Scalar, kOut, kIn>> grad_w(gradient + kLayerOffsets[L]);
+      Eigen::Map<Eigen::Matrix<Scalar, kOut, 1>> grad_b(gradient + kLayerOffsets[L] + LayerL::kWeightCount);
+      if constexpr (narrow_gradient_layer<L>()) {
+        narrow_parameter_gradient<L, Batch>(
+            [&](int j, int r) { return delta.col(j).template segment<narrow_gradient_rows<L>()>(r); }, in, grad_w,
+            grad_b);
+      } else {
+        grad_w.noalias() = delta * in.transpose();
+        grad_b.noalias() = delta.rowwise().sum();
+      }
     }
-    if constexpr (L > 0) {
+    if constexpr (L == 1 && fuses_hidden_delta()) {
+      backward_fused_hidden_layer<kParameters, First>(tape, gradient, input_gradient);
+    } else if constexpr (L > 0) {
       auto previous = tape.template delta<kIn>((L - 1) % 2);
       previous.noalias() = weights<L>().transpose() * delta;
-      backward_layer<L - 1>(tape, gradient, input_gradient);
+      backward_layer<L - 1, kParameters, First>(tape, gradient, input_gradient);
     } else {
       if (input_gradient != nullptr) {
-        input_gradient->noalias() = weights<0>().transpose() * delta;
-        input_gradient->array().colwise() *= input_scale_.array();
+        input_gradient->noalias() = weights<0>().template middleCols<Rows>(First).transpose() * delta;
+        input_gradient->array().colwise() *= input_scale_.template segment<Rows>(First).array();
       }
     }
   }

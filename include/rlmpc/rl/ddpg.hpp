@@ -286,9 +286,10 @@ class Ddpg {
     input_.template bottomRows<kActionDim>() = actor_tape_.output();
     critic_[0].forward(input_, critic_tape_);
     const Scalar objective = critic_tape_.output().mean();
-    // dL/da = -1/M dQ/da per sample. Only the input gradient is needed here, so the critic's
-    // parameter gradient (a third of its backward pass) is skipped.
-    critic_action_gradient<Critic::kLayerCount - 1>(critic_[0], Scalar(-1) / Scalar(Batch));
+    // dL/da = -1/M dQ/da per sample. Only the action rows of the input gradient are needed
+    // here, so the critic's parameter gradient (a third of its backward pass) is skipped.
+    critic_[0].template backward_inputs<kStateDim, kActionDim>(critic_tape_, Row::Constant(Scalar(-1) / Scalar(Batch)),
+                                                               action_gradient_);
     if (settings_.anchor_weight > 0) {
       // d/da of w / (M b^2) ||a - mu_0(s)||^2 = 2 w / (M b^2) (a - mu_0(s)), per sample.
       anchor_.forward(states, anchor_tape_);
@@ -427,32 +428,6 @@ class Ddpg {
     for (int i = 0; i < b.size(); ++i) b.data()[i] = static_cast<Scalar>(limit * (2 * rng.uniform() - 1));
   }
 
-  // Backpropagates through critic layers L..0 of the last forward pass in critic_tape_ without
-  // parameter gradients and writes dLoss/da (raw action rows) into action_gradient_. On entry
-  // for the last layer, dLoss/dQ = `scale` for every sample. delta_ holds two ping-pong buffers.
-  template <int L>
-  void critic_action_gradient(const Critic& critic, Scalar scale) noexcept {
-    using LayerL = typename Critic::template Layer<L>;
-    constexpr int kOut = LayerL::kOutputs;
-    constexpr int kIn = LayerL::kInputs;
-    Eigen::Map<Eigen::Matrix<Scalar, kOut, Batch>, Eigen::Aligned64> delta(delta_[L % 2].data());
-    if constexpr (L == Critic::kLayerCount - 1) delta.setConstant(scale * critic.output_scale()(0));
-    const auto y = critic_tape_.template layer_output<L>();
-    using Act = typename LayerL::ActivationType;
-    if constexpr (!std::is_same_v<Act, Identity>) {
-      for (int i = 0; i < kOut * Batch; ++i) delta.data()[i] *= Act::derivative_from_output(y.data()[i]);
-    }
-    if constexpr (L > 0) {
-      Eigen::Map<Eigen::Matrix<Scalar, kIn, Batch>, Eigen::Aligned64> previous(delta_[(L - 1) % 2].data());
-      previous.noalias() = critic.template weights<L>().transpose() * delta;
-      critic_action_gradient<L - 1>(critic, scale);
-    } else {
-      action_gradient_.noalias() =
-          critic.template weights<0>().template rightCols<kActionDim>().transpose() * delta;
-      action_gradient_.array().colwise() *= critic.input_scale().template tail<kActionDim>().array();
-    }
-  }
-
   // A typed null pointer: Mlp::backward deduces Batch from this argument too.
   template <typename Net>
   static Eigen::Matrix<Scalar, Net::kInputs, Batch>* no_input_gradient() noexcept {
@@ -482,7 +457,6 @@ class Ddpg {
   CriticInputBatch input_;
   CriticInputBatch next_input_;
   ActionBatch action_gradient_;
-  alignas(64) std::array<Scalar, Critic::kMaxWidth * Batch> delta_[2];
   Row next_q_;
   Row targets_;
   Scalar last_mean_q_ = Scalar(0);
