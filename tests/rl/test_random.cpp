@@ -59,6 +59,33 @@ TEST(RandomEngine, BelowHandlesBoundsNearTwoToThe64) {
   for (int i = 0; i < 1000; ++i) EXPECT_LT(rng.below(bound), bound);
 }
 
+// The specification of below(): rejection of the incomplete last block, then x % bound.
+std::uint64_t reference_below(RandomEngine& rng, std::uint64_t bound) {
+  if (bound == 0) return 0;
+  const std::uint64_t rejected = (0 - bound) % bound;
+  std::uint64_t x = rng();
+  while (x > RandomEngine::max() - rejected) x = rng();
+  return x % bound;
+}
+
+TEST(RandomEngine, BelowAndUniformBelowMatchTheDivisionBasedDefinition) {
+  // below() and UniformBelow reduce with a precomputed reciprocal instead of x % bound.
+  const std::uint64_t max = RandomEngine::max();
+  std::vector<std::uint64_t> bounds = {0, 1, 2, 3, 7, 10, 100000, std::uint64_t{1} << 32, (std::uint64_t{1} << 32) + 1,
+                                       std::uint64_t{1} << 63, (std::uint64_t{1} << 63) + 1, max - 1, max};
+  RandomEngine pick(77);
+  for (int i = 0; i < 200; ++i) bounds.push_back(pick() >> (pick() % 64));
+  for (const std::uint64_t bound : bounds) {
+    RandomEngine reference(bound + 1), single(bound + 1), many(bound + 1);
+    const UniformBelow draw(bound);
+    for (int i = 0; i < 500; ++i) {
+      const std::uint64_t expected = reference_below(reference, bound);
+      ASSERT_EQ(single.below(bound), expected) << "bound " << bound << " draw " << i;
+      ASSERT_EQ(draw(many), expected) << "bound " << bound << " draw " << i;
+    }
+  }
+}
+
 TEST(RandomEngine, UniformAndNormalMoments) {
   RandomEngine rng(99);
   constexpr int kDraws = 200000;

@@ -96,8 +96,9 @@ class ReplayBuffer {
     if (size_ == 0) return false;
     // Draw every index first and prefetch its record, so that the cache misses of a large
     // buffer overlap instead of being paid one after the other.
+    const UniformBelow draw(static_cast<std::uint64_t>(size_));  // rng.below(size_), divisions hoisted
     for (int j = 0; j < Batch; ++j) {
-      const int index = static_cast<int>(rng.below(static_cast<std::uint64_t>(size_)));
+      const int index = static_cast<int>(draw(rng));
       out.indices[static_cast<std::size_t>(j)] = index;
       prefetch(record(index));
     }
