@@ -2,11 +2,15 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # rlmpc_add_test(<name> SOURCES <files...> [LABELS <label>])
-#   One GoogleTest executable. Keep executables per module or per concept: template-heavy code
-#   compiles slowly and this lets the two cores build several at once.
+#   One GoogleTest executable, compiled as ONE translation unit (CMake's unity build): the files
+#   of a module instantiate the same fixed-size types (Mpc<4, 1, 50>, the 10-128-1 networks),
+#   and template instantiation, not parsing, is what this suite's compile time is made of
+#   (docs/architecture.md "Build time": the four mpc test files took 130 s of front end
+#   separately, 82 s as one). So a file's file-scope names must not clash with its neighbours'.
 function(rlmpc_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
+  set_target_properties(${name} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
   rlmpc_project_target(${name})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main)
@@ -18,6 +22,17 @@ function(rlmpc_add_test name)
     message(FATAL_ERROR "rlmpc_add_test(${name}): one label only, got '${ARG_LABELS}'")
   endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
+endfunction()
+
+# rlmpc_no_false_restrict_warning(<target>)
+#   g++ 12 at -O3 reports a false -Wrestrict inside std::string's operator+ (GCC PR 105329) as
+#   inlined from nn/weight_file.hpp's error messages, in the executables that read weight files.
+#   A pragma in one file of a unity build does not cover an instantiation made from another, so
+#   the warning is off for those targets only.
+function(rlmpc_no_false_restrict_warning target)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(${target} PRIVATE -Wno-restrict)
+  endif()
 endfunction()
 
 # rlmpc_count_allocations(<target>)

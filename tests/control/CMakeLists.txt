@@ -1,30 +1,20 @@
-# RLMPC (reward, supervisor, Warm Start RL, RL + MPC, trainer)
-rlmpc_add_test(rlmpc_supervisor_tests
-  SOURCES test_rlmpc_supervisor.cpp test_recovery_shield.cpp
+# NNMPC (policy, dataset generation, training, shipped weights); one translation unit each
+# (unity build, tests/CMakeLists.txt): the files share the DRMPC and network instantiations.
+rlmpc_add_test(nnmpc_tests
+  SOURCES test_nnmpc_policy.cpp test_nnmpc_dataset.cpp test_nnmpc_training.cpp test_nnmpc_weights.cpp
   LABELS control)
-rlmpc_add_test(rlmpc_architecture_tests
-  SOURCES test_rlmpc_architectures.cpp test_lqr_network.cpp
+rlmpc_no_false_restrict_warning(nnmpc_tests)
+# RLMPC (reward, supervisor, recovery shield, Warm Start RL, RL + MPC, LQR network, trainer)
+rlmpc_add_test(rlmpc_tests
+  SOURCES test_rlmpc_supervisor.cpp test_recovery_shield.cpp test_rlmpc_architectures.cpp
+          test_lqr_network.cpp test_rlmpc_trainer.cpp
   LABELS control)
 
-# NNMPC (policy, dataset generation, training, shipped weights)
-rlmpc_add_test(nnmpc_policy_tests
-  SOURCES test_nnmpc_policy.cpp
-  LABELS control)
-rlmpc_add_test(nnmpc_dataset_tests
-  SOURCES test_nnmpc_dataset.cpp test_nnmpc_training.cpp
-  LABELS control)
-rlmpc_add_test(nnmpc_weights_tests
-  SOURCES test_nnmpc_weights.cpp
-  LABELS control)
-# allocation_counter.hpp replaces the global operator new: its own executable.
+# allocation_counter.hpp replaces the global operator new: their own executables.
 rlmpc_add_test(nnmpc_allocation_tests
   SOURCES test_nnmpc_allocation.cpp
   LABELS control)
 rlmpc_count_allocations(nnmpc_allocation_tests)
-rlmpc_add_test(rlmpc_trainer_tests
-  SOURCES test_rlmpc_trainer.cpp
-  LABELS control)
-# allocation_counter.hpp replaces the global operator new: its own executable.
 rlmpc_add_test(rlmpc_allocation_tests
   SOURCES test_rlmpc_allocation.cpp
   LABELS control)

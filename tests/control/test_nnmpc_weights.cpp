@@ -3,11 +3,6 @@
 // of another shape or precision are refused without touching the policy, and the trained
 // network tracks sin(t) from x = 0 with J_ac within 2 % of the DRMPC it imitates (3 s closed
 // loop on the linear and the nonlinear plant).
-// g++ 12 at -O3 reports a false -Wrestrict inside std::string operator+ as inlined into
-// rlmpc::detail::shape_string_of (nn/weight_file.hpp); silenced for this test only.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wrestrict"
-#endif
 
 #include <gtest/gtest.h>
 

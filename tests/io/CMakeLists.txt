@@ -1,6 +1,6 @@
 rlmpc_add_test(io_tests
   SOURCES test_plant_io.cpp test_state_estimator.cpp test_simulated_qube.cpp
-          test_fixed_rate_loop.cpp test_faults.cpp
+          test_fixed_rate_loop.cpp test_faults.cpp test_lab_profile.cpp
   LABELS io)
 
 # Allocation-freedom of the loop: the counting operator new lives in this executable only.
@@ -8,4 +8,3 @@ rlmpc_add_test(io_allocation_tests SOURCES test_loop_allocation.cpp LABELS io)
 rlmpc_count_allocations(io_allocation_tests)
 
 # The lab profile against the paper's MPC (its own executable: the MPC is slow to compile).
-rlmpc_add_test(io_lab_tests SOURCES test_lab_profile.cpp LABELS io)

@@ -16,7 +16,7 @@ namespace {
 using Plant = SimulatedQube<double>;
 using State = Plant::State;
 using Lqr = test::LqrPolicy<double>;
-constexpr double kTs = 0.01;
+using test::kTs;
 constexpr int kFaultStep = 50;
 constexpr double kFaultStart = kFaultStep * kTs - kTs / 2;  // first read in the window: step 50
 

@@ -21,7 +21,7 @@ using Plant = SimulatedQube<double>;
 using State = Plant::State;
 using Lqr = test::LqrPolicy<double>;
 using Loop = FixedRateLoop<Lqr>;
-constexpr double kTs = 0.01;
+using test::kTs;
 
 static_assert(Policy<Lqr> && Policy<test::FaultyPolicy<Lqr>>);
 

@@ -15,6 +15,8 @@
 
 namespace rlmpc::test {
 
+inline constexpr double kTs = 0.01;  // the paper's sample time [s], shared by the io tests
+
 // K of u = -K x for x(k+1) = A x + B u minimising sum x'Qx + u'Ru, by iterating the Riccati
 // difference equation to its fixed point. Q = diag(5, 5, 0, 0), R = 0.5 (the paper's weights).
 inline Eigen::Matrix<double, 1, 4> qube_lqr_gain(const QubeServo2Parameters<double>& p = {},

@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "test_policies.hpp"
 #include "rlmpc/io/lab_profile.hpp"
 #include "rlmpc/io/simulated_qube.hpp"
 #include "rlmpc/model/rk4.hpp"
@@ -18,7 +19,7 @@ namespace {
 
 using Plant = SimulatedQube<double>;
 using State = Plant::State;
-constexpr double kTs = 0.01;
+using test::kTs;
 
 double input_sequence(int k) { return 3.0 * std::sin(0.37 * k) + 1.5 * std::cos(0.11 * k); }
 

@@ -9,13 +9,14 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "test_policies.hpp"
 #include "rlmpc/io/simulated_qube.hpp"
 #include "rlmpc/io/state_estimator.hpp"
 
 namespace rlmpc {
 namespace {
 
-constexpr double kTs = 0.01;
+using test::kTs;
 
 // H_c(s) = w_n^2 s / (s^2 + 2 zeta w_n s + w_n^2).
 std::complex<double> continuous_response(double w, double wn, double zeta) {

@@ -1,5 +1,5 @@
-// Shared by the mpc tests: the paper's discrete QUBE-Servo 2 model (Ts = 0.01 s) and a random
-// generator for states and windows.
+// Shared by the mpc tests: the paper's discrete QUBE-Servo 2 model (Ts = 0.01 s), its MPC and
+// DRMPC types, a random generator for states and windows and an independent Riccati recursion.
 #pragma once
 
 #include <random>
@@ -9,9 +9,16 @@
 
 #include "rlmpc/model/qube_servo2.hpp"
 #include "rlmpc/model/zoh_discretization.hpp"
+#include "rlmpc/mpc/drmpc.hpp"
+#include "rlmpc/mpc/linear_mpc.hpp"
 #include "rlmpc/mpc/mpc_settings.hpp"
 
 namespace rlmpc::test {
+
+// The paper's horizon, MPC and DRMPC (factor 10), one soft state bound.
+inline constexpr int kN = 50;
+using PaperMpc = Mpc<4, 1, kN, double, 1>;
+using PaperDrmpc = Drmpc<4, 1, kN, 10, double, 1>;
 
 template <typename Scalar = double>
 inline DiscreteLtiModel<4, 1, Scalar> qube_discrete_model() {

@@ -14,7 +14,7 @@
 namespace rlmpc {
 namespace {
 
-constexpr int kN = 50;
+using test::kN;
 using Qp = CondensedQp<4, 1, kN, double, 1>;
 
 Qp::Settings settings_for(CostAlignment alignment, bool terminal) {

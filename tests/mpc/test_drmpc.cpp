@@ -17,9 +17,9 @@
 namespace rlmpc {
 namespace {
 
-constexpr int kN = 50;
-using PaperMpc = Mpc<4, 1, kN, double, 1>;
-using PaperDrmpc = Drmpc<4, 1, kN, 10, double, 1>;
+using test::kN;
+using test::PaperMpc;
+using test::PaperDrmpc;
 static_assert(Policy<PaperDrmpc>);
 static_assert(PaperDrmpc::kPoints == 6);
 

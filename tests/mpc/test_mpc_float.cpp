@@ -14,8 +14,8 @@
 namespace rlmpc {
 namespace {
 
-constexpr int kN = 50;
-using PaperMpc = Mpc<4, 1, kN, double, 1>;
+using test::kN;
+using test::PaperMpc;
 static_assert(Policy<Mpc<4, 1, kN, float, 1>>);
 
 TEST(Mpc, FloatControllerTracksTheDoubleOne) {

@@ -1,4 +1,8 @@
-rlmpc_add_test(nn_tests SOURCES test_activation.cpp test_flush_denormals.cpp test_optimizer.cpp LABELS nn)
+rlmpc_add_test(nn_tests
+  SOURCES test_activation.cpp test_flush_denormals.cpp test_optimizer.cpp test_weight_file.cpp
+          test_supervised_training.cpp
+  LABELS nn)
+rlmpc_no_false_restrict_warning(nn_tests)
 
 # Gradient checks split in three executables so that each compiles in well under a minute.
 foreach(set 1 2 3)
@@ -6,7 +10,6 @@ foreach(set 1 2 3)
   target_compile_definitions(nn_gradient_tests_${set} PRIVATE RLMPC_NN_GRADIENT_SET=${set})
 endforeach()
 
-rlmpc_add_test(nn_weight_file_tests SOURCES test_weight_file.cpp LABELS nn)
 
 # Header export: a generator writes the headers of seeded networks at build time; the test
 # compiles them in and compares with the same networks built at run time.
@@ -28,4 +31,3 @@ target_include_directories(nn_header_export_tests PRIVATE ${RLMPC_NN_EXPORT_DIR}
 rlmpc_add_test(nn_allocation_tests SOURCES test_allocation.cpp LABELS nn)
 rlmpc_count_allocations(nn_allocation_tests)
 
-rlmpc_add_test(nn_supervised_training_tests SOURCES test_supervised_training.cpp LABELS nn)

@@ -14,7 +14,7 @@
 namespace rlmpc {
 namespace {
 
-using Net = Mlp<double, Dense<1, 32, Tanh>, Dense<32, 1, Identity>>;
+using SineNet = Mlp<double, Dense<1, 32, Tanh>, Dense<32, 1, Identity>>;
 using MatrixXd = Eigen::MatrixXd;
 
 void sine_data(int n, MatrixXd& x, MatrixXd& y) {
@@ -30,7 +30,7 @@ TEST(SupervisedTraining, FitsSineToTheStatedError) {
   MatrixXd x;
   MatrixXd y;
   sine_data(400, x, y);
-  Net net;
+  SineNet net;
   net.initialize(3, Initialization::PerActivation);
   fit_input_normalization(net, x);
   SupervisedTrainingSettings<double> s;
@@ -47,7 +47,7 @@ TEST(SupervisedTraining, FitsSineToTheStatedError) {
   double mse = 0;
   for (int i = 0; i < 1000; ++i) {
     const double xi = -std::numbers::pi + 2 * std::numbers::pi * i / 999.0;
-    mse += std::pow(net.forward(Net::Input::Constant(xi))(0) - std::sin(xi), 2) / 1000.0;
+    mse += std::pow(net.forward(SineNet::Input::Constant(xi))(0) - std::sin(xi), 2) / 1000.0;
   }
   EXPECT_LT(mse, 1e-4);
   EXPECT_LT(r.best_validation_mse, 1e-4);
@@ -58,7 +58,7 @@ TEST(SupervisedTraining, EarlyStoppingAndRestoreBest) {
   MatrixXd x;
   MatrixXd y;
   sine_data(64, x, y);
-  Net net;
+  SineNet net;
   net.initialize(1);
   SupervisedTrainingSettings<double> s;
   s.adam.learning_rate = 0;  // nothing improves after the first epoch
@@ -75,7 +75,7 @@ TEST(SupervisedTraining, CallbackCanStop) {
   MatrixXd x;
   MatrixXd y;
   sine_data(50, x, y);  // 45 training samples: the last batch of 16 is padded
-  Net net;
+  SineNet net;
   net.initialize(1);
   SupervisedTrainingSettings<double> s;
   const TrainingResult r = train_supervised<16>(net, x, y, s, [](const EpochReport& e) { return e.epoch < 3; });
@@ -95,7 +95,7 @@ TEST(SupervisedTraining, InputNormalizationFromData) {
 }
 
 TEST(SupervisedTraining, RejectsInconsistentData) {
-  Net net;
+  SineNet net;
   MatrixXd x(2, 10);
   MatrixXd y(1, 10);
   EXPECT_THROW(train_supervised<4>(net, x, y), std::invalid_argument);

@@ -14,6 +14,9 @@
 
 namespace rlmpc::test {
 
+// Tolerance of the KKT checks of solutions (relative residuals), shared by the qp tests.
+inline constexpr double kKktTolerance = 1e-8;
+
 using MatrixX = Eigen::MatrixXd;
 using VectorX = Eigen::VectorXd;
 inline constexpr double kInf = std::numeric_limits<double>::infinity();

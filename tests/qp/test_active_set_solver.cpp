@@ -21,7 +21,7 @@ using test::MatrixX;
 using test::QpData;
 using test::VectorX;
 
-constexpr double kKktTolerance = 1e-8;
+using test::kKktTolerance;
 
 TEST(ActiveSetSolver, UnconstrainedMinimumTakesNoIteration) {
   std::mt19937 rng(1);
@@ -96,7 +96,9 @@ TEST(ActiveSetSolver, Hs21MatchesKnownOptimum) {
 TEST(ActiveSetSolver, DetectsInfeasibleProblems) {
   ActiveSetSolver<Eigen::Dynamic, Eigen::Dynamic> solver(2, 2);
   ASSERT_EQ(solver.set_hessian(Eigen::Matrix2d::Identity()), QpStatus::Optimal);
-  Eigen::Matrix2d A;
+  // Dynamic like the solver: a fixed 2 x 2 here made g++ 12 (-O3, AVX-512, inlined into the
+  // unity build of qp_tests) report a false -Warray-bounds on a 512-bit load it never executes.
+  MatrixX A(2, 2);
   A << 1, 1, 1, 1;
   ASSERT_EQ(solver.set_constraints(A), QpStatus::Optimal);
   const Eigen::Vector2d f(0.3, -0.2);

@@ -28,7 +28,7 @@ using test::MatrixX;
 using test::QpData;
 using test::VectorX;
 
-constexpr double kKktTolerance = 1e-8;
+using test::kKktTolerance;
 
 QpData bounds_only(MatrixX H, VectorX f, VectorX lb, VectorX ub) {
   QpData qp;

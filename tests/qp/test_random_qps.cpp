@@ -15,7 +15,7 @@
 namespace rlmpc {
 namespace {
 
-constexpr double kKktTolerance = 1e-8;
+using test::kKktTolerance;
 
 struct Stats {
   int problems = 0;

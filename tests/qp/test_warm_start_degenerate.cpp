@@ -20,7 +20,7 @@ using test::QpData;
 using test::VectorX;
 using Solver = ActiveSetSolver<Eigen::Dynamic, Eigen::Dynamic>;
 
-constexpr double kKktTolerance = 1e-8;
+using test::kKktTolerance;
 
 void expect_kkt(const QpData& qp, const test::Solved& s) {
   ASSERT_EQ(s.result.status, QpStatus::Optimal);
