@@ -573,11 +573,6 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
   const auto mode = trainer.run(traced, o.episodes, max_steps, [&](const rlmpc::EpisodeSummary<float>& e) {
     run.lab_returns.push_back(e);
     const std::size_t n = run.lab_returns.size();
-    if (o.actor_lr_decay > 0 || actor_lr_scale != 1.0) {
-      const double decay = o.actor_lr_decay > 0 ? 1.0 + static_cast<double>(n) / o.actor_lr_decay : 1.0;
-      const double lr = lab->settings().actor_learning_rate * actor_lr_scale / decay;
-      lab->set_learning_rates(static_cast<float>(lr), lab->critic_learning_rate());
-    }
     if (o.select == Selection::Return && n >= 10) {
       double mean10 = 0;
       for (std::size_t i = n - 10; i < n; ++i) mean10 += run.lab_returns[i].episode_return / 10.0;
@@ -604,10 +599,16 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
         // The learner drifted (docs/rlmpc.md): continue from the best one, with a smaller actor step.
         lab->restore(*best_learner);
         actor_lr_scale *= o.revert_lr;
-        lab->set_learning_rates(static_cast<float>(lab->actor_learning_rate() * o.revert_lr), lab->critic_learning_rate());
         ++run.reverts;
         if (o.trace_eval) std::printf("  reverted to the learner of episode %ld\n", run.kept_episode);
       }
+    }
+    // The actor's step for the next episode: --actor-lr-decay's schedule times the --revert-lr
+    // factors so far (one place, after a revert too).
+    if (o.actor_lr_decay > 0 || actor_lr_scale != 1.0) {
+      const double decay = o.actor_lr_decay > 0 ? 1.0 + static_cast<double>(n) / o.actor_lr_decay : 1.0;
+      const double lr = lab->settings().actor_learning_rate * actor_lr_scale / decay;
+      lab->set_learning_rates(static_cast<float>(lr), lab->critic_learning_rate());
     }
     if (o.trace && e.soft_violation) {
       std::printf("  episode %ld ended by a %s:\n", e.index + 1, e.predicted_violation ? "shield intervention" : "soft violation");
