@@ -11,11 +11,6 @@
 //     --full   the run that produced the shipped weights (docs/nnmpc.md)
 //     --ship   also write examples/weights/nnmpc_qube_float.rlw and .hpp in the source tree
 //     --quiet  no per-epoch lines
-// g++ 12 at -O3 reports a false -Wrestrict inside std::string operator+ inlined from the nn
-// set-up code (weight_file.hpp, supervised_training.hpp messages); silenced for this example.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wrestrict"
-#endif
 
 #include <chrono>
 #include <cmath>

@@ -24,17 +24,6 @@ function(rlmpc_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
 endfunction()
 
-# rlmpc_no_false_restrict_warning(<target>)
-#   g++ 12 at -O3 reports a false -Wrestrict inside std::string's operator+ (GCC PR 105329) as
-#   inlined from nn/weight_file.hpp's error messages, in the executables that read weight files.
-#   A pragma in one file of a unity build does not cover an instantiation made from another, so
-#   the warning is off for those targets only.
-function(rlmpc_no_false_restrict_warning target)
-  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-    target_compile_options(${target} PRIVATE -Wno-restrict)
-  endif()
-endfunction()
-
 # rlmpc_count_allocations(<target>)
 #   For the executables that prove "allocates nothing": Eigen asserts on any allocation in a
 #   ScopedNoAllocation scope (EIGEN_RUNTIME_NO_MALLOC) and tests/support/allocation_counter.hpp

@@ -3,7 +3,6 @@
 rlmpc_add_test(nnmpc_tests
   SOURCES test_nnmpc_policy.cpp test_nnmpc_dataset.cpp test_nnmpc_training.cpp test_nnmpc_weights.cpp
   LABELS control)
-rlmpc_no_false_restrict_warning(nnmpc_tests)
 # RLMPC (reward, supervisor, recovery shield, Warm Start RL, RL + MPC, LQR network, trainer)
 rlmpc_add_test(rlmpc_tests
   SOURCES test_rlmpc_supervisor.cpp test_recovery_shield.cpp test_rlmpc_architectures.cpp

@@ -2,7 +2,6 @@ rlmpc_add_test(nn_tests
   SOURCES test_activation.cpp test_flush_denormals.cpp test_optimizer.cpp test_weight_file.cpp
           test_supervised_training.cpp
   LABELS nn)
-rlmpc_no_false_restrict_warning(nn_tests)
 
 # Gradient checks split in three executables so that each compiles in well under a minute.
 foreach(set 1 2 3)

@@ -8,10 +8,12 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <unistd.h>
 
+#include "rlmpc/detail/message.hpp"
 #include "rlmpc/nn/weight_file.hpp"
 
 namespace rlmpc {
@@ -55,6 +57,13 @@ void expect_rejected(const std::vector<unsigned char>& bytes, const std::string&
   }
   EXPECT_TRUE(*net == *before);
   std::filesystem::remove(path);
+}
+
+TEST(ErrorMessage, AppendsTextAndIntegersInOrder) {
+  const std::string file = "w.rlw";
+  EXPECT_EQ(detail::message(file, ": layer ", 2, " of ", std::size_t{3}, ", code ", -7L, std::string_view(" (x)")),
+            "w.rlw: layer 2 of 3, code -7 (x)");
+  EXPECT_EQ(detail::message(), "");
 }
 
 TEST(Crc32, PublishedCheckValue) {

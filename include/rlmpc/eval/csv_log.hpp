@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "rlmpc/detail/message.hpp"
 #include "rlmpc/eval/closed_loop.hpp"
 
 namespace rlmpc {
@@ -16,7 +17,7 @@ namespace rlmpc {
 template <int NX, int NU, typename Scalar>
 void write_csv(const ClosedLoopLog<NX, NU, Scalar>& log, const std::filesystem::path& path) {
   std::FILE* file = std::fopen(path.string().c_str(), "w");
-  if (file == nullptr) throw std::runtime_error("write_csv: cannot open " + path.string());
+  if (file == nullptr) throw std::runtime_error(detail::message("write_csv: cannot open ", path.string()));
   std::fprintf(file, "t");
   for (int i = 0; i < NX; ++i) std::fprintf(file, ",x%d", i + 1);
   for (int i = 0; i < NU; ++i) std::fprintf(file, ",u%d", i + 1);
@@ -30,7 +31,7 @@ void write_csv(const ClosedLoopLog<NX, NU, Scalar>& log, const std::filesystem::
   }
   const bool ok = std::ferror(file) == 0;
   if (std::fclose(file) != 0 || !ok) {
-    throw std::runtime_error("write_csv: error writing " + path.string());
+    throw std::runtime_error(detail::message("write_csv: error writing ", path.string()));
   }
 }
 

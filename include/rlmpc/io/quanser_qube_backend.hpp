@@ -18,6 +18,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "rlmpc/detail/message.hpp"
 #include "rlmpc/io/loop_clock.hpp"
 #include "rlmpc/io/plant_io.hpp"
 
@@ -82,8 +83,8 @@ class QuanserQubeBackend {
   // Throws std::runtime_error with the failing call's name.
   explicit QuanserQubeBackend(const QuanserQubeSettings& settings = {}) : settings_(settings) {
     if (Hil::open(settings.card_type.c_str(), settings.card_identifier.c_str(), &card_) < 0) {
-      throw std::runtime_error("QuanserQubeBackend: hil_open(" + settings.card_type + ", " +
-                               settings.card_identifier + ") failed (is the QUBE connected?)");
+      throw std::runtime_error(detail::message("QuanserQubeBackend: hil_open(", settings.card_type, ", ",
+                                               settings.card_identifier, ") failed (is the QUBE connected?)"));
     }
     const std::int32_t zero_counts[2] = {0, 0};
     const double safe_volts[1] = {0.0};

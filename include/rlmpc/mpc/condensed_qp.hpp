@@ -27,6 +27,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
+#include "rlmpc/detail/message.hpp"
 #include "rlmpc/model/lti_model.hpp"
 #include "rlmpc/mpc/mpc_settings.hpp"
 
@@ -211,7 +212,7 @@ class CondensedQp {
 
  private:
   static void require(bool ok, const std::string& what) {
-    if (!ok) throw std::invalid_argument("Mpc settings: " + what);
+    if (!ok) throw std::invalid_argument(detail::message("Mpc settings: ", what));
   }
 
   static bool symmetric(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& m) {

@@ -22,6 +22,7 @@
 #include <string>
 #include <system_error>
 
+#include "rlmpc/detail/message.hpp"
 #include "rlmpc/nn/mlp.hpp"
 
 namespace rlmpc {
@@ -63,8 +64,7 @@ inline bool valid_identifier(const std::string& id) {
 
 template <typename Layer>
 std::string layer_type_name() {
-  return "rlmpc::Dense<" + std::to_string(Layer::kInputs) + ", " + std::to_string(Layer::kOutputs) + ", rlmpc::" +
-         Layer::ActivationType::kName + ">";
+  return message("rlmpc::Dense<", Layer::kInputs, ", ", Layer::kOutputs, ", rlmpc::", Layer::ActivationType::kName, ">");
 }
 
 }  // namespace detail
@@ -76,7 +76,7 @@ template <typename Scalar, typename... Layers>
 std::string weights_header_text(const Mlp<Scalar, Layers...>& net, const std::string& identifier) {
   using Net = Mlp<Scalar, Layers...>;
   if (!detail::valid_identifier(identifier)) {
-    throw std::invalid_argument("export_weights_header: '" + identifier + "' is not a C++ identifier");
+    throw std::invalid_argument(detail::message("export_weights_header: '", identifier, "' is not a C++ identifier"));
   }
   std::ostringstream out;
   const char* scalar = std::is_same_v<Scalar, float> ? "float" : "double";
@@ -106,9 +106,9 @@ template <typename Scalar, typename... Layers>
 void export_weights_header(const Mlp<Scalar, Layers...>& net, const std::string& path, const std::string& identifier) {
   const std::string text = weights_header_text(net, identifier);
   std::ofstream file(path, std::ios::trunc);
-  if (!file) throw std::runtime_error(path + ": cannot open for writing");
+  if (!file) throw std::runtime_error(detail::message(path, ": cannot open for writing"));
   file << text;
-  if (!file) throw std::runtime_error(path + ": write failed");
+  if (!file) throw std::runtime_error(detail::message(path, ": write failed"));
 }
 
 }  // namespace rlmpc

@@ -19,6 +19,7 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/detail/message.hpp"
 #include "rlmpc/nn/mlp.hpp"
 #include "rlmpc/nn/optimizer.hpp"
 
@@ -63,8 +64,8 @@ void fit_input_normalization(Mlp<Scalar, Layers...>& net,
                              const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& inputs) {
   using Net = Mlp<Scalar, Layers...>;
   if (inputs.rows() != Net::kInputs || inputs.cols() < 1) {
-    throw std::invalid_argument("fit_input_normalization: inputs must be " + std::to_string(Net::kInputs) +
-                                " x N with N >= 1");
+    throw std::invalid_argument(
+        detail::message("fit_input_normalization: inputs must be ", Net::kInputs, " x N with N >= 1"));
   }
   const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic> x = inputs.template cast<double>();
   const Eigen::VectorXd mean = x.rowwise().mean();
@@ -101,8 +102,8 @@ TrainingResult train_supervised(Mlp<Scalar, Layers...>& net,
   using Net = Mlp<Scalar, Layers...>;
   static_assert(Batch > 0, "train_supervised: Batch must be positive");
   if (inputs.rows() != Net::kInputs || targets.rows() != Net::kOutputs || inputs.cols() != targets.cols()) {
-    throw std::invalid_argument("train_supervised: inputs must be " + std::to_string(Net::kInputs) +
-                                " x N and targets " + std::to_string(Net::kOutputs) + " x N");
+    throw std::invalid_argument(detail::message("train_supervised: inputs must be ", Net::kInputs,
+                                                " x N and targets ", Net::kOutputs, " x N"));
   }
   if (settings.validation_fraction < 0 || settings.validation_fraction >= 1 || settings.max_epochs < 1) {
     throw std::invalid_argument("train_supervised: need 0 <= validation_fraction < 1 and max_epochs >= 1");

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "rlmpc/detail/message.hpp"
 #include "rlmpc/nn/mlp.hpp"
 
 namespace rlmpc {
@@ -116,7 +117,7 @@ constexpr std::size_t weight_file_size() {
 template <typename Net>
 std::string shape_string_of() {
   std::string s = std::to_string(Net::kInputs);
-  for (int l = 0; l < Net::kLayerCount; ++l) s += "-" + std::to_string(Net::kLayerOutputs[l]);
+  for (int l = 0; l < Net::kLayerCount; ++l) s += message("-", Net::kLayerOutputs[l]);
   return s;
 }
 
@@ -152,10 +153,10 @@ template <typename Scalar, typename... Layers>
 void deserialize_weights(Mlp<Scalar, Layers...>& net, const std::vector<unsigned char>& bytes,
                          const std::string& source = "weight data") {
   using Net = Mlp<Scalar, Layers...>;
-  const auto fail = [&](const std::string& why) { throw std::runtime_error(source + ": " + why); };
+  const auto fail = [&](const std::string& why) { throw std::runtime_error(detail::message(source, ": ", why)); };
   const std::size_t expected = detail::weight_file_size<Net>();
   constexpr std::size_t kFixedHeader = 8 + 16;
-  if (bytes.size() < kFixedHeader) fail("too short to be an rlmpc weight file (" + std::to_string(bytes.size()) + " bytes)");
+  if (bytes.size() < kFixedHeader) fail(detail::message("too short to be an rlmpc weight file (", bytes.size(), " bytes)"));
   if (std::memcmp(bytes.data(), kWeightFileMagic.data(), kWeightFileMagic.size()) != 0) {
     fail("not an rlmpc weight file (bad magic)");
   }
@@ -163,19 +164,19 @@ void deserialize_weights(Mlp<Scalar, Layers...>& net, const std::vector<unsigned
   for (int i = 0; i < 8; ++i) (void)r.uint<std::uint8_t>();
   const auto version = r.uint<std::uint32_t>();
   if (version != kWeightFileVersion) {
-    fail("unsupported weight file version " + std::to_string(version) + " (this build reads version " +
-         std::to_string(kWeightFileVersion) + ")");
+    fail(detail::message("unsupported weight file version ", version, " (this build reads version ",
+                         kWeightFileVersion, ")"));
   }
   const auto scalar = r.uint<std::uint32_t>();
   if (scalar != detail::scalar_code<Scalar>()) {
-    fail(std::string("scalar type is ") + detail::scalar_code_name(scalar) + ", the network is " +
-         detail::scalar_code_name(detail::scalar_code<Scalar>()));
+    fail(detail::message("scalar type is ", detail::scalar_code_name(scalar), ", the network is ",
+                         detail::scalar_code_name(detail::scalar_code<Scalar>())));
   }
   const auto layers = r.uint<std::uint32_t>();
   (void)r.uint<std::uint32_t>();  // reserved
   if (layers != static_cast<std::uint32_t>(Net::kLayerCount)) {
-    fail("file has " + std::to_string(layers) + " layers, the network " + detail::shape_string_of<Net>() + " has " +
-         std::to_string(Net::kLayerCount));
+    fail(detail::message("file has ", layers, " layers, the network ", detail::shape_string_of<Net>(), " has ",
+                         Net::kLayerCount));
   }
   if (bytes.size() < kFixedHeader + 12 * static_cast<std::size_t>(layers)) fail("truncated in the layer table");
   std::string file_shape;
@@ -185,19 +186,19 @@ void deserialize_weights(Mlp<Scalar, Layers...>& net, const std::vector<unsigned
     const auto out = r.uint<std::uint32_t>();
     const auto act = r.uint<std::uint32_t>();
     if (l == 0) file_shape = std::to_string(in);
-    file_shape += "-" + std::to_string(out);
+    file_shape += detail::message("-", out);
     if (in != static_cast<std::uint32_t>(Net::kLayerInputs[l]) || out != static_cast<std::uint32_t>(Net::kLayerOutputs[l])) {
       shape_ok = false;
     }
     if (shape_ok && act != Net::kLayerActivationCodes[l]) {
-      fail("layer " + std::to_string(l) + " activation code " + std::to_string(act) + " differs from the network's " +
-           std::to_string(Net::kLayerActivationCodes[l]));
+      fail(detail::message("layer ", l, " activation code ", act, " differs from the network's ",
+                           Net::kLayerActivationCodes[l]));
     }
   }
-  if (!shape_ok) fail("file network shape " + file_shape + " differs from " + detail::shape_string_of<Net>());
+  if (!shape_ok) fail(detail::message("file network shape ", file_shape, " differs from ", detail::shape_string_of<Net>()));
   if (bytes.size() != expected) {
-    fail(std::string(bytes.size() < expected ? "truncated" : "trailing data") + ": " + std::to_string(bytes.size()) +
-         " bytes, expected " + std::to_string(expected));
+    fail(detail::message(bytes.size() < expected ? "truncated" : "trailing data", ": ", bytes.size(),
+                         " bytes, expected ", expected));
   }
   const auto count = r.uint<std::uint64_t>();
   if (count != static_cast<std::uint64_t>(Net::kParameterCount)) fail("parameter count does not match the layers");
@@ -226,9 +227,9 @@ template <typename Scalar, typename... Layers>
 void save_weights(const Mlp<Scalar, Layers...>& net, const std::string& path) {
   const std::vector<unsigned char> bytes = serialize_weights(net);
   std::ofstream file(path, std::ios::binary | std::ios::trunc);
-  if (!file) throw std::runtime_error(path + ": cannot open for writing");
+  if (!file) throw std::runtime_error(detail::message(path, ": cannot open for writing"));
   file.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-  if (!file) throw std::runtime_error(path + ": write failed");
+  if (!file) throw std::runtime_error(detail::message(path, ": write failed"));
 }
 
 // Reads path into net. Throws std::runtime_error (missing file, wrong magic/version/scalar type/
@@ -236,7 +237,7 @@ void save_weights(const Mlp<Scalar, Layers...>& net, const std::string& path) {
 template <typename Scalar, typename... Layers>
 void load_weights(Mlp<Scalar, Layers...>& net, const std::string& path) {
   std::ifstream file(path, std::ios::binary);
-  if (!file) throw std::runtime_error(path + ": cannot open for reading");
+  if (!file) throw std::runtime_error(detail::message(path, ": cannot open for reading"));
   const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
   deserialize_weights(net, bytes, path);
 }

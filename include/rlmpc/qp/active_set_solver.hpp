@@ -37,6 +37,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "rlmpc/detail/message.hpp"
 #include "rlmpc/qp/constraint_state.hpp"
 #include "rlmpc/qp/qp_settings.hpp"
 #include "rlmpc/qp/qp_status.hpp"
@@ -100,8 +101,8 @@ class ActiveSetSolver {
       throw std::invalid_argument("ActiveSetSolver: need num_variables >= 1 and num_constraints >= 0");
     }
     if ((NV != Eigen::Dynamic && n_ != NV) || (NC != Eigen::Dynamic && m_ != NC)) {
-      throw std::invalid_argument("ActiveSetSolver: sizes " + std::to_string(n_) + ", " +
-                                  std::to_string(m_) + " differ from the compile-time sizes");
+      throw std::invalid_argument(
+          detail::message("ActiveSetSolver: sizes ", n_, ", ", m_, " differ from the compile-time sizes"));
     }
     const int items = n_ + m_;
     H_.setZero(n_, n_);
