@@ -135,30 +135,30 @@ class Ddpg {
         critic_gradient_{Gradient::Zero(Critic::kParameterCount), Gradient::Zero(Critic::kParameterCount)},
         actor_gradient_(Gradient::Zero(Actor::kParameterCount)) {
     RandomEngine init_rng(mix(settings.seed, 4));
-    actor_.initialize(mix(settings.seed, 5), Initialization::PerActivation);
-    reinitialize_last_layer(actor_, init_rng);
+    learned_.actor.initialize(mix(settings.seed, 5), Initialization::PerActivation);
+    reinitialize_last_layer(learned_.actor, init_rng);
     for (int i = 0; i < 2; ++i) {
-      critic_[i].initialize(mix(settings.seed, 6 + static_cast<std::uint64_t>(i)), Initialization::PerActivation);
-      reinitialize_last_layer(critic_[i], init_rng);
+      learned_.critic[i].initialize(mix(settings.seed, 6 + static_cast<std::uint64_t>(i)), Initialization::PerActivation);
+      reinitialize_last_layer(learned_.critic[i], init_rng);
     }
-    actor_.output_scale().setConstant(settings_.action_bound);
+    learned_.actor.output_scale().setConstant(settings_.action_bound);
     const Scalar inverse_bound = Scalar(1) / settings_.action_bound;
-    for (auto& c : critic_) c.input_scale().template tail<kActionDim>().setConstant(inverse_bound);
-    actor_optimizer_.settings.learning_rate = settings_.actor_learning_rate;
-    for (auto& o : critic_optimizer_) o.settings.learning_rate = settings_.critic_learning_rate;
+    for (auto& c : learned_.critic) c.input_scale().template tail<kActionDim>().setConstant(inverse_bound);
+    learned_.actor_optimizer.settings.learning_rate = settings_.actor_learning_rate;
+    for (auto& o : learned_.critic_optimizer) o.settings.learning_rate = settings_.critic_learning_rate;
     sync_targets();
-    anchor_ = actor_;
+    anchor_ = learned_.actor;
   }
 
   // ---- acting (hot path) ----
 
   // The deterministic policy mu(s), within +-action_bound.
-  [[nodiscard]] Action act(const State& s) const noexcept { return actor_.forward(s); }
+  [[nodiscard]] Action act(const State& s) const noexcept { return learned_.actor.forward(s); }
 
   // mu(s) plus exploration noise, clipped to +-action_bound.
   [[nodiscard]] Action explore(const State& s) noexcept {
     const Scalar b = settings_.action_bound;
-    return (actor_.forward(s) + noise_.sample()).cwiseMax(-b).cwiseMin(b);
+    return (learned_.actor.forward(s) + noise_.sample()).cwiseMax(-b).cwiseMin(b);
   }
 
   // Start of an episode: restarts the OU process and decays the noise scale per episode.
@@ -208,7 +208,7 @@ class Ddpg {
     }
     for (int i = 0; i < critics; ++i) {
       clip(critic_gradient_[i], norms[i]);
-      critic_optimizer_[i].step(critic_[i].parameters(), critic_gradient_[i]);
+      learned_.critic_optimizer[i].step(learned_.critic[i].parameters(), critic_gradient_[i]);
     }
     ++critic_updates_;
     d.status = DdpgStatus::Updated;
@@ -220,15 +220,15 @@ class Ddpg {
       if (settings_.anchor_weight > 0) d.anchor_loss = last_anchor_loss_;
       if (std::isfinite(d.actor_gradient_norm) && std::isfinite(d.actor_objective)) {
         clip(actor_gradient_, d.actor_gradient_norm);
-        actor_optimizer_.step(actor_.parameters(), actor_gradient_);
-        rlmpc::soft_update(target_actor_, actor_, settings_.target_smoothing);
+        learned_.actor_optimizer.step(learned_.actor.parameters(), actor_gradient_);
+        rlmpc::soft_update(learned_.target_actor, learned_.actor, settings_.target_smoothing);
         d.actor_updated = true;
         ++actor_updates_;
       } else {
         d.status = DdpgStatus::NonFinite;
       }
       for (int i = 0; i < critics; ++i) {
-        rlmpc::soft_update(target_critic_[i], critic_[i], settings_.target_smoothing);
+        rlmpc::soft_update(learned_.target_critic[i], learned_.critic[i], settings_.target_smoothing);
       }
     }
     return d;
@@ -239,7 +239,7 @@ class Ddpg {
   // y = r + gamma (1 - done) Q'(s', a') with a' = mu'(s') (TD3: smoothed, min of both
   // targets), into targets().
   void compute_td_targets(const Sample& batch) noexcept {
-    target_actor_.forward(batch.next_states, actor_tape_);
+    learned_.target_actor.forward(batch.next_states, actor_tape_);
     next_input_.template topRows<kStateDim>() = batch.next_states;
     auto next_actions = next_input_.template bottomRows<kActionDim>();
     next_actions = actor_tape_.output();
@@ -254,10 +254,10 @@ class Ddpg {
         }
       }
     }
-    target_critic_[0].forward(next_input_, critic_tape_);
+    learned_.target_critic[0].forward(next_input_, critic_tape_);
     next_q_ = critic_tape_.output();
     if (twin()) {
-      target_critic_[1].forward(next_input_, critic_tape_);
+      learned_.target_critic[1].forward(next_input_, critic_tape_);
       next_q_ = next_q_.cwiseMin(critic_tape_.output());
     }
     targets_ = batch.rewards + settings_.discount * batch.not_done.cwiseProduct(next_q_);
@@ -268,11 +268,11 @@ class Ddpg {
   Scalar compute_critic_gradient(int which, const Sample& batch) noexcept {
     input_.template topRows<kStateDim>() = batch.states;
     input_.template bottomRows<kActionDim>() = batch.actions;
-    critic_[which].forward(input_, critic_tape_);
+    learned_.critic[which].forward(input_, critic_tape_);
     const Row error = critic_tape_.output() - targets_;
     last_mean_q_ = critic_tape_.output().mean();
     const Row output_gradient = (Scalar(2) / Scalar(Batch)) * error;
-    critic_[which].backward(critic_tape_, output_gradient, critic_gradient_[which],
+    learned_.critic[which].backward(critic_tape_, output_gradient, critic_gradient_[which],
                             no_input_gradient<Critic>());
     return error.squaredNorm() / Scalar(Batch);
   }
@@ -281,14 +281,14 @@ class Ddpg {
   // policy gradient, negated for a minimiser), plus the anchor term if anchor_weight > 0
   // (ddpg_settings.hpp; its value then in anchor_loss()), into actor_gradient(). Returns J.
   Scalar compute_actor_gradient(const StateBatch& states) noexcept {
-    actor_.forward(states, actor_tape_);
+    learned_.actor.forward(states, actor_tape_);
     input_.template topRows<kStateDim>() = states;
     input_.template bottomRows<kActionDim>() = actor_tape_.output();
-    critic_[0].forward(input_, critic_tape_);
+    learned_.critic[0].forward(input_, critic_tape_);
     const Scalar objective = critic_tape_.output().mean();
     // dL/da = -1/M dQ/da per sample. Only the action rows of the input gradient are needed
     // here, so the critic's parameter gradient (a third of its backward pass) is skipped.
-    critic_[0].template backward_inputs<kStateDim, kActionDim>(critic_tape_, Row::Constant(Scalar(-1) / Scalar(Batch)),
+    learned_.critic[0].template backward_inputs<kStateDim, kActionDim>(critic_tape_, Row::Constant(Scalar(-1) / Scalar(Batch)),
                                                                action_gradient_);
     if (settings_.anchor_weight > 0) {
       // d/da of w / (M b^2) ||a - mu_0(s)||^2 = 2 w / (M b^2) (a - mu_0(s)), per sample.
@@ -299,7 +299,7 @@ class Ddpg {
       action_gradient_ += (Scalar(2) * per_sample) * anchor_difference_;
       last_anchor_loss_ = per_sample * anchor_difference_.squaredNorm();
     }
-    actor_.backward(actor_tape_, action_gradient_, actor_gradient_, no_input_gradient<Actor>());
+    learned_.actor.backward(actor_tape_, action_gradient_, actor_gradient_, no_input_gradient<Actor>());
     return objective;
   }
 
@@ -320,8 +320,8 @@ class Ddpg {
           Scalar(1e-6) * settings_.action_bound).all()) {
       throw std::invalid_argument("Ddpg::set_actor: the source's output_scale differs from action_bound");
     }
-    actor_ = source;
-    target_actor_ = source;
+    learned_.actor = source;
+    learned_.target_actor = source;
     anchor_ = source;
   }
 
@@ -339,20 +339,20 @@ class Ddpg {
   // Critic transfer (pre-trained in simulation): copies `source` into every critic and target.
   void set_critic(const Critic& source) noexcept {
     for (int i = 0; i < 2; ++i) {
-      critic_[i] = source;
-      target_critic_[i] = source;
+      learned_.critic[i] = source;
+      learned_.target_critic[i] = source;
     }
   }
 
   // Sets the observation normalization s_n = (s - offset) .* scale of the actor and the
   // critics (the critics' action rows keep offset 0 and scale 1 / action_bound), and targets.
   void set_observation_normalization(const State& offset, const State& scale) noexcept {
-    for (Actor* a : {&actor_, &target_actor_, &anchor_}) {
+    for (Actor* a : {&learned_.actor, &learned_.target_actor, &anchor_}) {
       a->input_offset() = offset;
       a->input_scale() = scale;
     }
     for (int i = 0; i < 2; ++i) {
-      for (Critic* c : {&critic_[i], &target_critic_[i]}) {
+      for (Critic* c : {&learned_.critic[i], &learned_.target_critic[i]}) {
         c->input_offset().template head<kStateDim>() = offset;
         c->input_scale().template head<kStateDim>() = scale;
       }
@@ -361,8 +361,8 @@ class Ddpg {
 
   // Hard copy of every network into its target.
   void sync_targets() noexcept {
-    target_actor_ = actor_;
-    for (int i = 0; i < 2; ++i) target_critic_[i] = critic_[i];
+    learned_.target_actor = learned_.actor;
+    for (int i = 0; i < 2; ++i) learned_.target_critic[i] = learned_.critic[i];
   }
 
   // Adam step sizes of the following updates, for a schedule (e.g. a decay per episode from the
@@ -373,11 +373,11 @@ class Ddpg {
           critic < std::numeric_limits<Scalar>::infinity())) {
       throw std::invalid_argument("Ddpg::set_learning_rates: learning rates must be finite and >= 0");
     }
-    actor_optimizer_.settings.learning_rate = actor;
-    for (auto& o : critic_optimizer_) o.settings.learning_rate = critic;
+    learned_.actor_optimizer.settings.learning_rate = actor;
+    for (auto& o : learned_.critic_optimizer) o.settings.learning_rate = critic;
   }
-  [[nodiscard]] Scalar actor_learning_rate() const noexcept { return actor_optimizer_.settings.learning_rate; }
-  [[nodiscard]] Scalar critic_learning_rate() const noexcept { return critic_optimizer_[0].settings.learning_rate; }
+  [[nodiscard]] Scalar actor_learning_rate() const noexcept { return learned_.actor_optimizer.settings.learning_rate; }
+  [[nodiscard]] Scalar critic_learning_rate() const noexcept { return learned_.critic_optimizer[0].settings.learning_rate; }
 
   // What the learner has learned so far: the networks, their targets and the Adam moments (not
   // the replay buffer, the anchor, the noise, the random streams nor the update counters). For
@@ -391,45 +391,30 @@ class Ddpg {
     Adam<Scalar, Actor::kParameterCount> actor_optimizer;
     Adam<Scalar, Critic::kParameterCount> critic_optimizer[2];
   };
-  void save(Checkpoint& checkpoint) const noexcept {
-    checkpoint.actor = actor_;
-    checkpoint.target_actor = target_actor_;
-    for (int i = 0; i < 2; ++i) {
-      checkpoint.critic[i] = critic_[i];
-      checkpoint.target_critic[i] = target_critic_[i];
-      checkpoint.critic_optimizer[i] = critic_optimizer_[i];
-    }
-    checkpoint.actor_optimizer = actor_optimizer_;
-  }
+  void save(Checkpoint& checkpoint) const noexcept { checkpoint = learned_; }
   // Restores a save()d state. The learning rates in force stay (a schedule owns them), and so
   // does everything save() does not keep.
   void restore(const Checkpoint& checkpoint) noexcept {
     const Scalar actor_rate = actor_learning_rate();
     const Scalar critic_rate = critic_learning_rate();
-    actor_ = checkpoint.actor;
-    target_actor_ = checkpoint.target_actor;
-    for (int i = 0; i < 2; ++i) {
-      critic_[i] = checkpoint.critic[i];
-      target_critic_[i] = checkpoint.target_critic[i];
-      critic_optimizer_[i] = checkpoint.critic_optimizer[i];
-      critic_optimizer_[i].settings.learning_rate = critic_rate;
-    }
-    actor_optimizer_ = checkpoint.actor_optimizer;
-    actor_optimizer_.settings.learning_rate = actor_rate;
+    learned_ = checkpoint;
+    learned_.actor_optimizer.settings.learning_rate = actor_rate;
+    for (auto& o : learned_.critic_optimizer) o.settings.learning_rate = critic_rate;
   }
+
 
   // Forgets the Adam moments (e.g. after a transfer to the real plant).
   void reset_optimizers() noexcept {
-    actor_optimizer_.reset();
-    for (auto& o : critic_optimizer_) o.reset();
+    learned_.actor_optimizer.reset();
+    for (auto& o : learned_.critic_optimizer) o.reset();
   }
 
-  [[nodiscard]] Actor& actor() noexcept { return actor_; }
-  [[nodiscard]] const Actor& actor() const noexcept { return actor_; }
-  [[nodiscard]] Critic& critic(int which = 0) noexcept { return critic_[which]; }
-  [[nodiscard]] const Critic& critic(int which = 0) const noexcept { return critic_[which]; }
-  [[nodiscard]] const Actor& target_actor() const noexcept { return target_actor_; }
-  [[nodiscard]] const Critic& target_critic(int which = 0) const noexcept { return target_critic_[which]; }
+  [[nodiscard]] Actor& actor() noexcept { return learned_.actor; }
+  [[nodiscard]] const Actor& actor() const noexcept { return learned_.actor; }
+  [[nodiscard]] Critic& critic(int which = 0) noexcept { return learned_.critic[which]; }
+  [[nodiscard]] const Critic& critic(int which = 0) const noexcept { return learned_.critic[which]; }
+  [[nodiscard]] const Actor& target_actor() const noexcept { return learned_.target_actor; }
+  [[nodiscard]] const Critic& target_critic(int which = 0) const noexcept { return learned_.target_critic[which]; }
   [[nodiscard]] Buffer& buffer() noexcept { return buffer_; }
   [[nodiscard]] const Buffer& buffer() const noexcept { return buffer_; }
   [[nodiscard]] ExplorationNoise<Scalar, kActionDim>& noise() noexcept { return noise_; }
@@ -480,13 +465,8 @@ class Ddpg {
   }
 
   Settings settings_;
-  Actor actor_;
-  Actor target_actor_;
+  Checkpoint learned_;  // the networks, their targets and the Adam moments: what save() keeps
   Actor anchor_;
-  Critic critic_[2];
-  Critic target_critic_[2];
-  Adam<Scalar, Actor::kParameterCount> actor_optimizer_;
-  Adam<Scalar, Critic::kParameterCount> critic_optimizer_[2];
   ExplorationNoise<Scalar, kActionDim> noise_;
   RandomEngine sample_rng_;
   RandomEngine target_noise_rng_;
