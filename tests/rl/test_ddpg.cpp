@@ -185,8 +185,16 @@ TEST(Ddpg, SoftUpdateMatchesHandComputation) {
   EXPECT_LT((Vec(learner->target_critic().parameters()) - expected_critic).cwiseAbs().maxCoeff(), 1e-15);
 }
 
-TEST(Ddpg, CriticGradientMatchesFiniteDifferencesOfTheTdLoss) {
-  auto learner = std::make_unique<Learner>(small_settings());
+// The gradient checks for both critic shapes: the two-hidden-layer critic runs Mlp's general
+// backward, the one-hidden-layer critic its fused hidden-layer kernels.
+template <typename AnyLearner>
+class DdpgGradient : public ::testing::Test {};
+using BothCriticShapes = ::testing::Types<Learner, LearnerOneHidden>;
+TYPED_TEST_SUITE(DdpgGradient, BothCriticShapes);
+
+TYPED_TEST(DdpgGradient, CriticGradientMatchesFiniteDifferencesOfTheTdLoss) {
+  using CriticNet = typename TypeParam::CriticNetwork;
+  auto learner = std::make_unique<TypeParam>(small_settings());
   diverge_targets(*learner);
   const auto b = make_batch(5);
   learner->compute_td_targets(b);
@@ -194,49 +202,20 @@ TEST(Ddpg, CriticGradientMatchesFiniteDifferencesOfTheTdLoss) {
   const double loss = learner->compute_critic_gradient(0, b);
   EXPECT_NEAR(loss, td_loss(learner->critic(), b, y), 1e-12);
   const Vec analytic = learner->critic_gradient(0);
-  const double worst = worst_finite_difference_error(learner->critic(), analytic, [&](const Critic& net) {
+  const double worst = worst_finite_difference_error(learner->critic(), analytic, [&](const CriticNet& net) {
     return td_loss(net, b, y);
   });
   EXPECT_LT(worst, 1e-5);
 }
 
-TEST(Ddpg, ActorGradientMatchesFiniteDifferencesOfQOfMu) {
-  auto learner = std::make_unique<Learner>(small_settings());
+TYPED_TEST(DdpgGradient, ActorGradientMatchesFiniteDifferencesOfQOfMu) {
+  auto learner = std::make_unique<TypeParam>(small_settings());
   diverge_targets(*learner);
   const auto b = make_batch(6);
   const double objective = learner->compute_actor_gradient(b.states);
   EXPECT_NEAR(-objective, negative_objective(learner->actor(), learner->critic(), b.states), 1e-12);
   const Vec analytic = learner->actor_gradient();
   ASSERT_GT(analytic.norm(), 1e-6);  // a vanishing gradient would pass trivially
-  const double worst = worst_finite_difference_error(learner->actor(), analytic, [&](const Actor& net) {
-    return negative_objective(net, learner->critic(), b.states);
-  });
-  EXPECT_LT(worst, 1e-5);
-}
-
-TEST(Ddpg, OneHiddenLayerCriticGradientMatchesFiniteDifferencesOfTheTdLoss) {
-  auto learner = std::make_unique<LearnerOneHidden>(small_settings());
-  diverge_targets(*learner);
-  const auto b = make_batch(5);
-  learner->compute_td_targets(b);
-  const Learner::Row y = learner->targets();
-  const double loss = learner->compute_critic_gradient(0, b);
-  EXPECT_NEAR(loss, td_loss(learner->critic(), b, y), 1e-12);
-  const Vec analytic = learner->critic_gradient(0);
-  const double worst = worst_finite_difference_error(learner->critic(), analytic, [&](const CriticOneHidden& net) {
-    return td_loss(net, b, y);
-  });
-  EXPECT_LT(worst, 1e-5);
-}
-
-TEST(Ddpg, ActorGradientThroughAOneHiddenLayerCriticMatchesFiniteDifferences) {
-  auto learner = std::make_unique<LearnerOneHidden>(small_settings());
-  diverge_targets(*learner);
-  const auto b = make_batch(6);
-  const double objective = learner->compute_actor_gradient(b.states);
-  EXPECT_NEAR(-objective, negative_objective(learner->actor(), learner->critic(), b.states), 1e-12);
-  const Vec analytic = learner->actor_gradient();
-  ASSERT_GT(analytic.norm(), 1e-6);
   const double worst = worst_finite_difference_error(learner->actor(), analytic, [&](const Actor& net) {
     return negative_objective(net, learner->critic(), b.states);
   });
