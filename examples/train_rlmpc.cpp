@@ -35,11 +35,7 @@
 // The NNMPC: --nnmpc FILE (an rlmpc weight file of the 10-128-1 float network), default
 // examples/weights/nnmpc_qube_float.rlw; if absent, a stand-in (an LQR tracking law written as a
 // 10-128-1 network, printed as such) so that the example runs before the NNMPC ships.
-// g++ 12 at -O3 reports a false -Wrestrict inside std::string's operator+ (GCC PR 105329), here
-// reached through nn/weight_file.hpp's error messages.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wrestrict"
-#endif
+
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -62,6 +58,7 @@
 #include <rlmpc/control/rlmpc_trainer.hpp>
 #include <rlmpc/control/warm_start_rl.hpp>
 #include <rlmpc/eval/average_cost.hpp>
+#include <rlmpc/eval/csv_log.hpp>
 #include <rlmpc/io/lab_profile.hpp>
 #include <rlmpc/io/simulated_qube.hpp>
 #include <rlmpc/io/state_estimator.hpp>
@@ -303,49 +300,45 @@ Net load_nnmpc(const Options& o, bool& stand_in) {
 constexpr double kTs = 0.01;
 constexpr int kEvalSteps = 1400;  // 14 s
 
-struct Trajectory {
-  std::vector<double> t, theta, alpha, theta_dot, alpha_dot, u, ref;
-};
+// The 7-14 s of an evaluation on the true state, written with the library's CSV writer.
+using LabLog = rlmpc::ClosedLoopLog<4, 1, double>;
+using LabAction = rlmpc::PolicyAction<double, 1>;
 
-// Runs `act(x_estimated, t) -> u` on a fresh lab plant for 14 s from x = 0 on A sin(t + phase);
-// returns J_ac over 7-14 s on the true state; fills `traj` (7-14 s) if given.
+// Runs `act(x_estimated, t, ref) -> LabAction` (u = 0 when the policy failed) on a fresh lab
+// plant for 14 s from x = 0 on A sin(t + phase); returns J_ac over 7-14 s on the true state;
+// fills `log` (7-14 s) if given.
 template <typename Act>
-double evaluate_lab(Act&& act, double amplitude, Trajectory* traj, double phase = 0.0) {
+double evaluate_lab(Act&& act, double amplitude, LabLog* log, double phase = 0.0) {
   Plant plant(rlmpc::lab_profile<double>());
   plant.reset(Plant::State::Zero());
   rlmpc::StateEstimator<double> estimator;
   estimator.reset(plant.read());
   rlmpc::AverageCost<double> cost(7.0, 14.0, kTs);
   const rlmpc::SineReference<double> ref{amplitude, 1.0, phase, 0.0};
+  if (log != nullptr) {
+    log->reserve(kEvalSteps);
+    log->steps = 0;
+  }
   for (int k = 0; k < kEvalSteps; ++k) {
     const double t = k * kTs;
     const Eigen::Vector4d x = estimator.update(plant.read());
-    double u = act(x, t, ref);
+    const LabAction action = act(x, t, ref);
+    double u = action.u(0);
     if (!std::isfinite(u)) u = 0.0;
     u = std::clamp(u, -15.0, 15.0);
     const Eigen::Vector4d truth = plant.true_state();
     cost.add(t, truth, Eigen::Matrix<double, 1, 1>(u), ref.value(t));
-    if (traj != nullptr && t >= 7.0 - kTs / 2) {
-      traj->t.push_back(t);
-      traj->theta.push_back(truth(0));
-      traj->alpha.push_back(truth(1));
-      traj->theta_dot.push_back(truth(2));
-      traj->alpha_dot.push_back(truth(3));
-      traj->u.push_back(u);
-      traj->ref.push_back(ref.value(t));
+    if (log != nullptr && t >= 7.0 - kTs / 2) {
+      const int i = log->steps++;
+      log->time(i) = t;
+      log->state.col(i) = truth;
+      log->input(0, i) = u;
+      log->reference(i) = ref.value(t);
+      log->status[static_cast<std::size_t>(i)] = action.status;
     }
     plant.step(u);
   }
   return cost.value();
-}
-
-void write_trajectory(const Trajectory& tr, const std::filesystem::path& path) {
-  std::ofstream f(path);
-  f << "t,theta,alpha,theta_dot,alpha_dot,u,reference\n";
-  for (std::size_t i = 0; i < tr.t.size(); ++i) {
-    f << tr.t[i] << ',' << tr.theta[i] << ',' << tr.alpha[i] << ',' << tr.theta_dot[i] << ','
-      << tr.alpha_dot[i] << ',' << tr.u[i] << ',' << tr.ref[i] << '\n';
-  }
 }
 
 // A float network policy on [x, C] evaluated from the double estimate.
@@ -355,19 +348,22 @@ auto network_actor(PolicyT& policy) {
     Eigen::Matrix<float, 6, 1> points;
     for (int j = 0; j < 6; ++j) points(j) = static_cast<float>(ref.value(t + j * 10 * kTs));
     const auto a = policy.act_from_points(x.cast<float>(), points);
-    return a.status == rlmpc::PolicyStatus::Ok ? static_cast<double>(a.u(0)) : 0.0;
+    LabAction action;
+    action.status = a.status;
+    if (a.status == rlmpc::PolicyStatus::Ok) action.u(0) = static_cast<double>(a.u(0));
+    return action;
   };
 }
 
 // J_ac of a trained actor in its architecture (evaluate_lab).
-double evaluate_rl(Arch arch, const Net& nnmpc, const Net& actor, double amplitude, Trajectory* traj,
+double evaluate_rl(Arch arch, const Net& nnmpc, const Net& actor, double amplitude, LabLog* log,
                    double phase = 0.0) {
   if (arch == Arch::WarmStartRl) {
     rlmpc::WarmStartRl<Net> policy(actor);
-    return evaluate_lab(network_actor(policy), amplitude, traj, phase);
+    return evaluate_lab(network_actor(policy), amplitude, log, phase);
   }
   rlmpc::RlPlusMpc<Net, Net> policy(nnmpc, actor);
-  return evaluate_lab(network_actor(policy), amplitude, traj, phase);
+  return evaluate_lab(network_actor(policy), amplitude, log, phase);
 }
 
 // ---- training ------------------------------------------------------------------------------
@@ -676,12 +672,12 @@ std::vector<double> evaluate_actor(Arch arch, const Net& nnmpc, const Net& actor
                                    const std::filesystem::path* traj_dir) {
   std::vector<double> j;
   for (double a : amplitudes) {
-    Trajectory tr;
-    const double value = evaluate_rl(arch, nnmpc, actor, a, traj_dir ? &tr : nullptr);
+    LabLog log;
+    const double value = evaluate_rl(arch, nnmpc, actor, a, traj_dir ? &log : nullptr);
     if (traj_dir) {
       char name[64];
       std::snprintf(name, sizeof name, "trajectory_%s_%.1fsin.csv", arch_file(arch), a);
-      write_trajectory(tr, *traj_dir / name);
+      rlmpc::write_csv(log, *traj_dir / name);
     }
     j.push_back(value);
   }
@@ -747,24 +743,24 @@ int main(int argc, char** argv) {
     for (double a : amplitudes) {
       mpc->reset();
       auto window = std::make_unique<Eigen::Matrix<double, 4, 51>>();
-      Trajectory tr;
+      LabLog log;
       j_mpc.push_back(evaluate_lab(
           [&](const Eigen::Vector4d& x, double t, const rlmpc::SineReference<double>& ref) {
             rlmpc::fill_horizon_window(ref, t, kTs, *window);
-            const auto act = mpc->act(x, *window);
-            return act.status == rlmpc::PolicyStatus::Ok || act.status == rlmpc::PolicyStatus::IterationLimit
-                       ? act.u(0)
-                       : 0.0;
+            LabAction act = mpc->act(x, *window);  // an iteration-capped solve is still feasible
+            if (act.status != rlmpc::PolicyStatus::Ok && act.status != rlmpc::PolicyStatus::IterationLimit) {
+              act.u.setZero();
+            }
+            return act;
           },
-          a, &tr));
+          a, &log));
       char name[64];
       std::snprintf(name, sizeof name, "trajectory_mpc_%.1fsin.csv", a);
-      write_trajectory(tr, o.out / name);
+      rlmpc::write_csv(log, o.out / name);
       rlmpc::WarmStartRl<Net> nn_policy(nnmpc);
-      Trajectory tn;
-      j_nnmpc.push_back(evaluate_lab(network_actor(nn_policy), a, &tn));
+      j_nnmpc.push_back(evaluate_lab(network_actor(nn_policy), a, &log));
       std::snprintf(name, sizeof name, "trajectory_nnmpc_%.1fsin.csv", a);
-      write_trajectory(tn, o.out / name);
+      rlmpc::write_csv(log, o.out / name);
     }
   }
   std::vector<std::vector<double>> j_rl[2];

@@ -28,15 +28,10 @@ def read_csv(path):
     return rows
 
 
-# The closed-loop CSV of eval/csv_log.hpp names the columns x1.., u1; train_rlmpc's lab
-# trajectories name them theta, alpha, u. Either is accepted.
-ALIASES = {"x1": ("x1", "theta"), "x2": ("x2", "alpha"), "u1": ("u1", "u")}
-
-
+# Every closed-loop CSV is eval/csv_log.hpp's: columns t, x1.., u1.., reference, status.
 def column(rows, name):
-    for key in ALIASES.get(name, (name,)):
-        if key in rows[0]:
-            return [float(r[key]) if r[key] != "" else math.nan for r in rows]
+    if name in rows[0]:
+        return [float(r[name]) if r[name] != "" else math.nan for r in rows]
     raise KeyError(f"no column {name} in CSV (has {', '.join(rows[0])})")
 
 

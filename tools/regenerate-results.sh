@@ -99,7 +99,9 @@ cat >"$out/plots.json" <<JSON
     ["Warm Start RL", "bench_control.json", "TableIV/WarmStartRL/latency", 0.0850],
     ["RL + MPC", "bench_control.json", "TableIV/RLplusMPC/latency", 0.2513],
     ["DDPG update (batch 64, critic 2x128)", "bench_control.json", "TableIV/DDPGupdate/critic_2x128/batch_64", null],
-    ["DDPG update (batch 64, critic 1x128)", "bench_control.json", "TableIV/DDPGupdate/critic_1x128/batch_64", null]
+    ["DDPG update (batch 64, critic 1x128)", "bench_control.json", "TableIV/DDPGupdate/critic_1x128/batch_64", null],
+    ["DDPG update (batch 128, critic 2x128)", "bench_control.json", "TableIV/DDPGupdate/critic_2x128/batch_128", null],
+    ["DDPG update (batch 128, critic 1x128)", "bench_control.json", "TableIV/DDPGupdate/critic_1x128/batch_128", null]
   ],
   "calibration": ["bench_control.json", "Calibration/FmaPeak/float"]
 }
