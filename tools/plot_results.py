@@ -95,15 +95,26 @@ def training_figure(results, img, stamp, runs):
     fig, axes = plt.subplots(1, len(runs), figsize=(5 * len(runs), 3.8), squeeze=False)
     for ax, (label, file) in zip(axes[0], runs):
         rows = read_csv(results / file)
-        episodes = column(rows, "episode")
-        returns = column(rows, "return")
-        ax.plot(episodes, returns, ".", ms=3, alpha=0.6, label="episode return")
+        # Two phases, each counting episodes from 0: pre-training on the nominal model ("sim")
+        # is drawn at negative episodes, so that it ends where training on the lab plant starts.
+        sim = [r for r in rows if r.get("phase") == "sim"]
         window = 10
-        mean = [sum(returns[max(0, i - window + 1):i + 1]) / len(returns[max(0, i - window + 1):i + 1])
-                for i in range(len(returns))]
-        ax.plot(episodes, mean, "C1-", lw=1.5, label=f"mean of last {window}")
+        for phase, offset, colour, name in (("sim", -len(sim), "C7", "model (critic pre-training)"),
+                                            ("lab", 0, "C0", "lab plant")):
+            part = [r for r in rows if r.get("phase", "lab") == phase]
+            if not part:
+                continue
+            episodes = [e + offset for e in column(part, "episode")]
+            returns = column(part, "return")
+            mean = [sum(returns[max(0, i - window + 1):i + 1]) / len(returns[max(0, i - window + 1):i + 1])
+                    for i in range(len(returns))]
+            ax.plot(episodes, returns, ".", ms=3, alpha=0.5, color=colour, label=f"{name}: episode return")
+            ax.plot(episodes, mean, "-", lw=1.5, color="C1" if phase == "lab" else "C3",
+                    label=f"{name}: mean of last {window}")
+        if sim:
+            ax.axvline(0, color="0.3", lw=0.8, ls=":")
         ax.set_title(label)
-        ax.set_xlabel("episode")
+        ax.set_xlabel("episode (lab plant from 0)")
         ax.set_ylabel("return")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
