@@ -144,19 +144,20 @@ def latency_figure(results, img, stamp, picks):
         labels.append(label)
         ours.append(b["cpu_time"] * scale)  # CPU time: robust to a shared machine
         paper.append(paper_us)
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig, ax = plt.subplots(figsize=(max(8, 1.3 * len(labels)), 4.5))
     x = range(len(labels))
     ax.bar([i - 0.2 for i in x], ours, 0.4, label="rlmpc (this machine)")
     ax.bar([i + 0.2 for i in x], [p if p is not None else 0 for p in paper], 0.4,
            label="paper (Table IV)")
     ax.set_yscale("log")
     ax.set_xticks(list(x))
-    ax.set_xticklabels(labels, rotation=15)
+    ax.set_xticklabels([label.replace(" (", "\n(").replace(", ", ",\n") for label in labels], fontsize=8)
     ax.set_ylabel("time per call [us] (log)")
+    ax.set_ylim(top=max(ours + [p for p in paper if p is not None]) * 30)  # room for the legend
     ax.grid(alpha=0.3, axis="y")
-    ax.legend()
+    ax.legend(loc="upper left", fontsize=8)
     stamp_figure(fig, stamp)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.03, 1, 1))  # the stamp below the three-line labels
     fig.savefig(img / "latency.png", dpi=110)
     plt.close(fig)
     return list(zip(labels, ours, paper))
