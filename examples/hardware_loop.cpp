@@ -27,6 +27,8 @@
 #include <rlmpc/mpc/qube_paper_settings.hpp>
 #include <rlmpc/reference/reference_signal.hpp>
 
+#include "flag_value.hpp"
+
 namespace {
 
 struct Options {
@@ -50,6 +52,8 @@ void usage() {
       "  --spin-us     busy-wait the last US microseconds of each period (less jitter)\n");
 }
 
+using rlmpc_examples::flag_value;
+
 bool parse(int argc, char** argv, Options& o) {
   for (int i = 1; i < argc; ++i) {
     const char* a = argv[i];
@@ -61,17 +65,17 @@ bool parse(int argc, char** argv, Options& o) {
     }
     const char* v = argv[++i];
     if (std::strcmp(a, "--seconds") == 0) {
-      o.seconds = std::atof(v);
+      o.seconds = flag_value<double>(a, v);
     } else if (std::strcmp(a, "--policy") == 0) {
       o.policy = v;
     } else if (std::strcmp(a, "--profile") == 0) {
       o.profile = v;
     } else if (std::strcmp(a, "--amplitude") == 0) {
-      o.amplitude = std::atof(v);
+      o.amplitude = flag_value<double>(a, v);
     } else if (std::strcmp(a, "--max-misses") == 0) {
-      o.max_misses = std::atoi(v);
+      o.max_misses = flag_value<int>(a, v);
     } else if (std::strcmp(a, "--spin-us") == 0) {
-      o.spin_us = std::atof(v);
+      o.spin_us = flag_value<double>(a, v);
     } else {
       std::fprintf(stderr, "unknown option %s\n", a);
       return false;

@@ -35,6 +35,7 @@
 #include <rlmpc/mpc/qube_paper_settings.hpp>
 #include <rlmpc/reference/reference_signal.hpp>
 
+#include "flag_value.hpp"
 #include "weights/nnmpc_qube_float.hpp"
 
 namespace {
@@ -112,7 +113,7 @@ Options parse(int argc, char** argv) {
     if (std::strcmp(argv[i], "--out") == 0 && i + 1 < argc) {
       o.out = argv[++i];
     } else if (std::strcmp(argv[i], "--seconds") == 0 && i + 1 < argc) {
-      o.seconds = std::atof(argv[++i]);
+      o.seconds = rlmpc_examples::flag_value<double>("--seconds", argv[++i]);
     } else if (std::strcmp(argv[i], "--no-csv") == 0) {
       o.csv = false;
     } else {

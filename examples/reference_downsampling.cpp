@@ -18,6 +18,8 @@
 #include <rlmpc/reference/reference_signal.hpp>
 #include <rlmpc/reference/window_extrapolator.hpp>
 
+#include "flag_value.hpp"
+
 namespace {
 
 constexpr int kHorizon = 50;
@@ -64,7 +66,7 @@ int main(int argc, char** argv) {
   double start = 0.3;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (std::strcmp(argv[i], "--out") == 0) out = argv[i + 1];
-    if (std::strcmp(argv[i], "--start") == 0) start = std::atof(argv[i + 1]);
+    if (std::strcmp(argv[i], "--start") == 0) start = rlmpc_examples::flag_value<double>("--start", argv[i + 1]);
   }
   std::filesystem::create_directories(out);
   const double period = 0.4 * std::numbers::pi;

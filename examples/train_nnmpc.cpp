@@ -35,6 +35,8 @@
 #include <rlmpc/nn/supervised_training.hpp>
 #include <rlmpc/nn/weight_file.hpp>
 
+#include "flag_value.hpp"
+
 namespace {
 
 using PaperDrmpc = rlmpc::Drmpc<4, 1, 50, 10>;
@@ -64,7 +66,7 @@ Options parse(int argc, char** argv) {
     } else if (std::strcmp(argv[i], "--out") == 0 && i + 1 < argc) {
       o.out = argv[++i];
     } else if (std::strcmp(argv[i], "--seed") == 0 && i + 1 < argc) {
-      o.seed = std::strtoull(argv[++i], nullptr, 10);
+      o.seed = rlmpc_examples::flag_value<std::uint64_t>("--seed", argv[++i]);
     } else {
       std::fprintf(stderr, "usage: %s [--full] [--ship] [--quiet] [--out FILE] [--seed S]\n", argv[0]);
       std::exit(2);

@@ -71,8 +71,12 @@
 #include <rlmpc/reference/horizon_window.hpp>
 #include <rlmpc/rl/ddpg.hpp>
 
+#include "flag_value.hpp"
+
 namespace {
 
+using rlmpc_examples::flag_value;
+using rlmpc_examples::Infinity;
 using Net = rlmpc::DdpgActor<float, 10, 1, 128>;  // = the NNMPC's 10-128-1 network
 using CriticTwoHidden = rlmpc::DdpgCritic<float, 10, 1, 128>;
 using CriticOneHidden = rlmpc::DdpgCriticOneHidden<float, 10, 1, 128>;
@@ -160,6 +164,7 @@ Options parse(int argc, char** argv) {
   bool episodes_given = false, pretrain_given = false, full = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
+    const char* flag = argv[i];
     auto next = [&]() -> const char* {
       if (i + 1 >= argc) usage(argv[0]);
       return argv[++i];
@@ -172,17 +177,17 @@ Options parse(int argc, char** argv) {
     } else if (a == "--full") {
       full = true;
     } else if (a == "--episodes") {
-      o.episodes = std::atoi(next());
+      o.episodes = flag_value<int>(flag, next());
       episodes_given = true;
     } else if (a == "--pretrain") {
-      o.pretrain = std::atoi(next());
+      o.pretrain = flag_value<int>(flag, next());
       pretrain_given = true;
     } else if (a == "--seed") {
-      o.seed = std::strtoull(next(), nullptr, 10);
+      o.seed = flag_value<std::uint64_t>(flag, next());
     } else if (a == "--seeds") {
-      o.seeds = std::atoi(next());
+      o.seeds = flag_value<int>(flag, next());
     } else if (a == "--first-seed") {
-      o.first_seed = std::atoi(next());
+      o.first_seed = flag_value<int>(flag, next());
     } else if (a == "--evaluate") {
       o.evaluate = true;
     } else if (a == "--out") {
@@ -192,25 +197,25 @@ Options parse(int argc, char** argv) {
     } else if (a == "--ddpg") {
       o.td3 = false;
     } else if (a == "--critic-lr") {
-      o.critic_lr = static_cast<float>(std::atof(next()));
+      o.critic_lr = flag_value<float>(flag, next());
     } else if (a == "--tau") {
-      o.tau = static_cast<float>(std::atof(next()));
+      o.tau = flag_value<float>(flag, next());
     } else if (a == "--actor-lr") {
-      o.actor_lr = static_cast<float>(std::atof(next()));
+      o.actor_lr = flag_value<float>(flag, next());
     } else if (a == "--lookahead") {
-      o.lookahead = static_cast<float>(std::atof(next()));
+      o.lookahead = flag_value<float>(flag, next());
     } else if (a == "--reward-scale") {
-      o.reward_scale = static_cast<float>(std::atof(next()));
+      o.reward_scale = flag_value<float>(flag, next());
     } else if (a == "--no-shield") {
       o.shield = false;
     } else if (a == "--shield-horizon") {
-      o.shield_horizon = std::atoi(next());
+      o.shield_horizon = flag_value<int>(flag, next());
     } else if (a == "--shield-alpha") {
-      o.shield_alpha = static_cast<float>(std::atof(next()));
+      o.shield_alpha = flag_value<float>(flag, next());
     } else if (a == "--shield-theta") {
-      o.shield_theta = static_cast<float>(std::atof(next()));
+      o.shield_theta = flag_value<float>(flag, next());
     } else if (a == "--recovery-rate") {
-      o.recovery_rate = static_cast<float>(std::atof(next()));
+      o.recovery_rate = flag_value<float>(flag, next(), Infinity::Allowed);
     } else if (a == "--shield-linear") {
       o.shield_nonlinear = false;
     } else if (a == "--trace") {
@@ -224,33 +229,33 @@ Options parse(int argc, char** argv) {
     } else if (a == "--keep-last") {  // the flag of session 2, = --select last
       o.select = Selection::Last;
     } else if (a == "--eval-every") {
-      o.eval_every = std::atoi(next());
+      o.eval_every = flag_value<int>(flag, next());
     } else if (a == "--eval-phase") {
-      o.eval_phase = std::atof(next());
+      o.eval_phase = flag_value<double>(flag, next());
     } else if (a == "--eval-phases") {
-      o.eval_phases = std::atoi(next());
+      o.eval_phases = flag_value<int>(flag, next());
     } else if (a == "--actor-lr-decay") {
-      o.actor_lr_decay = std::atof(next());
+      o.actor_lr_decay = flag_value<double>(flag, next());
     } else if (a == "--revert") {
-      o.revert = std::atof(next());
+      o.revert = flag_value<double>(flag, next());
     } else if (a == "--warm-revert") {
-      o.warm_revert = std::atof(next());
+      o.warm_revert = flag_value<double>(flag, next());
     } else if (a == "--revert-lr") {
-      o.revert_lr = std::atof(next());
+      o.revert_lr = flag_value<double>(flag, next());
     } else if (a == "--trace-eval") {
       o.trace_eval = true;
     } else if (a == "--trace-amplitude") {
-      o.trace_amplitudes.push_back(std::atof(next()));
+      o.trace_amplitudes.push_back(flag_value<double>(flag, next()));
     } else if (a == "--anchor") {
-      o.anchor = static_cast<float>(std::atof(next()));
+      o.anchor = flag_value<float>(flag, next());
     } else if (a == "--plus-anchor") {
-      o.plus_anchor = static_cast<float>(std::atof(next()));
+      o.plus_anchor = flag_value<float>(flag, next());
     } else if (a == "--warm-actor-lr") {
-      o.warm_actor_lr = static_cast<float>(std::atof(next()));
+      o.warm_actor_lr = flag_value<float>(flag, next());
     } else if (a == "--critic") {
-      o.critic_layers = std::atoi(next());
+      o.critic_layers = flag_value<int>(flag, next());
     } else if (a == "--updates-per-step") {
-      o.updates_per_step = std::atoi(next());
+      o.updates_per_step = flag_value<int>(flag, next());
     } else if (a == "--denormals") {
       o.flush_denormals = false;
     } else if (a == "--quiet") {
