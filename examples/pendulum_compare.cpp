@@ -129,7 +129,8 @@ Options parse(int argc, char** argv) {
 }
 
 // Runs every column on every scenario of the plants given, prints the table, writes CSVs.
-// Returns the largest |% difference| of a non-baseline column.
+// Returns the largest |% difference| from the baseline (column 0) of the DRMPC column (the
+// paper's 0.5 % claim is about the DRMPC; the NNMPC approximates it and has its own figure).
 double print_table(const std::vector<Column>& columns, const std::vector<PlantKind>& plants,
                    const Bench& bench, const Options& options, bool paper_scale,
                    const char* csv_prefix) {
@@ -154,7 +155,7 @@ double print_table(const std::vector<Column>& columns, const std::vector<PlantKi
         std::printf(paper_scale ? " %12.4f" : " %12.6f", j);
         if (c > 0) {
           const double p = percent(j, values[0]);
-          worst = std::max(worst, std::abs(p));
+          if (columns[c].name == "drmpc") worst = std::max(worst, std::abs(p));
           std::printf(" %+8.2f", p);
         }
         if (r.failed_steps > 0) {
