@@ -24,7 +24,7 @@ T flag_value(const char* flag, const char* text, Infinity infinity = Infinity::R
   T value{};
   const char* end = text + std::strlen(text);
   const auto [stop, error] = std::from_chars(text, end, value);
-  bool ok = error == std::errc() && stop == end && stop != text;
+  bool ok = error == std::errc() && stop == end;  // empty text is an error of from_chars
   if constexpr (std::is_floating_point_v<T>) {
     ok = ok && !std::isnan(value) && (infinity == Infinity::Allowed || std::isfinite(value));
   }

@@ -144,8 +144,7 @@ class Ddpg {
     learned_.actor.output_scale().setConstant(settings_.action_bound);
     const Scalar inverse_bound = Scalar(1) / settings_.action_bound;
     for (auto& c : learned_.critic) c.input_scale().template tail<kActionDim>().setConstant(inverse_bound);
-    learned_.actor_optimizer.settings.learning_rate = settings_.actor_learning_rate;
-    for (auto& o : learned_.critic_optimizer) o.settings.learning_rate = settings_.critic_learning_rate;
+    apply_learning_rates(settings_.actor_learning_rate, settings_.critic_learning_rate);
     sync_targets();
     anchor_ = learned_.actor;
   }
@@ -373,8 +372,7 @@ class Ddpg {
           critic < std::numeric_limits<Scalar>::infinity())) {
       throw std::invalid_argument("Ddpg::set_learning_rates: learning rates must be finite and >= 0");
     }
-    learned_.actor_optimizer.settings.learning_rate = actor;
-    for (auto& o : learned_.critic_optimizer) o.settings.learning_rate = critic;
+    apply_learning_rates(actor, critic);
   }
   [[nodiscard]] Scalar actor_learning_rate() const noexcept { return learned_.actor_optimizer.settings.learning_rate; }
   [[nodiscard]] Scalar critic_learning_rate() const noexcept { return learned_.critic_optimizer[0].settings.learning_rate; }
@@ -398,8 +396,7 @@ class Ddpg {
     const Scalar actor_rate = actor_learning_rate();
     const Scalar critic_rate = critic_learning_rate();
     learned_ = checkpoint;
-    learned_.actor_optimizer.settings.learning_rate = actor_rate;
-    for (auto& o : learned_.critic_optimizer) o.settings.learning_rate = critic_rate;
+    apply_learning_rates(actor_rate, critic_rate);
   }
 
 
@@ -456,6 +453,12 @@ class Ddpg {
   template <typename Net>
   static Eigen::Matrix<Scalar, Net::kInputs, Batch>* no_input_gradient() noexcept {
     return nullptr;
+  }
+
+  // The Adam step sizes of the actor and of both critics (rates already validated).
+  void apply_learning_rates(Scalar actor, Scalar critic) noexcept {
+    learned_.actor_optimizer.settings.learning_rate = actor;
+    for (auto& o : learned_.critic_optimizer) o.settings.learning_rate = critic;
   }
 
   // Rescales g to gradient_clip_norm if it is longer; `norm` is ||g||, already computed.
