@@ -21,7 +21,13 @@ function(rlmpc_add_test name)
   if(label_count GREATER 1)
     message(FATAL_ERROR "rlmpc_add_test(${name}): one label only, got '${ARG_LABELS}'")
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
+  # Test suites whose name starts with "Hostile" (TEST(HostileWeightFile, ...), a typed suite
+  # Hostile*) are the bad-input tests of docs/reliability.md: they get the label `hostile`
+  # instead of the module's, so `ctest -L hostile` runs exactly them.
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-Hostile*:*/Hostile*"
+                       PROPERTIES LABELS "${ARG_LABELS}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "Hostile*:*/Hostile*"
+                       PROPERTIES LABELS hostile)
 endfunction()
 
 # rlmpc_count_allocations(<target>)
