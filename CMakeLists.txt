@@ -1,5 +1,14 @@
 cmake_minimum_required(VERSION 3.20)
-project(rlmpc VERSION 0.1.0 LANGUAGES CXX
+
+# The version lives in one place, include/rlmpc/version.hpp; the project takes it from there.
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/include/rlmpc/version.hpp rlmpc_version_lines
+     REGEX "^#define RLMPC_VERSION_(MAJOR|MINOR|PATCH) [0-9]+$")
+foreach(part MAJOR MINOR PATCH)
+  string(REGEX REPLACE ".*#define RLMPC_VERSION_${part} ([0-9]+).*" "\\1" rlmpc_version_${part}
+         "${rlmpc_version_lines}")
+endforeach()
+project(rlmpc VERSION ${rlmpc_version_MAJOR}.${rlmpc_version_MINOR}.${rlmpc_version_PATCH}
+        LANGUAGES CXX
         DESCRIPTION "Header-only C++20 library for reinforcement-learning-assisted model predictive control")
 
 # Tests, examples and benchmarks build by default only when rlmpc is the top-level project,
@@ -9,9 +18,38 @@ if(CMAKE_CURRENT_SOURCE_DIR STREQUAL CMAKE_SOURCE_DIR)
 else()
   set(RLMPC_IS_TOP_LEVEL OFF)
 endif()
-option(RLMPC_BUILD_TESTS "Build the rlmpc test suite" ${RLMPC_IS_TOP_LEVEL})
-option(RLMPC_BUILD_EXAMPLES "Build the rlmpc examples" ${RLMPC_IS_TOP_LEVEL})
-option(RLMPC_BUILD_BENCHMARKS "Build the rlmpc benchmarks" ${RLMPC_IS_TOP_LEVEL})
+# Each also needs its own dependency. Unless set with -DRLMPC_BUILD_<PART>=ON/OFF, a part
+# follows its dependency on every configure: ON when rlmpc is the top-level project and the
+# dependency is found, else OFF with a message saying what to install (so installing it later
+# and re-running cmake turns the part on; asking for a part whose dependency is missing fails
+# in that part's find_package with CMake's own message).
+foreach(part_dep "TESTS;GTest;GoogleTest (libgtest-dev)"
+                 "EXAMPLES;CLI11;CLI11 (libcli11-dev)"
+                 "BENCHMARKS;benchmark;Google Benchmark (libbenchmark-dev)")
+  list(GET part_dep 0 part)
+  list(GET part_dep 1 dependency)
+  list(GET part_dep 2 package)
+  if(NOT DEFINED CACHE{RLMPC_BUILD_${part}})
+    set(RLMPC_BUILD_${part} OFF)
+    if(RLMPC_IS_TOP_LEVEL)
+      find_package(${dependency} CONFIG QUIET)
+      if(NOT ${dependency}_FOUND)
+        find_package(${dependency} QUIET)
+      endif()
+      if(${dependency}_FOUND)
+        set(RLMPC_BUILD_${part} ON)
+      else()
+        string(TOLOWER ${part} what)
+        message(STATUS "rlmpc: ${package} not found, so the ${what} are off "
+                       "(tools/install-deps.sh installs it)")
+      endif()
+    endif()
+  endif()
+endforeach()
+# (CMP0077: a normal variable set above takes precedence; option() documents the switches.)
+option(RLMPC_BUILD_TESTS "Build the rlmpc test suite (needs GoogleTest)" OFF)
+option(RLMPC_BUILD_EXAMPLES "Build the rlmpc examples (needs CLI11)" OFF)
+option(RLMPC_BUILD_BENCHMARKS "Build the rlmpc benchmarks (needs Google Benchmark)" OFF)
 option(RLMPC_INSTALL "Generate the install target" ${RLMPC_IS_TOP_LEVEL})
 option(RLMPC_NATIVE "Build the project's own targets with -march=native (never forced on users)" ON)
 
@@ -57,4 +95,19 @@ if(RLMPC_INSTALL)
   install(FILES ${CMAKE_CURRENT_BINARY_DIR}/rlmpcConfig.cmake
                 ${CMAKE_CURRENT_BINARY_DIR}/rlmpcConfigVersion.cmake
           DESTINATION ${CMAKE_INSTALL_DATADIR}/cmake/rlmpc)
+  # pkg-config, next to the CMake package (header-only, so in the architecture-independent
+  # datadir). Relocatable: the prefix is found from the .pc file's own place
+  # (<prefix>/share/pkgconfig), so `cmake --install --prefix` anywhere works; an absolute
+  # include dir is taken as given.
+  if(IS_ABSOLUTE "${CMAKE_INSTALL_INCLUDEDIR}")
+    set(RLMPC_PC_INCLUDEDIR "${CMAKE_INSTALL_INCLUDEDIR}")
+  else()
+    set(RLMPC_PC_INCLUDEDIR "\${prefix}/${CMAKE_INSTALL_INCLUDEDIR}")
+  endif()
+  configure_file(cmake/rlmpc.pc.in ${CMAKE_CURRENT_BINARY_DIR}/rlmpc.pc @ONLY)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/rlmpc.pc DESTINATION ${CMAKE_INSTALL_DATADIR}/pkgconfig)
+  # The shipped NNMPC weights (weight file and constexpr header, docs/nnmpc.md) for users who
+  # run the QUBE controllers without training their own.
+  install(FILES examples/weights/nnmpc_qube_float.rlw examples/weights/nnmpc_qube_float.hpp
+          DESTINATION ${CMAKE_INSTALL_DATADIR}/rlmpc/weights)
 endif()

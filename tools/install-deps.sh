@@ -3,7 +3,7 @@
 # a C++20 compiler, CMake, Eigen, GoogleTest and Google Benchmark. Pass extra package names as
 # arguments (tools/regenerate-results.sh passes its plotting package this way).
 set -euo pipefail
-packages=(g++ cmake make libeigen3-dev libgtest-dev libbenchmark-dev "$@")
+packages=(g++ cmake make pkg-config libeigen3-dev libgtest-dev libbenchmark-dev "$@")
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -2,6 +2,8 @@
 // compile times short.
 #pragma once
 
+#include "rlmpc/version.hpp"
+
 // model: plant parameters, nonlinear dynamics, linearization, ZOH discretization, RK4
 #include "rlmpc/model/lti_model.hpp"
 #include "rlmpc/model/matrix_exponential.hpp"
