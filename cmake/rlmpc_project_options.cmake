@@ -4,9 +4,15 @@ include_guard(GLOBAL)
 
 # rlmpc_project_target(<target> [OPTIMIZED])
 #   Warnings as errors; OPTIMIZED adds -O3 (and -march=native when RLMPC_NATIVE) for examples and
-#   benchmarks whose figures are reported in docs/.
+#   benchmarks whose figures are reported in docs/. Other targets (the tests) build at -O2 in
+#   Release: they check results, not speed, and -O2 compiles about 20 % faster than -O3 here
+#   (docs/architecture.md "Build time").
+#   Every target calls the common QUBE instantiations (include/rlmpc/instantiate_templates.hpp)
+#   from one static library per flag set instead of compiling them itself, unless its
+#   RLMPC_OWN_INSTANTIATIONS property is set (the allocation proofs: their instantiations must
+#   be compiled with their own EIGEN_RUNTIME_NO_MALLOC checks).
 function(rlmpc_project_target target)
-  cmake_parse_arguments(ARG "OPTIMIZED" "" "" ${ARGN})
+  cmake_parse_arguments(ARG "OPTIMIZED;INSTANCES" "" "" ${ARGN})
   target_link_libraries(${target} PRIVATE rlmpc::rlmpc)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror)
   if(RLMPC_NATIVE)
@@ -20,5 +26,23 @@ function(rlmpc_project_target target)
   endif()
   if(ARG_OPTIMIZED)
     target_compile_options(${target} PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O3>)
+  else()
+    target_compile_options(${target} PRIVATE $<$<CONFIG:Release>:-O2>)
   endif()
+  if(ARG_INSTANCES)
+    return()
+  endif()
+  set(instances rlmpc_instances)
+  set(flags)
+  if(ARG_OPTIMIZED)
+    set(instances rlmpc_instances_optimized)
+    set(flags OPTIMIZED)
+  endif()
+  if(NOT TARGET ${instances})
+    add_library(${instances} STATIC ${PROJECT_SOURCE_DIR}/cmake/rlmpc_instances.cpp)
+    rlmpc_project_target(${instances} ${flags} INSTANCES)
+  endif()
+  set(shared "$<NOT:$<BOOL:$<TARGET_PROPERTY:${target},RLMPC_OWN_INSTANTIATIONS>>>")
+  target_compile_definitions(${target} PRIVATE $<${shared}:RLMPC_EXTERN_TEMPLATES>)
+  target_link_libraries(${target} PRIVATE $<${shared}:${instances}>)
 endfunction()

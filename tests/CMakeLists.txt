@@ -37,6 +37,8 @@ endfunction()
 #   the global operator new/delete are replaced in the same translation unit, so that one
 #   warning is off for these executables only.
 function(rlmpc_count_allocations target)
+  # Its own instantiations, compiled with these checks (cmake/rlmpc_project_options.cmake).
+  set_target_properties(${target} PROPERTIES RLMPC_OWN_INSTANTIATIONS ON)
   target_compile_definitions(${target} PRIVATE EIGEN_RUNTIME_NO_MALLOC)
   # Eigen reports forbidden allocations through eigen_assert: keep it live under NDEBUG too.
   target_compile_options(${target} PRIVATE
@@ -53,4 +55,9 @@ foreach(module model qp mpc reference nn rl control io eval)
   endif()
 endforeach()
 
-add_subdirectory(downstream)
+# The consumers build with their own flags, never this build's: a sanitizer build skips them
+# (RLMPC_DOWNSTREAM_TESTS=OFF in the sanitize preset) rather than repeat the release build's.
+option(RLMPC_DOWNSTREAM_TESTS "Test find_package, add_subdirectory and pkg-config consumers" ON)
+if(RLMPC_DOWNSTREAM_TESTS)
+  add_subdirectory(downstream)
+endif()

@@ -50,48 +50,13 @@ class Drmpc {
   using PointMatrix = Eigen::Matrix<Scalar, NX, kPoints>;
 
   // Throws like Mpc, and std::invalid_argument for a tracked state out of range.
-  Drmpc(const Model& model, const Settings& settings, const DrmpcSettings& drmpc = {})
-      : mpc_(model, settings), extrapolator_(drmpc.method), drmpc_(drmpc) {
-    if (drmpc.tracked_state < 0 || drmpc.tracked_state >= NX) {
-      throw std::invalid_argument("Drmpc: tracked state out of range");
-    }
-    const auto& problem = mpc_.problem();
-    // Window columns 1..N enter the MPC (column 0 is the reference of the measured x(0)).
-    const auto e = extrapolator_.weights().template bottomRows<N>();
-    plan_fold_.setZero();
-    f_fold_.setZero();
-    for (int c = 0; c < problem.referenced_states(); ++c) {
-      plan_fold_.template middleCols<kPoints>(c * kPoints) =
-          problem.unconstrained_reference_map().middleCols(c * N, N) * e;
-      f_fold_.template middleCols<kPoints>(c * kPoints) =
-          problem.reference_gain().middleCols(c * N, N) * e;
-      if (problem.referenced_state(c) == drmpc.tracked_state) tracked_index_ = c;
-    }
-  }
+  Drmpc(const Model& model, const Settings& settings, const DrmpcSettings& drmpc = {});
 
   // Downsamples every row of `window` to C points, regenerates W_ext and runs the MPC.
-  Step step(const State& x, const ReferenceWindow& window) noexcept {
-    if (!window.allFinite()) return mpc_.step_with_reference_terms(x, nan_plan(), f_reference_);
-    Sampler::downsample(window, points_);
-    plan_reference_.setZero();
-    f_reference_.setZero();
-    const auto& problem = mpc_.problem();
-    for (int c = 0; c < problem.referenced_states(); ++c) {
-      row_points_ = points_.row(problem.referenced_state(c)).transpose();
-      add_terms(c, row_points_);
-    }
-    return mpc_.step_with_reference_terms(x, plan_reference_, f_reference_);
-  }
+  Step step(const State& x, const ReferenceWindow& window) noexcept;
 
   // The C points of the tracked state (others zero): regenerates W_ext and runs the MPC.
-  Step step_from_points(const State& x, const Points& points) noexcept {
-    points_.setZero();
-    points_.row(drmpc_.tracked_state) = points.transpose();
-    plan_reference_.setZero();
-    f_reference_.setZero();
-    if (tracked_index_ >= 0) add_terms(tracked_index_, points);
-    return mpc_.step_with_reference_terms(x, plan_reference_, f_reference_);
-  }
+  Step step_from_points(const State& x, const Points& points) noexcept;
 
   PolicyAction<Scalar, NU> act(const State& x, const ReferenceWindow& window) noexcept {
     const Step s = step(x, window);
@@ -146,4 +111,58 @@ class Drmpc {
   Points row_points_ = Points::Zero();
 };
 
+// Entry points outside the class, as in Mpc (linear_mpc.hpp): RLMPC_EXTERN_TEMPLATES can then
+// keep the common QUBE size out of every translation unit but one.
+template <int NX, int NU, int N, int Factor, typename ScalarType, int NS>
+Drmpc<NX, NU, N, Factor, ScalarType, NS>::Drmpc(const Model& model, const Settings& settings,
+                                                const DrmpcSettings& drmpc)
+    : mpc_(model, settings), extrapolator_(drmpc.method), drmpc_(drmpc) {
+  if (drmpc.tracked_state < 0 || drmpc.tracked_state >= NX) {
+    throw std::invalid_argument("Drmpc: tracked state out of range");
+  }
+  const auto& problem = mpc_.problem();
+  // Window columns 1..N enter the MPC (column 0 is the reference of the measured x(0)).
+  const auto e = extrapolator_.weights().template bottomRows<N>();
+  plan_fold_.setZero();
+  f_fold_.setZero();
+  for (int c = 0; c < problem.referenced_states(); ++c) {
+    plan_fold_.template middleCols<kPoints>(c * kPoints) =
+        problem.unconstrained_reference_map().middleCols(c * N, N) * e;
+    f_fold_.template middleCols<kPoints>(c * kPoints) =
+        problem.reference_gain().middleCols(c * N, N) * e;
+    if (problem.referenced_state(c) == drmpc.tracked_state) tracked_index_ = c;
+  }
+}
+
+template <int NX, int NU, int N, int Factor, typename ScalarType, int NS>
+auto Drmpc<NX, NU, N, Factor, ScalarType, NS>::step(const State& x, const ReferenceWindow& window) noexcept
+    -> Step {
+  if (!window.allFinite()) return mpc_.step_with_reference_terms(x, nan_plan(), f_reference_);
+  Sampler::downsample(window, points_);
+  plan_reference_.setZero();
+  f_reference_.setZero();
+  const auto& problem = mpc_.problem();
+  for (int c = 0; c < problem.referenced_states(); ++c) {
+    row_points_ = points_.row(problem.referenced_state(c)).transpose();
+    add_terms(c, row_points_);
+  }
+  return mpc_.step_with_reference_terms(x, plan_reference_, f_reference_);
+}
+
+template <int NX, int NU, int N, int Factor, typename ScalarType, int NS>
+auto Drmpc<NX, NU, N, Factor, ScalarType, NS>::step_from_points(const State& x, const Points& points) noexcept
+    -> Step {
+  points_.setZero();
+  points_.row(drmpc_.tracked_state) = points.transpose();
+  plan_reference_.setZero();
+  f_reference_.setZero();
+  if (tracked_index_ >= 0) add_terms(tracked_index_, points);
+  return mpc_.step_with_reference_terms(x, plan_reference_, f_reference_);
+}
+
 }  // namespace rlmpc
+
+#if defined(RLMPC_EXTERN_TEMPLATES)
+// The paper's DRMPC for the QUBE (N = 50, factor 10, double); see linear_mpc.hpp.
+extern template class rlmpc::Drmpc<4, 1, 50, 10, double, 1>;
+#endif

@@ -91,49 +91,17 @@ class Mpc {
 
   // Condenses the problem and factorizes H inside the solver. Throws std::invalid_argument on
   // invalid settings (see CondensedQp) and std::runtime_error if the solver rejects H or A.
-  Mpc(const Model& model, const Settings& settings) : problem_(model, settings) {
-    if (solver_.set_hessian(problem_.hessian()) != QpStatus::Optimal) {
-      throw std::runtime_error("Mpc: the condensed Hessian is not positive definite");
-    }
-    if constexpr (kRows > 0) {
-      if (solver_.set_constraints(problem_.constraint_matrix()) != QpStatus::Optimal) {
-        throw std::runtime_error("Mpc: the solver rejected the constraint matrix");
-      }
-    }
-    solver_.settings().max_iterations = settings.max_iterations;
-    reset();
-  }
+  Mpc(const Model& model, const Settings& settings);
 
   // One control step: u(0) of the MPC for the state x and the reference window (column i =
   // reference at t_k + i Ts). Never allocates or throws.
-  Step step(const State& x, const ReferenceWindow& window) noexcept {
-    if (!x.allFinite() || !window.allFinite()) return invalid();
-    problem_.gather_reference(window);
-    problem_.unconstrained_plan(x, plan_);
-    return finish_step(x, [this](const State& state, Vector& f) {
-      problem_.linear_term_gathered(state, f);
-    });
-  }
+  Step step(const State& x, const ReferenceWindow& window) noexcept;
 
   // The same step for a caller that forms the reference's contributions itself (Drmpc folds
   // its regeneration into them): `plan_reference` = M_r R (see CondensedQp), `f_reference` =
   // the reference part of f_U (reference_gain() R). Both must be finite.
   Step step_with_reference_terms(const State& x, const typename Problem::Prediction& plan_reference,
-                                 const typename Problem::InputVector& f_reference) noexcept {
-    if (!x.allFinite() || !plan_reference.allFinite() || !f_reference.allFinite()) {
-      return invalid();
-    }
-    plan_.noalias() = problem_.unconstrained_state_map() * x;
-    plan_ += plan_reference;
-    return finish_step(x, [this, &f_reference](const State& state, Vector& f) {
-      f.template head<Problem::kInputVariables>().noalias() =
-          problem_.state_gain() * state;
-      f.template head<Problem::kInputVariables>() += f_reference;
-      if constexpr (Problem::kSlacks > 0) {
-        f(Problem::kInputVariables) = problem_.settings().slack_linear_weight;
-      }
-    });
-  }
+                                 const typename Problem::InputVector& f_reference) noexcept;
 
   // The Policy entry point: step() reduced to u and a PolicyStatus.
   PolicyAction<Scalar, NU> act(const State& x, const ReferenceWindow& window) noexcept {
@@ -282,4 +250,59 @@ class Mpc {
   bool has_solution_ = false;
 };
 
+// The entry points are defined outside the class (not implicitly inline), so that a program
+// that defines RLMPC_EXTERN_TEMPLATES compiles them once, in the translation unit that includes
+// rlmpc/instantiate_templates.hpp, instead of in every file that uses the common QUBE size
+// (docs/architecture.md, "Build time"). The private helpers they call stay in the class: they
+// are instantiated only where these are.
+template <int NX, int NU, int N, typename ScalarType, int NS>
+Mpc<NX, NU, N, ScalarType, NS>::Mpc(const Model& model, const Settings& settings)
+    : problem_(model, settings) {
+  if (solver_.set_hessian(problem_.hessian()) != QpStatus::Optimal) {
+    throw std::runtime_error("Mpc: the condensed Hessian is not positive definite");
+  }
+  if constexpr (kRows > 0) {
+    if (solver_.set_constraints(problem_.constraint_matrix()) != QpStatus::Optimal) {
+      throw std::runtime_error("Mpc: the solver rejected the constraint matrix");
+    }
+  }
+  solver_.settings().max_iterations = settings.max_iterations;
+  reset();
+}
+
+template <int NX, int NU, int N, typename ScalarType, int NS>
+auto Mpc<NX, NU, N, ScalarType, NS>::step(const State& x, const ReferenceWindow& window) noexcept
+    -> Step {
+  if (!x.allFinite() || !window.allFinite()) return invalid();
+  problem_.gather_reference(window);
+  problem_.unconstrained_plan(x, plan_);
+  return finish_step(x, [this](const State& state, Vector& f) {
+    problem_.linear_term_gathered(state, f);
+  });
+}
+
+template <int NX, int NU, int N, typename ScalarType, int NS>
+auto Mpc<NX, NU, N, ScalarType, NS>::step_with_reference_terms(
+    const State& x, const typename Problem::Prediction& plan_reference,
+    const typename Problem::InputVector& f_reference) noexcept -> Step {
+  if (!x.allFinite() || !plan_reference.allFinite() || !f_reference.allFinite()) {
+    return invalid();
+  }
+  plan_.noalias() = problem_.unconstrained_state_map() * x;
+  plan_ += plan_reference;
+  return finish_step(x, [this, &f_reference](const State& state, Vector& f) {
+    f.template head<Problem::kInputVariables>().noalias() =
+        problem_.state_gain() * state;
+    f.template head<Problem::kInputVariables>() += f_reference;
+    if constexpr (Problem::kSlacks > 0) {
+      f(Problem::kInputVariables) = problem_.settings().slack_linear_weight;
+    }
+  });
+}
+
 }  // namespace rlmpc
+
+#if defined(RLMPC_EXTERN_TEMPLATES)
+// The paper's MPC for the QUBE (double); compiled in rlmpc/instantiate_templates.hpp.
+extern template class rlmpc::Mpc<4, 1, 50, double, 1>;
+#endif
