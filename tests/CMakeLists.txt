@@ -55,6 +55,8 @@ foreach(module model qp mpc reference nn rl control io eval)
   endif()
 endforeach()
 
+add_subdirectory(architecture)
+
 # The consumers build with their own flags, never this build's: a sanitizer build skips them
 # (RLMPC_DOWNSTREAM_TESTS=OFF in the sanitize preset) rather than repeat the release build's.
 option(RLMPC_DOWNSTREAM_TESTS "Test find_package, add_subdirectory and pkg-config consumers" ON)

@@ -4,6 +4,9 @@
 
 #include "rlmpc/version.hpp"
 
+// core: the contracts every layer shares (the Policy concept)
+#include "rlmpc/core/policy.hpp"
+
 // model: plant parameters, nonlinear dynamics, linearization, ZOH discretization, RK4
 #include "rlmpc/model/lti_model.hpp"
 #include "rlmpc/model/matrix_exponential.hpp"
@@ -49,11 +52,10 @@
 #include "rlmpc/rl/random.hpp"
 #include "rlmpc/rl/replay_buffer.hpp"
 
-// control: the Policy concept and the controllers (MPC, DRMPC, NNMPC, RLMPC), supervisor
+// control: the learned controllers (NNMPC, RLMPC), reward, supervisor, trainer
 #include "rlmpc/control/nnmpc.hpp"
 #include "rlmpc/control/nnmpc_dataset.hpp"
 #include "rlmpc/control/nnmpc_training.hpp"
-#include "rlmpc/control/policy.hpp"
 #include "rlmpc/control/recovery_shield.hpp"
 #include "rlmpc/control/reward.hpp"
 #include "rlmpc/control/rl_plus_mpc.hpp"

@@ -8,7 +8,7 @@
 
 #include "nnmpc_fixture.hpp"
 #include "rlmpc/control/nnmpc.hpp"
-#include "rlmpc/control/policy.hpp"
+#include "rlmpc/core/policy.hpp"
 
 namespace rlmpc {
 namespace {

@@ -8,7 +8,7 @@
 #include <limits>
 
 #include "control/rlmpc_fixture.hpp"
-#include "rlmpc/control/policy.hpp"
+#include "rlmpc/core/policy.hpp"
 #include "rlmpc/control/rl_plus_mpc.hpp"
 #include "rlmpc/control/warm_start_rl.hpp"
 #include "rlmpc/reference/horizon_window.hpp"

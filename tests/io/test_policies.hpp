@@ -9,7 +9,7 @@
 #include <Eigen/Core>
 #include <Eigen/LU>
 
-#include "rlmpc/control/policy.hpp"
+#include "rlmpc/core/policy.hpp"
 #include "rlmpc/model/qube_servo2.hpp"
 #include "rlmpc/model/zoh_discretization.hpp"
 

@@ -17,7 +17,7 @@
 
 #include <Eigen/Core>
 
-#include "rlmpc/control/policy.hpp"
+#include "rlmpc/core/policy.hpp"
 #include "rlmpc/nn/mlp.hpp"
 #include "rlmpc/nn/weight_file.hpp"
 #include "rlmpc/reference/downsampler.hpp"

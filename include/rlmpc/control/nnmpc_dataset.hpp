@@ -25,7 +25,7 @@
 #include <Eigen/Core>
 
 #include "rlmpc/control/nnmpc.hpp"
-#include "rlmpc/control/policy.hpp"
+#include "rlmpc/core/policy.hpp"
 #include "rlmpc/eval/plant.hpp"
 #include "rlmpc/reference/downsampler.hpp"
 #include "rlmpc/reference/horizon_window.hpp"

@@ -12,7 +12,7 @@
 
 #include <Eigen/Core>
 
-#include "rlmpc/control/policy.hpp"
+#include "rlmpc/core/policy.hpp"
 #include "rlmpc/control/rlmpc_observation.hpp"
 #include "rlmpc/nn/mlp.hpp"
 

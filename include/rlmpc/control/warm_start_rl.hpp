@@ -18,7 +18,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
-#include "rlmpc/control/policy.hpp"
+#include "rlmpc/core/policy.hpp"
 #include "rlmpc/control/rlmpc_observation.hpp"
 #include "rlmpc/nn/mlp.hpp"
 

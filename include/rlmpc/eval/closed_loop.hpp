@@ -16,7 +16,7 @@
 
 #include <Eigen/Core>
 
-#include "rlmpc/control/policy.hpp"
+#include "rlmpc/core/policy.hpp"
 #include "rlmpc/eval/average_cost.hpp"
 #include "rlmpc/eval/plant.hpp"
 #include "rlmpc/reference/horizon_window.hpp"

@@ -26,7 +26,7 @@
 
 #include <Eigen/Core>
 
-#include "rlmpc/control/policy.hpp"
+#include "rlmpc/core/policy.hpp"
 #include "rlmpc/eval/average_cost.hpp"
 #include "rlmpc/io/plant_io.hpp"
 #include "rlmpc/io/state_estimator.hpp"

@@ -17,7 +17,7 @@
 
 #include <Eigen/Core>
 
-#include "rlmpc/control/policy.hpp"
+#include "rlmpc/core/policy.hpp"
 #include "rlmpc/mpc/linear_mpc.hpp"
 #include "rlmpc/reference/downsampler.hpp"
 #include "rlmpc/reference/window_extrapolator.hpp"

@@ -16,7 +16,7 @@
 
 #include <Eigen/Core>
 
-#include "rlmpc/control/policy.hpp"
+#include "rlmpc/core/policy.hpp"
 #include "rlmpc/model/lti_model.hpp"
 #include "rlmpc/mpc/condensed_qp.hpp"
 #include "rlmpc/mpc/mpc_settings.hpp"

@@ -1,0 +1,2 @@
+#pragma once
+#include "rlmpc/control/policy.hpp"
