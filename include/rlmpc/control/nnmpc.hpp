@@ -79,13 +79,15 @@ class Nnmpc {
   }
 
   // Loads a weight file written by save_weights (nn/weight_file.hpp) for this network type and
-  // makes the policy ready. Throws std::runtime_error (file missing, other shape, other scalar
-  // type, truncated, corrupted) or std::invalid_argument (non-finite values); on any error the
-  // policy keeps its previous network and readiness.
+  // makes the policy ready. Throws std::runtime_error naming the file (missing, not a regular
+  // file, other shape, other scalar type, truncated, oversized, corrupted, a non-finite value or
+  // a non-positive input scale, with the layer named: load_weights checks the values, nn/
+  // parameter_check.hpp); on any error the policy keeps its previous network and readiness.
   void load(const std::string& path) {
     Network loaded = network_;
     load_weights(loaded, path);
-    set_network(loaded);
+    network_ = loaded;
+    ready_ = true;
   }
 
   // The row of the reference window whose C points are fed (x1 = theta in the paper).

@@ -4,23 +4,47 @@
 // IEEE-754 values are little-endian on every host.
 //
 // save_weights / load_weights are set-up code: they throw std::runtime_error with a message
-// naming the file and the problem. load_weights checks everything (size, magic, version, scalar
-// type, shapes, activations, checksum) before it touches the network, so on any failure the
-// network is unchanged.
+// naming the file and the problem (with the system's error text where there is one).
+//   save_weights is atomic: it refuses a network with a non-finite value or a non-positive input
+//   scale (nn/parameter_check.hpp), writes a temporary file next to the target, flushes it (and
+//   fsyncs it on POSIX), closes it and renames it over the target. On any failure the old file
+//   is untouched and the temporary removed.
+//   load_weights refuses anything but a regular file (directory, FIFO, device) before opening
+//   it, then reads and checks the fixed header (magic, version, scalar type, layer count) and
+//   the layer table (shapes, activations) before the payload, and never reads more than the
+//   size the network's shape implies + 1 byte (an oversized, sparse or endless input is refused
+//   at once). Then: size, parameter count, checksum, and last the values (finite, input
+//   scales > 0). The network is only written once everything passed, so on any failure it is
+//   unchanged. The order of the checks is in docs/file-format.md.
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <bit>
+#include <cerrno>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
-#include <iterator>
+#include <random>
 #include <stdexcept>
 #include <string>
+#include <system_error>
 #include <vector>
+
+#if defined(__unix__) || defined(__APPLE__)
+// POSIX only: getpid() for the temporary file's name and fsync() so that the renamed file's data
+// are on disk before the rename is (without it a crash right after save_weights can leave an
+// empty target on file systems with delayed allocation). Elsewhere a random process tag and no
+// fsync: the save is still atomic, only not durable across a power cut.
+#include <unistd.h>
+#define RLMPC_WEIGHT_FILE_POSIX 1
+#endif
 
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/nn/mlp.hpp"
+#include "rlmpc/nn/parameter_check.hpp"
 
 namespace rlmpc {
 
@@ -70,9 +94,11 @@ class ByteWriter {
   std::vector<unsigned char> data_;
 };
 
+// Reads little-endian values from `data` on, from byte `position` on. No bounds checks: used
+// only after the size check.
 class ByteReader {
  public:
-  ByteReader(const std::vector<unsigned char>& data, std::size_t end) : data_(data), end_(end) {}
+  ByteReader(const unsigned char* data, std::size_t position) noexcept : data_(data), pos_(position) {}
   template <typename UInt>
   UInt uint() {
     UInt v = 0;
@@ -91,9 +117,8 @@ class ByteReader {
   [[nodiscard]] std::size_t position() const { return pos_; }
 
  private:
-  const std::vector<unsigned char>& data_;
-  std::size_t end_;
-  std::size_t pos_ = 0;
+  const unsigned char* data_;
+  std::size_t pos_;
 };
 
 template <typename Scalar>
@@ -121,12 +146,149 @@ std::string shape_string_of() {
   return s;
 }
 
+inline constexpr std::size_t kWeightFileFixedHeader = 8 + 4 * 4;  // magic, version, scalar, layers, reserved
+inline constexpr std::size_t kWeightFileLayerEntry = 3 * 4;         // In, Out, activation code
+
+[[noreturn]] inline void weight_file_error(const std::string& source, const std::string& why) {
+  throw std::runtime_error(message(source, ": ", why));
+}
+
+inline std::uint32_t read_u32(const unsigned char* p) noexcept {
+  return static_cast<std::uint32_t>(p[0]) | static_cast<std::uint32_t>(p[1]) << 8 |
+         static_cast<std::uint32_t>(p[2]) << 16 | static_cast<std::uint32_t>(p[3]) << 24;
+}
+
+// Checks the fixed header (size >= 24, magic, version, scalar type, layer count) of the first
+// `size` bytes at `data` against Net.
+template <typename Net>
+void check_weight_file_fixed_header(const unsigned char* data, std::size_t size, const std::string& source) {
+  using S = typename Net::ScalarType;
+  if (size == 0) weight_file_error(source, "empty file (0 bytes), not an rlmpc weight file");
+  if (size < kWeightFileFixedHeader) {
+    weight_file_error(source, message("too short to be an rlmpc weight file (", size, " bytes)"));
+  }
+  if (std::memcmp(data, kWeightFileMagic.data(), kWeightFileMagic.size()) != 0) {
+    weight_file_error(source, "not an rlmpc weight file (bad magic)");
+  }
+  const std::uint32_t version = read_u32(data + 8);
+  if (version != kWeightFileVersion) {
+    weight_file_error(source, message("unsupported weight file version ", version, " (this build reads version ",
+                                      kWeightFileVersion, ")"));
+  }
+  const std::uint32_t scalar = read_u32(data + 12);
+  if (scalar != scalar_code<S>()) {
+    weight_file_error(source, message("scalar type is ", scalar_code_name(scalar), ", the network is ",
+                                      scalar_code_name(scalar_code<S>())));
+  }
+  const std::uint32_t layers = read_u32(data + 16);
+  if (layers != static_cast<std::uint32_t>(Net::kLayerCount)) {
+    weight_file_error(source, message("file has ", layers, " layers, the network ", shape_string_of<Net>(), " has ",
+                                      Net::kLayerCount));
+  }
+}
+
+// Checks the layer table (shapes, activations) after a valid fixed header.
+template <typename Net>
+void check_weight_file_layer_table(const unsigned char* data, std::size_t size, const std::string& source) {
+  constexpr std::size_t kTableEnd = kWeightFileFixedHeader + kWeightFileLayerEntry * Net::kLayerCount;
+  if (size < kTableEnd) weight_file_error(source, message("truncated in the layer table (", size, " bytes)"));
+  std::string file_shape;
+  bool shape_ok = true;
+  for (int l = 0; l < Net::kLayerCount; ++l) {
+    const unsigned char* entry = data + kWeightFileFixedHeader + kWeightFileLayerEntry * static_cast<std::size_t>(l);
+    const std::uint32_t in = read_u32(entry);
+    const std::uint32_t out = read_u32(entry + 4);
+    const std::uint32_t act = read_u32(entry + 8);
+    const auto ul = static_cast<std::size_t>(l);
+    if (l == 0) file_shape = std::to_string(in);
+    file_shape += message("-", out);
+    if (in != static_cast<std::uint32_t>(Net::kLayerInputs[ul]) || out != static_cast<std::uint32_t>(Net::kLayerOutputs[ul])) {
+      shape_ok = false;
+    }
+    if (shape_ok && act != Net::kLayerActivationCodes[ul]) {
+      weight_file_error(source, message("layer ", l, " activation code ", act, " differs from the network's ",
+                                        Net::kLayerActivationCodes[ul]));
+    }
+  }
+  if (!shape_ok) {
+    weight_file_error(source, message("file network shape ", file_shape, " differs from ", shape_string_of<Net>()));
+  }
+}
+
+// Every check, in the order of docs/file-format.md, then the commit into net. `data` holds the
+// first `size` bytes of the input; `total_size` is the input's whole size where it is known
+// (a file read only up to the expected size + 1), for the message.
+template <typename Scalar, typename... Layers>
+void parse_weights(Mlp<Scalar, Layers...>& net, const unsigned char* data, std::size_t size, std::uintmax_t total_size,
+                   const std::string& source) {
+  using Net = Mlp<Scalar, Layers...>;
+  check_weight_file_fixed_header<Net>(data, size, source);
+  check_weight_file_layer_table<Net>(data, size, source);
+  const std::size_t expected = weight_file_size<Net>();
+  if (size != expected) {
+    weight_file_error(source, message(size < expected ? "truncated" : "trailing data", ": ",
+                                      std::to_string(size < expected ? size : total_size), " bytes, expected ",
+                                      expected));
+  }
+  ByteReader r(data, kWeightFileFixedHeader + kWeightFileLayerEntry * Net::kLayerCount);
+  const auto count = r.uint<std::uint64_t>();
+  if (count != static_cast<std::uint64_t>(Net::kParameterCount)) {
+    weight_file_error(source, "parameter count does not match the layers");
+  }
+  const std::size_t body = size - 4;
+  if (read_u32(data + body) != crc32(data, body)) weight_file_error(source, "checksum mismatch (the file is corrupted)");
+
+  // Parse into temporaries, check the values, then commit (no throw after this point).
+  typename Net::Input offset;
+  typename Net::Input scale;
+  typename Net::Output out_scale;
+  std::vector<Scalar> params(Net::kParameterCount);
+  for (int i = 0; i < Net::kInputs; ++i) offset(i) = r.scalar<Scalar>();
+  for (int i = 0; i < Net::kInputs; ++i) scale(i) = r.scalar<Scalar>();
+  for (int i = 0; i < Net::kOutputs; ++i) out_scale(i) = r.scalar<Scalar>();
+  for (int i = 0; i < Net::kParameterCount; ++i) params[static_cast<std::size_t>(i)] = r.scalar<Scalar>();
+  const std::string problem = parameter_problem<Net>(offset.data(), scale.data(), out_scale.data(), params.data());
+  if (!problem.empty()) weight_file_error(source, problem);
+  net.input_offset() = offset;
+  net.input_scale() = scale;
+  net.output_scale() = out_scale;
+  std::copy(params.begin(), params.end(), net.parameter_data());
+}
+
+inline std::string errno_text(int error) { return std::generic_category().message(error); }
+
+// A name for the temporary file of a save, unique within the machine: target + ".tmp.<process>.<n>".
+inline std::string temporary_weight_path(const std::string& path) {
+  static std::atomic<unsigned> counter{0};
+#ifdef RLMPC_WEIGHT_FILE_POSIX
+  static const long process = static_cast<long>(::getpid());
+#else
+  static const long process = static_cast<long>(std::random_device{}() & 0x7fffffffu);
+#endif
+  return message(path, ".tmp.", process, ".", counter.fetch_add(1));
+}
+
+inline const char* file_type_name(std::filesystem::file_type type) {
+  using std::filesystem::file_type;
+  switch (type) {
+    case file_type::directory: return "a directory";
+    case file_type::fifo: return "a FIFO (named pipe)";
+    case file_type::character: return "a character device";
+    case file_type::block: return "a block device";
+    case file_type::socket: return "a socket";
+    default: return "not a regular file";
+  }
+}
+
 }  // namespace detail
 
-// Serialises net (header, affine stages, parameters, CRC-32) into bytes.
+// Serialises net (header, affine stages, parameters, CRC-32) into bytes. Throws
+// std::runtime_error if net has a non-finite value or a non-positive input scale.
 template <typename Scalar, typename... Layers>
 std::vector<unsigned char> serialize_weights(const Mlp<Scalar, Layers...>& net) {
   using Net = Mlp<Scalar, Layers...>;
+  const std::string problem = parameter_problem(net);
+  if (!problem.empty()) detail::weight_file_error("serialize_weights", detail::message("refusing a network whose ", problem));
   detail::ByteWriter w;
   w.bytes(kWeightFileMagic.data(), kWeightFileMagic.size());
   w.uint(kWeightFileVersion);
@@ -147,99 +309,114 @@ std::vector<unsigned char> serialize_weights(const Mlp<Scalar, Layers...>& net) 
   return std::move(w.data());
 }
 
-// Parses bytes written by serialize_weights into net. `source` names the origin in messages.
-// Throws std::runtime_error; net is unchanged on failure.
+// Parses bytes written by serialize_weights into net (the checks of load_weights). `source`
+// names the origin in messages. Throws std::runtime_error; net is unchanged on failure.
 template <typename Scalar, typename... Layers>
 void deserialize_weights(Mlp<Scalar, Layers...>& net, const std::vector<unsigned char>& bytes,
                          const std::string& source = "weight data") {
-  using Net = Mlp<Scalar, Layers...>;
-  const auto fail = [&](const std::string& why) { throw std::runtime_error(detail::message(source, ": ", why)); };
-  const std::size_t expected = detail::weight_file_size<Net>();
-  constexpr std::size_t kFixedHeader = 8 + 16;
-  if (bytes.size() < kFixedHeader) fail(detail::message("too short to be an rlmpc weight file (", bytes.size(), " bytes)"));
-  if (std::memcmp(bytes.data(), kWeightFileMagic.data(), kWeightFileMagic.size()) != 0) {
-    fail("not an rlmpc weight file (bad magic)");
-  }
-  detail::ByteReader r(bytes, bytes.size());
-  for (int i = 0; i < 8; ++i) (void)r.uint<std::uint8_t>();
-  const auto version = r.uint<std::uint32_t>();
-  if (version != kWeightFileVersion) {
-    fail(detail::message("unsupported weight file version ", version, " (this build reads version ",
-                         kWeightFileVersion, ")"));
-  }
-  const auto scalar = r.uint<std::uint32_t>();
-  if (scalar != detail::scalar_code<Scalar>()) {
-    fail(detail::message("scalar type is ", detail::scalar_code_name(scalar), ", the network is ",
-                         detail::scalar_code_name(detail::scalar_code<Scalar>())));
-  }
-  const auto layers = r.uint<std::uint32_t>();
-  (void)r.uint<std::uint32_t>();  // reserved
-  if (layers != static_cast<std::uint32_t>(Net::kLayerCount)) {
-    fail(detail::message("file has ", layers, " layers, the network ", detail::shape_string_of<Net>(), " has ",
-                         Net::kLayerCount));
-  }
-  if (bytes.size() < kFixedHeader + 12 * static_cast<std::size_t>(layers)) fail("truncated in the layer table");
-  std::string file_shape;
-  bool shape_ok = true;
-  for (int l = 0; l < Net::kLayerCount; ++l) {
-    const auto in = r.uint<std::uint32_t>();
-    const auto out = r.uint<std::uint32_t>();
-    const auto act = r.uint<std::uint32_t>();
-    if (l == 0) file_shape = std::to_string(in);
-    file_shape += detail::message("-", out);
-    if (in != static_cast<std::uint32_t>(Net::kLayerInputs[l]) || out != static_cast<std::uint32_t>(Net::kLayerOutputs[l])) {
-      shape_ok = false;
-    }
-    if (shape_ok && act != Net::kLayerActivationCodes[l]) {
-      fail(detail::message("layer ", l, " activation code ", act, " differs from the network's ",
-                           Net::kLayerActivationCodes[l]));
-    }
-  }
-  if (!shape_ok) fail(detail::message("file network shape ", file_shape, " differs from ", detail::shape_string_of<Net>()));
-  if (bytes.size() != expected) {
-    fail(detail::message(bytes.size() < expected ? "truncated" : "trailing data", ": ", bytes.size(),
-                         " bytes, expected ", expected));
-  }
-  const auto count = r.uint<std::uint64_t>();
-  if (count != static_cast<std::uint64_t>(Net::kParameterCount)) fail("parameter count does not match the layers");
-  const std::size_t body = bytes.size() - 4;
-  std::uint32_t stored = 0;
-  for (int i = 0; i < 4; ++i) stored |= static_cast<std::uint32_t>(bytes[body + i]) << (8 * i);
-  if (stored != detail::crc32(bytes.data(), body)) fail("checksum mismatch (the file is corrupted)");
-
-  // Everything checked: parse into temporaries, then commit (no throw after this point).
-  typename Net::Input offset;
-  typename Net::Input scale;
-  typename Net::Output out_scale;
-  std::vector<Scalar> params(Net::kParameterCount);
-  for (int i = 0; i < Net::kInputs; ++i) offset(i) = r.scalar<Scalar>();
-  for (int i = 0; i < Net::kInputs; ++i) scale(i) = r.scalar<Scalar>();
-  for (int i = 0; i < Net::kOutputs; ++i) out_scale(i) = r.scalar<Scalar>();
-  for (int i = 0; i < Net::kParameterCount; ++i) params[i] = r.scalar<Scalar>();
-  net.input_offset() = offset;
-  net.input_scale() = scale;
-  net.output_scale() = out_scale;
-  std::copy(params.begin(), params.end(), net.parameter_data());
+  detail::parse_weights(net, bytes.data(), bytes.size(), bytes.size(), source);
 }
 
-// Writes net to path (overwrites). Throws std::runtime_error if the file cannot be written.
+// Writes net to path atomically (header comment): the old file, if any, is replaced only by a
+// complete new one. Throws std::runtime_error (naming path, the step that failed and the
+// system's reason) if net has a non-finite value or a non-positive input scale, or if the file
+// cannot be written; then the old file is untouched and no temporary file is left.
 template <typename Scalar, typename... Layers>
 void save_weights(const Mlp<Scalar, Layers...>& net, const std::string& path) {
+  namespace fs = std::filesystem;
+  const std::string problem = parameter_problem(net);
+  if (!problem.empty()) detail::weight_file_error(path, detail::message("refusing to save a network whose ", problem));
   const std::vector<unsigned char> bytes = serialize_weights(net);
-  std::ofstream file(path, std::ios::binary | std::ios::trunc);
-  if (!file) throw std::runtime_error(detail::message(path, ": cannot open for writing"));
-  file.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-  if (!file) throw std::runtime_error(detail::message(path, ": write failed"));
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) detail::weight_file_error(path, "is a directory, cannot save weights over it");
+
+  // Create the temporary exclusively ("x": never reuse a file someone else made); a name that
+  // exists already is retried with the next counter, a bounded number of times.
+  std::string temporary;
+  std::FILE* file = nullptr;
+  int open_error = 0;
+  for (int attempt = 0; attempt < 16 && file == nullptr; ++attempt) {
+    temporary = detail::temporary_weight_path(path);
+    file = std::fopen(temporary.c_str(), "wbx");
+    open_error = errno;
+    if (file == nullptr && open_error != EEXIST) break;
+  }
+  if (file == nullptr) {
+    detail::weight_file_error(path, detail::message("cannot create the temporary file ", temporary, ": ",
+                                                    detail::errno_text(open_error)));
+  }
+  const auto fail = [&](const char* step, int error) {
+    if (file != nullptr) std::fclose(file);
+    std::remove(temporary.c_str());
+    detail::weight_file_error(path, detail::message(step, " ", temporary, " failed: ", detail::errno_text(error),
+                                                    " (the old file, if any, is untouched)"));
+  };
+  errno = 0;
+  if (std::fwrite(bytes.data(), 1, bytes.size(), file) != bytes.size()) fail("writing", errno);
+  if (std::fflush(file) != 0) fail("flushing", errno);
+#ifdef RLMPC_WEIGHT_FILE_POSIX
+  if (::fsync(::fileno(file)) != 0) fail("syncing", errno);
+#endif
+  const int closed = std::fclose(file);
+  const int close_error = errno;
+  file = nullptr;
+  if (closed != 0) fail("closing", close_error);
+  // Keep the old file's permissions (best effort: a failure here leaves the default ones).
+  const fs::file_status old_status = fs::status(path, ec);
+  if (!ec && fs::is_regular_file(old_status)) fs::permissions(temporary, old_status.permissions(), ec);
+  fs::rename(temporary, path, ec);
+  if (ec) {
+    std::remove(temporary.c_str());
+    detail::weight_file_error(path, detail::message("cannot rename the temporary file ", temporary, " over it: ",
+                                                    ec.message(), " (the old file, if any, is untouched)"));
+  }
 }
 
-// Reads path into net. Throws std::runtime_error (missing file, wrong magic/version/scalar type/
-// shape, truncation, checksum); net is unchanged on failure.
+// Reads path into net. Throws std::runtime_error (missing path, directory, FIFO or device,
+// unreadable, wrong magic/version/scalar type/shape, truncation, trailing data, checksum,
+// non-finite values, non-positive input scale); net is unchanged on failure. Reads at most the
+// size implied by the network's shape + 1 byte.
 template <typename Scalar, typename... Layers>
 void load_weights(Mlp<Scalar, Layers...>& net, const std::string& path) {
+  namespace fs = std::filesystem;
+  using Net = Mlp<Scalar, Layers...>;
+  std::error_code ec;
+  const fs::file_status status = fs::status(path, ec);
+  if (status.type() == fs::file_type::not_found) detail::weight_file_error(path, "no such file");
+  if (ec) detail::weight_file_error(path, detail::message("cannot access: ", ec.message()));
+  if (status.type() != fs::file_type::regular) {
+    detail::weight_file_error(path, detail::message("is ", detail::file_type_name(status.type()), ", not a weight file"));
+  }
+  errno = 0;
   std::ifstream file(path, std::ios::binary);
-  if (!file) throw std::runtime_error(detail::message(path, ": cannot open for reading"));
-  const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
-  deserialize_weights(net, bytes, path);
+  if (!file) detail::weight_file_error(path, detail::message("cannot open for reading: ", detail::errno_text(errno)));
+
+  std::vector<unsigned char> bytes;
+  const auto read_up_to = [&](std::size_t total) {
+    const std::size_t have = bytes.size();
+    if (total <= have || !file) return;
+    bytes.resize(total);
+    errno = 0;
+    file.read(reinterpret_cast<char*>(bytes.data() + have), static_cast<std::streamsize>(total - have));
+    const int error = errno;
+    bytes.resize(have + static_cast<std::size_t>(file.gcount()));
+    if (file.bad()) detail::weight_file_error(path, detail::message("read error: ", detail::errno_text(error)));
+  };
+  read_up_to(detail::kWeightFileFixedHeader);
+  detail::check_weight_file_fixed_header<Net>(bytes.data(), bytes.size(), path);
+  read_up_to(detail::kWeightFileFixedHeader + detail::kWeightFileLayerEntry * Net::kLayerCount);
+  detail::check_weight_file_layer_table<Net>(bytes.data(), bytes.size(), path);
+  const std::size_t expected = detail::weight_file_size<Net>();
+  read_up_to(expected + 1);
+  std::uintmax_t total = bytes.size();
+  if (bytes.size() > expected) {
+    // The real size for the message (a regular file: seeking to its end reads nothing).
+    file.clear();
+    file.seekg(0, std::ios::end);
+    const std::streamoff end = file.tellg();
+    if (end > 0) total = static_cast<std::uintmax_t>(end);
+  }
+  detail::parse_weights(net, bytes.data(), bytes.size(), total, path);
 }
 
 }  // namespace rlmpc
