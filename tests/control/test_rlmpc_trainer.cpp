@@ -5,7 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <memory>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "control/rlmpc_trainer_fixture.hpp"
@@ -268,6 +271,154 @@ TEST(RlmpcTrainer, WithoutTheShieldTheSameActorRunsIntoTheSoftRange) {
     EXPECT_NE(step.decision.event, SupervisorEvent::PredictedViolation);
   }
   EXPECT_TRUE(violated);
+}
+
+}  // namespace
+}  // namespace rlmpc
+
+// ---- hostile inputs (issue 15): every NaN/Inf and every endless reset ends with a status ----
+namespace rlmpc {
+namespace {
+
+constexpr float kHostileNaN = std::numeric_limits<float>::quiet_NaN();
+
+// Steps until the trainer stops or `limit` steps; returns the steps taken (limit: never stopped).
+int steps_until_stopped(SmallTrainer& trainer, CorruptiblePlant& plant, int limit, TrainerStep<float>& last) {
+  trainer.begin(plant);
+  for (int k = 0; k < limit; ++k) {
+    last = trainer.step(plant);
+    if (last.status != TrainerStatus::Running) return k + 1;
+  }
+  return limit;
+}
+
+// The reported hang: a NaN weight made every RL action NaN, the trainer wrote 0 V silently, no
+// transition was stored, so no episode ever finished and run() spun to its 2e8-step limit.
+TEST(HostileRlmpcTrainer, NaNActorStopsWithAStatusInsteadOfSpinning) {
+  for (auto arch : {RlmpcArchitecture::WarmStartRl, RlmpcArchitecture::RlPlusMpc}) {
+    auto learner = test::make_learner(arch, 1);
+    learner->actor().bias<1>()(0) = kHostileNaN;  // behind set_actor's check, as a diverged actor
+    const auto settings = test::short_trainer_settings(arch);
+    SmallTrainer trainer(settings, test::lqr_network<float, 32>(12.0f), *learner);
+    CorruptiblePlant plant;
+    TrainerStep<float> last;
+    const int steps = steps_until_stopped(trainer, plant, 20000, last);
+    ASSERT_LT(steps, 20000) << to_string(arch) << ": never stopped";
+    EXPECT_EQ(last.status, TrainerStatus::NonFiniteAction) << to_string(arch);
+    EXPECT_EQ(trainer.status(), TrainerStatus::NonFiniteAction);
+    EXPECT_TRUE(last.decision.fault());
+    EXPECT_EQ(last.voltage, 0.0f);
+    EXPECT_EQ(plant.plant.applied_voltage(), 0.0);
+    EXPECT_EQ(learner->buffer().size(), 0) << "nothing stored";
+    EXPECT_EQ(learner->critic_updates(), 0);
+    // Stopped for good: 0 V, decision Fault, nothing learned.
+    for (int k = 0; k < 10; ++k) {
+      const auto s = trainer.step(plant);
+      EXPECT_EQ(s.voltage, 0.0f);
+      EXPECT_TRUE(s.decision.fault());
+      EXPECT_EQ(s.status, TrainerStatus::NonFiniteAction);
+    }
+    EXPECT_EQ(learner->buffer().size(), 0);
+    // run() returns Fault at once instead of running to max_steps.
+    CorruptiblePlant again;
+    long episodes = 0;
+    EXPECT_EQ(trainer.run(again, 3, 200000000L, [&](const auto&) { ++episodes; }), SupervisorMode::Fault);
+    EXPECT_EQ(episodes, 0);
+    EXPECT_EQ(trainer.status(), TrainerStatus::NonFiniteAction);
+  }
+}
+
+TEST(HostileRlmpcTrainer, NaNNnmpcIsRefusedAtConstructionNamingTheLayer) {
+  auto learner = test::make_learner(RlmpcArchitecture::RlPlusMpc, 1);
+  auto nnmpc = test::lqr_network<float, 32>(12.0f);
+  nnmpc.bias<1>()(0) = kHostileNaN;
+  try {
+    SmallTrainer trainer(test::short_trainer_settings(RlmpcArchitecture::RlPlusMpc), nnmpc, *learner);
+    ADD_FAILURE() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("layer 1 bias 0 is NaN"), std::string::npos) << e.what();
+  }
+  nnmpc = test::lqr_network<float, 32>(12.0f);
+  nnmpc.input_scale()(3) = 0.0f;
+  EXPECT_THROW((void)std::make_unique<SmallTrainer>(test::short_trainer_settings(RlmpcArchitecture::RlPlusMpc), nnmpc,
+                                                    *learner),
+               std::invalid_argument);
+}
+
+// Finite weights whose output overflows (+Inf - Inf = NaN): the fallback cannot recover.
+TEST(HostileRlmpcTrainer, OverflowingNnmpcStopsWithNonFiniteFallbackAtZeroVolts) {
+  auto learner = test::make_learner(RlmpcArchitecture::RlPlusMpc, 1);
+  test::SmallActor nnmpc;  // all 0, scales 1
+  nnmpc.bias<0>()(0) = 3e38f;
+  nnmpc.bias<0>()(1) = 3e38f;
+  nnmpc.weights<1>()(0, 0) = 10.0f;
+  nnmpc.weights<1>()(0, 1) = -10.0f;
+  nnmpc.output_scale().setConstant(12.0f);
+  ASSERT_TRUE(parameter_problem(nnmpc).empty());
+  SmallTrainer trainer(test::short_trainer_settings(RlmpcArchitecture::RlPlusMpc), nnmpc, *learner);
+  CorruptiblePlant plant;
+  TrainerStep<float> last;
+  const int steps = steps_until_stopped(trainer, plant, 100, last);
+  EXPECT_EQ(steps, 1) << "the first fallback step";
+  EXPECT_EQ(last.status, TrainerStatus::NonFiniteFallback);
+  EXPECT_EQ(last.voltage, 0.0f);
+  EXPECT_EQ(plant.plant.applied_voltage(), 0.0);
+}
+
+// A learner whose critic overflows: its update reports NonFinite, the trainer stops (before,
+// every update was skipped silently and training went on without learning).
+TEST(HostileRlmpcTrainer, DivergedLearnerUpdateStopsTheRun) {
+  auto learner = test::make_learner(RlmpcArchitecture::RlPlusMpc, 1);
+  auto& critic = learner->critic(0);
+  critic.parameters().setConstant(3e38f);
+  const Eigen::VectorXf actor_before = learner->actor().parameters();
+  SmallTrainer trainer(test::short_trainer_settings(RlmpcArchitecture::RlPlusMpc), test::lqr_network<float, 32>(12.0f),
+                       *learner);
+  CorruptiblePlant plant;
+  TrainerStep<float> last;
+  const int steps = steps_until_stopped(trainer, plant, 20000, last);
+  ASSERT_LT(steps, 20000);
+  EXPECT_EQ(last.status, TrainerStatus::NonFiniteUpdate);
+  EXPECT_EQ(last.voltage, 0.0f);
+  EXPECT_EQ(learner->critic_updates(), 0);
+  EXPECT_EQ(Eigen::VectorXf(learner->actor().parameters()), actor_before);
+  EXPECT_TRUE(learner->critic(0).parameters().allFinite());
+}
+
+TEST(HostileRlmpcTrainer, ResetThatNeverSettlesStopsWithRecoveryTimeout) {
+  auto learner = test::make_learner(RlmpcArchitecture::RlPlusMpc, 1);
+  auto settings = test::short_trainer_settings(RlmpcArchitecture::RlPlusMpc);
+  settings.max_recovery_steps = 500;
+  settings.supervisor.settle_steps = 100000;  // a dwell the reset can never complete in time
+  SmallTrainer trainer(settings, test::lqr_network<float, 32>(12.0f), *learner);
+  CorruptiblePlant plant;
+  TrainerStep<float> last;
+  const int steps = steps_until_stopped(trainer, plant, 20000, last);
+  EXPECT_EQ(steps, 501);
+  EXPECT_EQ(last.status, TrainerStatus::RecoveryTimeout);
+  EXPECT_EQ(last.voltage, 0.0f);
+  EXPECT_EQ(trainer.supervisor().counters().episodes, 0);
+}
+
+TEST(HostileRlmpcTrainer, SettingsRefuseNonFiniteAndUnboundedValues) {
+  auto learner = test::make_learner(RlmpcArchitecture::RlPlusMpc, 1);
+  const auto nnmpc = test::lqr_network<float, 32>(12.0f);
+  const float inf = std::numeric_limits<float>::infinity();
+  const auto refused = [&](auto change) {
+    auto s = test::short_trainer_settings(RlmpcArchitecture::RlPlusMpc);
+    change(s);
+    EXPECT_THROW((void)std::make_unique<SmallTrainer>(s, nnmpc, *learner), std::invalid_argument);
+  };
+  refused([&](auto& s) { s.reward_scale = inf; });
+  refused([&](auto& s) { s.reward_scale = kHostileNaN; });
+  refused([&](auto& s) { s.sample_time = inf; });
+  refused([&](auto& s) { s.saturation = inf; });
+  refused([&](auto& s) { s.reference.amplitude = kHostileNaN; });
+  refused([&](auto& s) { s.reference.angular_frequency = inf; });
+  refused([&](auto& s) { s.reference.offset = kHostileNaN; });
+  refused([&](auto& s) { s.reference.amplitude_spread = inf; });
+  refused([&](auto& s) { s.updates_per_step = 1000000; });
+  refused([&](auto& s) { s.max_recovery_steps = 0; });
 }
 
 }  // namespace

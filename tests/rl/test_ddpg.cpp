@@ -1,11 +1,15 @@
 // Ddpg: TD targets and soft updates against hand computation, critic and actor gradients
 // against central finite differences, TD3's delayed updates, warm-up, non-finite guard, warm
 // start, exploration bounds, determinism under a fixed seed and the floating-point mode.
+// Hostile*: non-finite networks, normalisations and transitions are refused; a NaN in the
+// data or an overflow never reaches the learned weights.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <stdexcept>
+#include <string>
 
 #include "rlmpc/rl/ddpg.hpp"
 
@@ -549,6 +553,74 @@ TEST(Ddpg, SameSeedGivesIdenticalParameters) {
     const auto c = run_toy<Learner>(s, 120);
     EXPECT_FALSE(a->actor() == c->actor());
   }
+}
+
+
+TEST(HostileDdpg, NonFiniteNetworksAndNormalisationsAreRefusedNamingTheLayer) {
+  auto learner = std::make_unique<Learner>(small_settings());
+  const auto before = std::make_unique<Learner>(*learner);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  Actor actor = learner->actor();
+  actor.bias<1>()(0) = nan;
+  try {
+    learner->set_actor(actor);
+    ADD_FAILURE() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("Ddpg::set_actor: layer 1 bias 0 is NaN"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(learner->set_anchor(actor), std::invalid_argument);
+  Critic critic = learner->critic();
+  critic.weights<1>()(2, 3) = std::numeric_limits<double>::infinity();
+  try {
+    learner->set_critic(critic);
+    ADD_FAILURE() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("layer 1 weight"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(learner->set_observation_normalization(Eigen::Vector3d(0, nan, 0), Eigen::Vector3d::Ones()),
+               std::invalid_argument);
+  EXPECT_THROW(learner->set_observation_normalization(Eigen::Vector3d::Zero(), Eigen::Vector3d(1, 0, 1)),
+               std::invalid_argument);
+  EXPECT_TRUE(learner->actor() == before->actor());
+  EXPECT_TRUE(learner->anchor() == before->anchor());
+  EXPECT_TRUE(learner->critic() == before->critic());
+}
+
+TEST(HostileDdpg, NonFiniteTransitionsAreNotStored) {
+  auto learner = std::make_unique<Learner>(small_settings());
+  const Eigen::Vector3d x(0.1, 0.2, 0.3);
+  const Eigen::Matrix<double, 1, 1> a(0.5);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(learner->observe(Eigen::Vector3d(nan, 0, 0), a, -1.0, x, false));
+  EXPECT_FALSE(learner->observe(x, Eigen::Matrix<double, 1, 1>(inf), -1.0, x, false));
+  EXPECT_FALSE(learner->observe(x, a, nan, x, false));
+  EXPECT_FALSE(learner->observe(x, a, -inf, x, true));
+  EXPECT_FALSE(learner->observe(x, a, -1.0, Eigen::Vector3d(0, 0, inf), false));
+  EXPECT_EQ(learner->buffer().size(), 0);
+  EXPECT_EQ(learner->buffer().refused(), 5);
+  EXPECT_TRUE(learner->observe(x, a, -1.0, x, false));
+  EXPECT_EQ(learner->buffer().size(), 1);
+}
+
+// A batch with a NaN reward or an overflowing critic: NonFinite, nothing learned.
+TEST(HostileDdpg, NaNBatchOrOverflowingCriticNeverReachesTheWeights) {
+  auto learner = std::make_unique<Learner>(small_settings());
+  const auto before = std::make_unique<Learner>(*learner);
+  auto batch = make_batch(5);
+  batch.rewards(2) = std::numeric_limits<double>::quiet_NaN();
+  const auto d = learner->update(batch);
+  EXPECT_EQ(d.status, DdpgStatus::NonFinite);
+  EXPECT_TRUE(learner->critic() == before->critic());
+  EXPECT_TRUE(learner->actor() == before->actor());
+  EXPECT_EQ(learner->critic_updates(), 0);
+
+  learner->critic(0).parameters().setConstant(1e300);
+  const auto overflow = learner->update(make_batch(6));
+  EXPECT_EQ(overflow.status, DdpgStatus::NonFinite);
+  EXPECT_TRUE(learner->actor() == before->actor());
+  EXPECT_TRUE(learner->critic(0).parameters().allFinite());
+  EXPECT_TRUE(learner->target_critic(0) == before->target_critic(0));
 }
 
 }  // namespace

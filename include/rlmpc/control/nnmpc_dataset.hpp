@@ -13,6 +13,11 @@
 // two random levels at a random time inside the horizon; each is sampled on the horizon grid and
 // downsampled to the C points exactly as the policies do (reference/horizon_window.hpp,
 // reference/downsampler.hpp). docs/nnmpc.md explains the choice of mix.
+//
+// Bounded and NaN-safe (issue 15): every loop runs a given count (negative counts and a dataset
+// beyond kMaxSamples are refused up front); settings must be finite; a sample whose state,
+// points or label is NaN/Inf is never added (NnmpcDataset::add throws, add_labelled counts it
+// as a label failure), and a rollout stops at a non-finite action or state.
 #pragma once
 
 #include <algorithm>
@@ -26,6 +31,7 @@
 
 #include "rlmpc/control/nnmpc.hpp"
 #include "rlmpc/control/policy.hpp"
+#include "rlmpc/detail/message.hpp"
 #include "rlmpc/eval/plant.hpp"
 #include "rlmpc/reference/downsampler.hpp"
 #include "rlmpc/reference/horizon_window.hpp"
@@ -128,7 +134,9 @@ class NnmpcDataset {
     features_.clear();
     labels_.clear();
   }
+  // Throws std::invalid_argument (nothing added) if s or label is NaN/Inf.
   void add(const FeatureVector& s, Scalar label) {
+    if (!s.allFinite() || !std::isfinite(label)) throw std::invalid_argument("NnmpcDataset::add: NaN/Inf feature or label");
     features_.insert(features_.end(), s.data(), s.data() + Features);
     labels_.push_back(label);
   }
@@ -172,6 +180,8 @@ class NnmpcDatasetGenerator {
   static constexpr int kPoints = DrmpcT::kPoints;
   static constexpr int kFeatures = kStates + kPoints;
   static_assert(DrmpcT::kInputs == 1, "NnmpcDatasetGenerator: single-input DRMPC expected");
+  // The largest dataset the generator fills (NnmpcDataset::size() is an int).
+  static constexpr long long kMaxSamples = 1LL << 30;
   using State = typename DrmpcT::State;
   using Points = typename DrmpcT::Points;
   using ReferenceWindow = typename DrmpcT::ReferenceWindow;
@@ -181,11 +191,23 @@ class NnmpcDatasetGenerator {
   using Sampler = Downsampler<kHorizon, DrmpcT::kFactor>;
 
   // Throws std::invalid_argument on inconsistent settings (empty ranges, fractions outside
-  // [0, 1], tracked state out of range, non-positive sample time or rollout length).
+  // [0, 1], tracked state out of range, non-positive sample time or rollout length, NaN/Inf).
   NnmpcDatasetGenerator(const DrmpcT& labeller, const Settings& settings)
       : labeller_(labeller), settings_(settings), rng_(settings.seed) {
     const auto& s = settings;
-    if (!(s.sample_time > 0)) throw std::invalid_argument("NnmpcDatasetGenerator: sample time must be > 0");
+    const auto finite = [](Scalar v) { return std::isfinite(static_cast<double>(v)); };
+    if (!(s.sample_time > 0) || !finite(s.sample_time)) {
+      throw std::invalid_argument("NnmpcDatasetGenerator: sample time must be finite and > 0");
+    }
+    if (!finite(s.amplitude_max) || !finite(s.frequency_max) || !(s.step_level_max >= 0) || !finite(s.step_level_max)) {
+      throw std::invalid_argument("NnmpcDatasetGenerator: amplitude, frequency and step ranges must be finite");
+    }
+    if (!(s.abort_tracked_state > 0) || !(s.abort_pendulum_angle > 0)) {
+      throw std::invalid_argument("NnmpcDatasetGenerator: the abort limits must be > 0");
+    }
+    if (!s.state_half_range.allFinite() || !s.rollout_initial_half_range.allFinite() || !s.label_noise_std.allFinite()) {
+      throw std::invalid_argument("NnmpcDatasetGenerator: ranges and noise must be finite");
+    }
     if (s.tracked_state < 0 || s.tracked_state >= kStates) {
       throw std::invalid_argument("NnmpcDatasetGenerator: tracked state out of range");
     }
@@ -202,8 +224,8 @@ class NnmpcDatasetGenerator {
       throw std::invalid_argument("NnmpcDatasetGenerator: zero_start_fraction must lie in [0, 1]");
     }
     if (s.rollout_steps < 1) throw std::invalid_argument("NnmpcDatasetGenerator: rollout_steps must be >= 1");
-    if ((s.state_half_range.array() < 0).any() || (s.rollout_initial_half_range.array() < 0).any() ||
-        (s.label_noise_std.array() < 0).any()) {
+    if (!(s.state_half_range.array() >= 0).all() || !(s.rollout_initial_half_range.array() >= 0).all() ||
+        !(s.label_noise_std.array() >= 0).all()) {
       throw std::invalid_argument("NnmpcDatasetGenerator: ranges and noise must be >= 0");
     }
   }
@@ -256,6 +278,7 @@ class NnmpcDatasetGenerator {
   // `count` random samples (state box x reference family).
   NnmpcDatasetReport add_random_samples(int count, Dataset& out) {
     NnmpcDatasetReport report;
+    check_growth("add_random_samples", count, 1, out);
     out.reserve(out.size() + count);
     for (int i = 0; i < count; ++i) {
       State x;
@@ -277,6 +300,7 @@ class NnmpcDatasetGenerator {
   NnmpcDatasetReport add_rollouts(const PlantT& plant, DriverT& driver, int rollouts, Dataset& out) {
     NnmpcDatasetReport report;
     const auto& s = settings_;
+    check_growth("add_rollouts", rollouts, s.rollout_steps, out);
     out.reserve(out.size() + rollouts * s.rollout_steps);
     typename DriverT::ReferenceWindow driver_window;
     for (int r = 0; r < rollouts; ++r) {
@@ -297,7 +321,7 @@ class NnmpcDatasetGenerator {
         State noisy = x;
         for (int j = 0; j < kStates; ++j) noisy(j) += s.label_noise_std(j) * Scalar(rng_.normal());
         add_labelled(noisy, points_, out, report);
-        if (action.status != PolicyStatus::Ok) {
+        if (action.status != PolicyStatus::Ok || !action.u.allFinite()) {
           ++report.rollouts_aborted;
           break;
         }
@@ -314,10 +338,11 @@ class NnmpcDatasetGenerator {
     return report;
   }
 
-  // Labels (x, points) with the DRMPC and appends it; drops it (counted) if the DRMPC fails.
+  // Labels (x, points) with the DRMPC and appends it; drops it (counted as a label failure) if
+  // the DRMPC fails or x, points or the label is NaN/Inf.
   void add_labelled(const State& x, const Points& points, Dataset& out, NnmpcDatasetReport& report) {
     Scalar u = Scalar(0);
-    if (!label(x, points, u)) {
+    if (!x.allFinite() || !points.allFinite() || !label(x, points, u) || !std::isfinite(u)) {
       ++report.label_failures;
       return;
     }
@@ -327,6 +352,16 @@ class NnmpcDatasetGenerator {
   }
 
  private:
+  // Throws std::invalid_argument for a negative count or a dataset that would pass kMaxSamples.
+  static void check_growth(const char* what, int count, int per_count, const Dataset& out) {
+    if (count < 0) throw std::invalid_argument(detail::message("NnmpcDatasetGenerator::", what, ": negative count"));
+    const long long total = static_cast<long long>(out.size()) + static_cast<long long>(count) * per_count;
+    if (total > kMaxSamples) {
+      throw std::invalid_argument(detail::message("NnmpcDatasetGenerator::", what, ": the dataset would hold ", total,
+                                                  " samples, more than ", kMaxSamples));
+    }
+  }
+
   Scalar uniform(Scalar lo, Scalar hi) { return lo + (hi - lo) * static_cast<Scalar>(rng_.uniform()); }
 
   DrmpcT labeller_;

@@ -7,14 +7,18 @@
 // DAgger adds exactly those. The supervised fit itself (minibatches, validation split, early
 // stopping, normalisation) is a callable `fit(network, dataset, round)`, e.g. one built on
 // nn/supervised_training.hpp (examples/train_nnmpc.cpp); this header only orchestrates.
-// Set-up code: allocates, may throw std::invalid_argument on bad settings.
+// Set-up code: allocates, may throw std::invalid_argument on bad settings. Bounded: 1 +
+// dagger_rounds fits; a fit that leaves a NaN/Inf value (or a non-positive input scale) in the
+// network throws std::runtime_error naming the round and the layer before the network is used.
 #pragma once
 
 #include <stdexcept>
+#include <string>
 
 #include "rlmpc/control/nnmpc.hpp"
 #include "rlmpc/control/nnmpc_dataset.hpp"
 #include "rlmpc/eval/plant.hpp"
+#include "rlmpc/nn/parameter_check.hpp"
 
 namespace rlmpc {
 
@@ -60,6 +64,12 @@ NnmpcTrainingReport train_nnmpc(NnmpcDatasetGenerator<DrmpcT>& generator, DrmpcT
     total.label_failures += r.label_failures;
     total.rollouts_aborted += r.rollouts_aborted;
   };
+  const auto check_fit = [&network](int round) {
+    const std::string problem = parameter_problem(network);
+    if (!problem.empty()) {
+      throw std::runtime_error(detail::message("train_nnmpc: the fit of round ", round, " left ", problem));
+    }
+  };
   NnmpcTrainingReport report;
   add(report.random, generator.add_random_samples(settings.random_samples, data));
   const int expert_linear = settings.expert_rollouts / 2;
@@ -67,6 +77,7 @@ NnmpcTrainingReport train_nnmpc(NnmpcDatasetGenerator<DrmpcT>& generator, DrmpcT
   add(report.expert, generator.add_rollouts(nonlinear, drmpc, settings.expert_rollouts - expert_linear, data));
   on_stage("data", 0, data);
   fit(network, data, 0);
+  check_fit(0);
   report.rounds = 1;
   using Policy = Nnmpc<Network, DrmpcT::kStates, DrmpcT::kHorizon, DrmpcT::kFactor, typename DrmpcT::Scalar>;
   for (int round = 1; round <= settings.dagger_rounds; ++round) {
@@ -76,6 +87,7 @@ NnmpcTrainingReport train_nnmpc(NnmpcDatasetGenerator<DrmpcT>& generator, DrmpcT
     add(report.dagger, generator.add_rollouts(nonlinear, imitator, settings.dagger_rollouts - dagger_linear, data));
     on_stage("dagger", round, data);
     fit(network, data, round);
+    check_fit(round);
     ++report.rounds;
   }
   report.samples = data.size();

@@ -23,6 +23,14 @@
 //   plant.step(u)
 // Each episode draws its reference (default sin(t) of amplitude 1, random phase) and starts at
 // episode time 0 when the supervisor has seen the plant settled in the reset range.
+//
+// Bounded and NaN-safe (issue 15): a NaN/Inf RL action, fallback (NNMPC) output, reward or
+// learner loss, or a reset that does not start a new episode within max_recovery_steps, stops
+// the trainer with a TrainerStatus (status()): from that step on it writes 0 V, stores and
+// learns nothing, and every TrainerStep reports decision.mode = Fault (the "stop" signal the
+// callers already obey) with its status. Nothing non-finite is ever stored or learned. Before
+// this, a NaN network zeroed the voltage silently and no episode ever finished (run() spun
+// to max_steps with no output).
 #pragma once
 
 #include <algorithm>
@@ -42,6 +50,7 @@
 #include "rlmpc/io/plant_io.hpp"
 #include "rlmpc/io/state_estimator.hpp"
 #include "rlmpc/nn/mlp.hpp"
+#include "rlmpc/nn/parameter_check.hpp"
 #include "rlmpc/reference/reference_signal.hpp"
 #include "rlmpc/rl/random.hpp"
 
@@ -54,6 +63,30 @@ enum class RlmpcArchitecture : std::uint8_t {
 
 [[nodiscard]] constexpr const char* to_string(RlmpcArchitecture a) {
   return a == RlmpcArchitecture::WarmStartRl ? "Warm Start RL" : "RL + MPC";
+}
+
+// Why a trainer stopped (RlmpcTrainer::status()); Running while it has not.
+enum class TrainerStatus : std::uint8_t {
+  Running,            // not stopped
+  SupervisorFault,    // the supervisor faulted (hard violation, NaN/Inf observation)
+  NonFiniteAction,    // the learner's action (explore) was NaN/Inf
+  NonFiniteFallback,  // the NNMPC's output (fallback, or the MPC part of RL + MPC) was NaN/Inf
+  NonFiniteReward,    // a reward or a stored observation was NaN/Inf (not stored)
+  NonFiniteUpdate,    // the learner's update reported a NaN/Inf loss or gradient (diverged)
+  RecoveryTimeout,    // max_recovery_steps steps of Recovering/Settling without a new episode
+};
+
+[[nodiscard]] constexpr const char* to_string(TrainerStatus status) {
+  switch (status) {
+    case TrainerStatus::Running: return "running";
+    case TrainerStatus::SupervisorFault: return "supervisor fault (hard violation or NaN/Inf observation)";
+    case TrainerStatus::NonFiniteAction: return "the RL action was NaN/Inf";
+    case TrainerStatus::NonFiniteFallback: return "the NNMPC output was NaN/Inf";
+    case TrainerStatus::NonFiniteReward: return "a reward or observation to store was NaN/Inf";
+    case TrainerStatus::NonFiniteUpdate: return "the learner's update was NaN/Inf (training diverged)";
+    case TrainerStatus::RecoveryTimeout: return "the reset did not start a new episode within max_recovery_steps";
+  }
+  return "unknown";
 }
 
 // The per-episode reference A sin(w t + phi) + offset with A, phi drawn per episode.
@@ -77,7 +110,10 @@ struct RlmpcTrainerSettings {
   Scalar recovery_reference_rate = std::numeric_limits<Scalar>::infinity();
   EpisodeReferenceSettings<Scalar> reference{};
   Scalar saturation = Scalar(15);                  // amplifier limit for RL + MPC's sum [V]
-  int updates_per_step = 1;                        // learner updates per training step (paper: 1)
+  int updates_per_step = 1;                        // learner updates per training step (paper: 1), 0..1000
+  // Consecutive Recovering/Settling steps after which the trainer stops (RecoveryTimeout): a
+  // fallback that never brings the plant back into the reset range. 30000 = 300 s at 10 ms.
+  long max_recovery_steps = 30000;
   // Rewards are multiplied by this before they are stored (the critic's scale); returns and
   // logs use the unscaled reward. 1 keeps the paper's values.
   Scalar reward_scale = Scalar(1);
@@ -101,9 +137,10 @@ struct EpisodeSummary {
 
 template <typename Scalar = double>
 struct TrainerStep {
-  SupervisorDecision decision{};
+  SupervisorDecision decision{};    // mode Fault once the trainer has stopped (status says why)
   Scalar voltage = 0;               // what was written to the plant
   bool episode_finished = false;    // summary() holds the episode that ended at this step
+  TrainerStatus status = TrainerStatus::Running;
 };
 
 // Learner: rl/ddpg.hpp Ddpg (or anything with its State, explore, observe, update,
@@ -125,10 +162,11 @@ class RlmpcTrainer {
                 "RlmpcTrainer: the learner's state is the RLMPC observation, its action one voltage");
 
   // The learner must outlive the trainer (it is large: create it with std::make_unique). Validates
-  // the settings (std::invalid_argument).
+  // the settings and the NNMPC (finite values, input scales > 0; std::invalid_argument naming
+  // the setting or the layer).
   RlmpcTrainer(const Settings& settings, const Network& nnmpc, Learner& learner)
       : settings_(checked(settings)),
-        nnmpc_(nnmpc),
+        nnmpc_(checked(nnmpc)),
         learner_(&learner),
         supervisor_(settings.supervisor),
         shield_(settings.shield, settings.recovery_reference_rate, settings.sample_time),
@@ -143,14 +181,19 @@ class RlmpcTrainer {
     estimator_.reset(static_cast<Scalar>(m.theta), static_cast<Scalar>(m.alpha));
     supervisor_.reset();
     pending_ = false;
+    status_ = TrainerStatus::Running;
+    recovery_steps_ = 0;
     last_voltage_ = 0;
     recovery_reference_ = static_cast<Scalar>(m.theta);
   }
 
-  // One control step (header comment). Never allocates or throws. After a Fault, keeps writing 0 V.
+  // One control step (header comment). Never allocates or throws. After a Fault or a stop
+  // (status() != Running), keeps writing 0 V.
   template <typename PlantT>
   TrainerStep<Scalar> step(PlantT& plant) noexcept {
     TrainerStep<Scalar> out;
+    // A supervisor fault is absorbing in the supervisor itself (0 V below); any other stop here.
+    if (status_ != TrainerStatus::Running && status_ != TrainerStatus::SupervisorFault) return stopped_step(plant, out);
     const auto m = plant.read();
     State x = estimator_.update(static_cast<Scalar>(m.theta), static_cast<Scalar>(m.alpha));
     if (m.status != MeasurementStatus::Ok) x.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
@@ -175,7 +218,7 @@ class RlmpcTrainer {
         const bool terminal = d.event == SupervisorEvent::SoftViolation;
         const Scalar reward = terminal ? -settings_.supervisor.constraints.penalty
                                        : -stage_cost(x, last_u_, points(0));
-        learn(last_s_, reward, next_, terminal);
+        if (!learn(last_s_, reward, next_, terminal)) return stopped_step(plant, out);
         if (terminal || d.event == SupervisorEvent::EpisodeComplete) {
           finish_episode(terminal, false);
           out.episode_finished = true;
@@ -184,8 +227,13 @@ class RlmpcTrainer {
     }
 
     Input u = Input::Zero();
+    if (d.mode == SupervisorMode::Training) {
+      recovery_steps_ = 0;
+    } else if (d.mode != SupervisorMode::Fault && ++recovery_steps_ > settings_.max_recovery_steps) {
+      return stop(TrainerStatus::RecoveryTimeout, plant, out);
+    }
     switch (d.mode) {
-      case SupervisorMode::Fault: break;
+      case SupervisorMode::Fault: status_ = TrainerStatus::SupervisorFault; break;
       case SupervisorMode::Training: {
         if (d.event == SupervisorEvent::EpisodeStarted) {
           start_episode();
@@ -194,20 +242,25 @@ class RlmpcTrainer {
         if (!have_points) reference_points(static_cast<Scalar>(episode_k_) * settings_.sample_time, points);
         Obs::from_points(x, points, last_s_);
         last_a_ = learner_->explore(last_s_);
-        u = settings_.architecture == RlmpcArchitecture::WarmStartRl
-                ? Input(last_a_)
-                : (nnmpc_.forward(last_s_) + last_a_).cwiseMax(-settings_.saturation).cwiseMin(settings_.saturation);
-        if (!u.allFinite()) {
-          u.setZero();
-        } else if (!shield_.recoverable(nnmpc_, x, u(0), last_voltage_)) {
+        if (!last_a_.allFinite()) return stop(TrainerStatus::NonFiniteAction, plant, out);
+        if (settings_.architecture == RlmpcArchitecture::WarmStartRl) {
+          u = last_a_;
+        } else {
+          const Input mpc = nnmpc_.forward(last_s_);
+          if (!mpc.allFinite()) return stop(TrainerStatus::NonFiniteFallback, plant, out);
+          u = (mpc + last_a_).cwiseMax(-settings_.saturation).cwiseMin(settings_.saturation);
+        }
+        if (!shield_.recoverable(nnmpc_, x, u(0), last_voltage_)) {
           // The rejected action itself is what leads out of the recoverable set: it gets the
           // penalty as a terminal transition (its next state is irrelevant: done = 1).
-          learn(last_s_, -settings_.supervisor.constraints.penalty, last_s_, true);
+          if (!learn(last_s_, -settings_.supervisor.constraints.penalty, last_s_, true)) {
+            return stopped_step(plant, out);
+          }
           finish_episode(true, true);
           out.episode_finished = true;
           out.decision = supervisor_.intervene(d.zone);
           recovery_reference_ = x(0);
-          u = fallback_action(x);
+          if (!fallback_action(x, u)) return stop(TrainerStatus::NonFiniteFallback, plant, out);
         } else {
           last_u_ = u;
           pending_ = true;
@@ -216,8 +269,11 @@ class RlmpcTrainer {
         break;
       }
       case SupervisorMode::Recovering:
-      case SupervisorMode::Settling: u = fallback_action(x); break;
+      case SupervisorMode::Settling:
+        if (!fallback_action(x, u)) return stop(TrainerStatus::NonFiniteFallback, plant, out);
+        break;
     }
+    out.status = status_;
     out.voltage = u(0);
     last_voltage_ = u(0);
     plant.step(static_cast<decltype(m.theta)>(u(0)));
@@ -233,10 +289,13 @@ class RlmpcTrainer {
   [[nodiscard]] const Settings& settings() const noexcept { return settings_; }
   [[nodiscard]] Learner& learner() noexcept { return *learner_; }
   [[nodiscard]] const Network& nnmpc() const noexcept { return nnmpc_; }
+  // Why the trainer stopped (Running: it has not). begin() clears it.
+  [[nodiscard]] TrainerStatus status() const noexcept { return status_; }
 
-  // Runs begin(plant) and then steps until `episodes` episodes have finished, a fault, or
-  // max_steps control steps. `on_episode(const EpisodeSummary&)` is called after each episode
-  // (set-up side: may print). Returns the final supervisor mode (Fault = the run stopped).
+  // Runs begin(plant) and then steps until `episodes` episodes have finished, a fault or a stop,
+  // or max_steps control steps. `on_episode(const EpisodeSummary&)` is called after each episode
+  // (set-up side: may print). Returns the final supervisor mode, Fault if the run stopped
+  // (status() says why: a supervisor fault or a NaN/Inf/timeout stop).
   template <typename PlantT, typename Callback>
   SupervisorMode run(PlantT& plant, long episodes, long max_steps, Callback&& on_episode) {
     begin(plant);
@@ -244,7 +303,7 @@ class RlmpcTrainer {
     for (long k = 0; k < max_steps && episodes_finished_ < target; ++k) {
       const TrainerStep<Scalar> s = step(plant);
       if (s.episode_finished) on_episode(summary_);
-      if (s.decision.fault()) return SupervisorMode::Fault;
+      if (s.decision.fault() || s.status != TrainerStatus::Running) return SupervisorMode::Fault;
     }
     return supervisor_.mode();
   }
@@ -253,37 +312,82 @@ class RlmpcTrainer {
   static Settings checked(const Settings& s) {
     validate(s.supervisor);
     validate(s.shield, s.supervisor.constraints.hard_alpha, s.supervisor.constraints.hard_theta);
-    if (!(s.sample_time > 0)) throw std::invalid_argument("RlmpcTrainerSettings: sample_time must be > 0");
-    if (s.updates_per_step < 0) throw std::invalid_argument("RlmpcTrainerSettings: updates_per_step must be >= 0");
-    if (!(s.saturation > 0)) throw std::invalid_argument("RlmpcTrainerSettings: saturation must be > 0");
+    const auto finite = [](Scalar v) { return std::isfinite(static_cast<double>(v)); };
+    if (!(s.sample_time > 0) || !finite(s.sample_time)) {
+      throw std::invalid_argument("RlmpcTrainerSettings: sample_time must be finite and > 0");
+    }
+    if (s.updates_per_step < 0 || s.updates_per_step > 1000) {
+      throw std::invalid_argument("RlmpcTrainerSettings: updates_per_step must lie in [0, 1000]");
+    }
+    if (s.max_recovery_steps < 1) throw std::invalid_argument("RlmpcTrainerSettings: max_recovery_steps must be >= 1");
+    if (!(s.saturation > 0) || !finite(s.saturation)) {
+      throw std::invalid_argument("RlmpcTrainerSettings: saturation must be finite and > 0");
+    }
     if (!(s.recovery_reference_rate > 0)) {
       throw std::invalid_argument("RlmpcTrainerSettings: recovery_reference_rate must be > 0 (infinity: the paper's reset)");
     }
-    if (!(s.reward_scale > 0)) throw std::invalid_argument("RlmpcTrainerSettings: reward_scale must be > 0");
-    if (!(s.reference.amplitude_spread >= 0)) {
-      throw std::invalid_argument("RlmpcTrainerSettings: reference.amplitude_spread must be >= 0");
+    if (!(s.reward_scale > 0) || !finite(s.reward_scale)) {
+      throw std::invalid_argument("RlmpcTrainerSettings: reward_scale must be finite and > 0");
+    }
+    if (!(s.reference.amplitude_spread >= 0) || !finite(s.reference.amplitude_spread)) {
+      throw std::invalid_argument("RlmpcTrainerSettings: reference.amplitude_spread must be finite and >= 0");
+    }
+    if (!finite(s.reference.amplitude) || !finite(s.reference.angular_frequency) || !finite(s.reference.offset)) {
+      throw std::invalid_argument("RlmpcTrainerSettings: reference amplitude, angular_frequency and offset must be finite");
     }
     return s;
   }
+  static const Network& checked(const Network& nnmpc) {
+    check_parameters(nnmpc, "RlmpcTrainer: the NNMPC network");
+    return nnmpc;
+  }
+
+  // Stops the trainer: 0 V now and from now on (stopped_step).
+  template <typename PlantT>
+  TrainerStep<Scalar> stop(TrainerStatus why, PlantT& plant, TrainerStep<Scalar>& out) noexcept {
+    status_ = why;
+    pending_ = false;
+    return stopped_step(plant, out);
+  }
+  // A step of a stopped trainer: 0 V, decision Fault, the status.
+  template <typename PlantT>
+  TrainerStep<Scalar> stopped_step(PlantT& plant, TrainerStep<Scalar>& out) noexcept {
+    out.decision.mode = SupervisorMode::Fault;
+    out.status = status_;
+    out.voltage = 0;
+    last_voltage_ = 0;
+    plant.step(static_cast<decltype(plant.read().theta)>(0));
+    return out;
+  }
 
   // The fallback (Recovering/Settling, and a rejected RL action): the NNMPC on the recovery
-  // reference, which then advances one step.
-  [[nodiscard]] Input fallback_action(const State& x) noexcept {
+  // reference, which then advances one step. False (u = 0) if its output is not finite.
+  [[nodiscard]] bool fallback_action(const State& x, Input& u) noexcept {
     Observation s;
     Points points;
     const Scalar rate = settings_.recovery_reference_rate;
     RecoveryShield<Network, N, Factor>::recovery_points(recovery_reference_, rate, settings_.sample_time, points);
     Obs::from_points(x, points, s);
-    Input u = nnmpc_.forward(s);
-    if (!u.allFinite()) u.setZero();
+    u = nnmpc_.forward(s);
     recovery_reference_ = recovery_reference(recovery_reference_, rate, settings_.sample_time);
-    return u;
+    if (!u.allFinite()) {
+      u.setZero();
+      return false;
+    }
+    return true;
   }
 
   // Stores (s, last_a_, reward, next, terminal) with the reward scaled, runs the updates and
-  // accumulates the episode's summary (unscaled reward).
-  void learn(const Observation& s, Scalar reward, const Observation& next, bool terminal) noexcept {
-    learner_->observe(s, last_a_, reward * settings_.reward_scale, next, terminal);
+  // accumulates the episode's summary (unscaled reward). False (the trainer is stopped, nothing
+  // stored or learned) if the transition is not finite or an update reports NaN/Inf.
+  [[nodiscard]] bool learn(const Observation& s, Scalar reward, const Observation& next, bool terminal) noexcept {
+    const Scalar scaled = reward * settings_.reward_scale;
+    if (!std::isfinite(static_cast<double>(scaled)) || !s.allFinite() || !next.allFinite() || !last_a_.allFinite()) {
+      status_ = TrainerStatus::NonFiniteReward;
+      pending_ = false;
+      return false;
+    }
+    learner_->observe(s, last_a_, scaled, next, terminal);
     ++summary_.steps;
     summary_.episode_return += reward;
     for (int i = 0; i < settings_.updates_per_step; ++i) {
@@ -291,8 +395,13 @@ class RlmpcTrainer {
       if (diag.status == decltype(diag.status)::Updated) {
         loss_sum_ += diag.critic_loss;
         ++summary_.updates;
+      } else if (diag.status == decltype(diag.status)::NonFinite) {
+        status_ = TrainerStatus::NonFiniteUpdate;
+        pending_ = false;
+        return false;
       }
     }
+    return true;
   }
 
   void finish_episode(bool violation, bool predicted) noexcept {
@@ -336,6 +445,8 @@ class RlmpcTrainer {
   long episode_k_ = 0;
   long episodes_finished_ = 0;
   bool pending_ = false;
+  TrainerStatus status_ = TrainerStatus::Running;
+  long recovery_steps_ = 0;  // consecutive Recovering/Settling steps
   State last_x_ = State::Zero();
   Observation last_s_ = Observation::Zero();
   Observation next_ = Observation::Zero();

@@ -16,23 +16,24 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <system_error>
 
 #include "rlmpc/detail/message.hpp"
+#include "rlmpc/nn/atomic_file.hpp"
 #include "rlmpc/nn/mlp.hpp"
+#include "rlmpc/nn/parameter_check.hpp"
 
 namespace rlmpc {
 
 namespace detail {
 
-// Exact literal: hexadecimal floating point round-trips every finite value bit for bit.
+// Exact literal: hexadecimal floating point round-trips every finite value bit for bit (the
+// network's values are checked before: parameter_problem).
 template <typename Scalar>
 std::string hex_literal(Scalar v) {
-  if (!std::isfinite(v)) throw std::runtime_error("export_weights_header: non-finite value in the network");
   char buffer[64];
   const bool negative = std::signbit(v);
   const auto r = std::to_chars(buffer, buffer + sizeof(buffer), negative ? -v : v, std::chars_format::hex);
@@ -71,12 +72,17 @@ std::string layer_type_name() {
 
 // The header text for net (see the top of this file); identifier names the namespace
 // `<identifier>_weights`. Throws std::invalid_argument for an invalid identifier and
-// std::runtime_error for non-finite weights.
+// std::runtime_error for a non-finite value or an input scale <= 0 (nn/parameter_check.hpp,
+// the layer named).
 template <typename Scalar, typename... Layers>
 std::string weights_header_text(const Mlp<Scalar, Layers...>& net, const std::string& identifier) {
   using Net = Mlp<Scalar, Layers...>;
   if (!detail::valid_identifier(identifier)) {
     throw std::invalid_argument(detail::message("export_weights_header: '", identifier, "' is not a C++ identifier"));
+  }
+  const std::string problem = parameter_problem(net);
+  if (!problem.empty()) {
+    throw std::runtime_error(detail::message("export_weights_header: refusing a network whose ", problem));
   }
   std::ostringstream out;
   const char* scalar = std::is_same_v<Scalar, float> ? "float" : "double";
@@ -101,14 +107,12 @@ std::string weights_header_text(const Mlp<Scalar, Layers...>& net, const std::st
   return out.str();
 }
 
-// Writes weights_header_text(net, identifier) to path. Throws std::runtime_error on I/O failure.
+// Writes weights_header_text(net, identifier) to path atomically (nn/atomic_file.hpp: on any
+// failure the old header is untouched). Throws std::runtime_error on I/O failure.
 template <typename Scalar, typename... Layers>
 void export_weights_header(const Mlp<Scalar, Layers...>& net, const std::string& path, const std::string& identifier) {
   const std::string text = weights_header_text(net, identifier);
-  std::ofstream file(path, std::ios::trunc);
-  if (!file) throw std::runtime_error(detail::message(path, ": cannot open for writing"));
-  file << text;
-  if (!file) throw std::runtime_error(detail::message(path, ": write failed"));
+  write_file_atomically(path, text.data(), text.size());
 }
 
 }  // namespace rlmpc

@@ -3,7 +3,13 @@
 // a seeded shuffle and validation split, early stopping on the validation MSE (the best
 // parameters are restored), and a per-epoch callback. Also fit_input_normalization, which sets
 // the network's input stage from the data. Set-up code: allocates, and throws
-// std::invalid_argument for inconsistent data or settings.
+// std::invalid_argument for inconsistent data or settings, NaN/Inf in the data included (the
+// message names the column and row).
+//
+// Bounded and NaN-safe (issue 15): at most max_epochs epochs of ceil(N / Batch) steps; a NaN/Inf
+// batch loss, gradient or validation MSE stops training at once (TrainingStop::NonFinite) and
+// the network is set back to the parameters of the best finite epoch (the initial ones if there
+// was none, whatever restore_best says), so no NaN is ever left in the weights.
 #pragma once
 
 #include <algorithm>
@@ -22,6 +28,7 @@
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/nn/mlp.hpp"
 #include "rlmpc/nn/optimizer.hpp"
+#include "rlmpc/nn/parameter_check.hpp"
 
 namespace rlmpc {
 
@@ -45,7 +52,36 @@ struct EpochReport {
   bool improved = false;
 };
 
-enum class TrainingStop { MaxEpochs, EarlyStopping, CallbackRequested };
+// NonFinite: a batch loss, gradient or the validation MSE was NaN/Inf (diverged): stopped there.
+enum class TrainingStop { MaxEpochs, EarlyStopping, CallbackRequested, NonFinite };
+
+[[nodiscard]] constexpr const char* to_string(TrainingStop stop) {
+  switch (stop) {
+    case TrainingStop::MaxEpochs: return "max epochs";
+    case TrainingStop::EarlyStopping: return "early stop";
+    case TrainingStop::CallbackRequested: return "stopped by the callback";
+    case TrainingStop::NonFinite: return "stopped: NaN/Inf loss or gradient (diverged)";
+  }
+  return "unknown";
+}
+
+namespace detail {
+
+// Throws std::invalid_argument("<what> column c row r is NaN") at the first non-finite entry.
+template <typename Matrix>
+void check_finite_data(const Matrix& m, const char* what) {
+  if (m.allFinite()) return;
+  for (Eigen::Index c = 0; c < m.cols(); ++c) {
+    for (Eigen::Index r = 0; r < m.rows(); ++r) {
+      if (!std::isfinite(m(r, c))) {
+        throw std::invalid_argument(message(what, " column ", static_cast<long>(c), " row ", static_cast<long>(r), " is ",
+                                            non_finite_name(m(r, c))));
+      }
+    }
+  }
+}
+
+}  // namespace detail
 
 struct TrainingResult {
   TrainingStop stop = TrainingStop::MaxEpochs;
@@ -67,6 +103,7 @@ void fit_input_normalization(Mlp<Scalar, Layers...>& net,
     throw std::invalid_argument(
         detail::message("fit_input_normalization: inputs must be ", Net::kInputs, " x N with N >= 1"));
   }
+  detail::check_finite_data(inputs, "fit_input_normalization: inputs");
   const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic> x = inputs.template cast<double>();
   const Eigen::VectorXd mean = x.rowwise().mean();
   const Eigen::VectorXd std_dev =
@@ -105,9 +142,25 @@ TrainingResult train_supervised(Mlp<Scalar, Layers...>& net,
     throw std::invalid_argument(detail::message("train_supervised: inputs must be ", Net::kInputs,
                                                 " x N and targets ", Net::kOutputs, " x N"));
   }
-  if (settings.validation_fraction < 0 || settings.validation_fraction >= 1 || settings.max_epochs < 1) {
+  if (!(settings.validation_fraction >= 0 && settings.validation_fraction < 1) || settings.max_epochs < 1) {
     throw std::invalid_argument("train_supervised: need 0 <= validation_fraction < 1 and max_epochs >= 1");
   }
+  if (!(settings.min_relative_improvement >= 0 && settings.min_relative_improvement < 1)) {
+    throw std::invalid_argument("train_supervised: need 0 <= min_relative_improvement < 1");
+  }
+  const auto& adam_settings = settings.adam;
+  if (!(adam_settings.learning_rate >= 0 && std::isfinite(adam_settings.learning_rate)) ||
+      !(adam_settings.beta1 >= 0 && adam_settings.beta1 < 1) || !(adam_settings.beta2 >= 0 && adam_settings.beta2 < 1) ||
+      !(adam_settings.epsilon > 0 && std::isfinite(adam_settings.epsilon))) {
+    throw std::invalid_argument(
+        "train_supervised: Adam needs a finite learning rate >= 0, betas in [0, 1) and a finite epsilon > 0");
+  }
+  if (!(settings.max_gradient_norm >= 0 && std::isfinite(settings.max_gradient_norm))) {
+    throw std::invalid_argument("train_supervised: max_gradient_norm must be finite and >= 0 (0: no clipping)");
+  }
+  detail::check_finite_data(inputs, "train_supervised: inputs");
+  detail::check_finite_data(targets, "train_supervised: targets");
+  check_parameters(net, "train_supervised: the initial network");
   const int n = static_cast<int>(inputs.cols());
   const int n_validation = static_cast<int>(std::floor(settings.validation_fraction * n));
   const int n_train = n - n_validation;
@@ -136,10 +189,11 @@ TrainingResult train_supervised(Mlp<Scalar, Layers...>& net,
   result.validation_samples = n_validation;
   result.best_validation_mse = std::numeric_limits<double>::infinity();
   int since_best = 0;
-  for (int epoch = 1; epoch <= settings.max_epochs; ++epoch) {
+  bool diverged = false;
+  for (int epoch = 1; epoch <= settings.max_epochs && !diverged; ++epoch) {
     shuffle(train);
     double loss_sum = 0;
-    for (int start = 0; start < n_train; start += Batch) {
+    for (int start = 0; start < n_train && !diverged; start += Batch) {
       const int count = std::min(Batch, n_train - start);
       for (int j = 0; j < Batch; ++j) {
         // A short last batch is padded with repeated samples whose gradient is zeroed.
@@ -151,18 +205,30 @@ TrainingResult train_supervised(Mlp<Scalar, Layers...>& net,
       const Scalar scale = Scalar(2) / static_cast<Scalar>(count * Net::kOutputs);
       *dy = tape->output() - *t;
       if (count < Batch) dy->rightCols(Batch - count).setZero();
-      loss_sum += dy->template cast<double>().squaredNorm();
+      const double batch_loss = dy->template cast<double>().squaredNorm();
       *dy *= scale;
       net.backward(*tape, *dy, gradient, nullptr);
+      if (!std::isfinite(batch_loss) || !gradient.allFinite()) {
+        diverged = true;  // nothing of this batch reaches the parameters
+        break;
+      }
+      loss_sum += batch_loss;
       if (settings.max_gradient_norm > 0) clip_gradient_norm(gradient, settings.max_gradient_norm);
       adam->step(net.parameters(), gradient);
+      if (!net.parameters().allFinite()) diverged = true;  // an overflowing step
     }
     EpochReport report;
     report.epoch = epoch;
     report.train_mse = loss_sum / (static_cast<double>(n_train) * Net::kOutputs);
     report.validation_mse = n_validation > 0 ? mean_squared_error(net, inputs, targets, validation) : report.train_mse;
+    if (diverged || !std::isfinite(report.validation_mse) || !std::isfinite(report.train_mse)) {
+      diverged = true;
+      result.stop = TrainingStop::NonFinite;
+      result.epochs = epoch;
+      break;
+    }
     report.improved = report.validation_mse < result.best_validation_mse * (1.0 - settings.min_relative_improvement);
-    if (report.improved || epoch == 1) {
+    if (report.improved || result.best_epoch == 0) {
       result.best_validation_mse = std::min(result.best_validation_mse, report.validation_mse);
       result.best_epoch = epoch;
       best_parameters = net.parameters();
@@ -189,7 +255,9 @@ TrainingResult train_supervised(Mlp<Scalar, Layers...>& net,
       break;
     }
   }
-  if (settings.restore_best) net.parameters() = best_parameters;
+  // After a divergence the best finite parameters (the initial ones if no epoch finished) are
+  // restored whatever restore_best says.
+  if (settings.restore_best || diverged) net.parameters() = best_parameters;
   return result;
 }
 

@@ -6,9 +6,10 @@
 // save_weights / load_weights are set-up code: they throw std::runtime_error with a message
 // naming the file and the problem (with the system's error text where there is one).
 //   save_weights is atomic: it refuses a network with a non-finite value or a non-positive input
-//   scale (nn/parameter_check.hpp), writes a temporary file next to the target, flushes it (and
-//   fsyncs it on POSIX), closes it and renames it over the target. On any failure the old file
-//   is untouched and the temporary removed.
+//   scale (nn/parameter_check.hpp), then write_file_atomically (nn/atomic_file.hpp) writes a
+//   temporary file next to the target, flushes it (and fsyncs it on POSIX), closes it and
+//   renames it over the target. On any failure the old file is untouched and the temporary
+//   removed.
 //   load_weights refuses anything but a regular file (directory, FIFO, device) before opening
 //   it, then reads and checks the fixed header (magic, version, scalar type, layer count) and
 //   the layer table (shapes, activations) before the payload, and never reads more than the
@@ -19,30 +20,18 @@
 #pragma once
 
 #include <array>
-#include <atomic>
 #include <bit>
 #include <cerrno>
 #include <cstdint>
-#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <random>
 #include <stdexcept>
 #include <string>
-#include <system_error>
 #include <vector>
 
-#if defined(__unix__) || defined(__APPLE__)
-// POSIX only: getpid() for the temporary file's name and fsync() so that the renamed file's data
-// are on disk before the rename is (without it a crash right after save_weights can leave an
-// empty target on file systems with delayed allocation). Elsewhere a random process tag and no
-// fsync: the save is still atomic, only not durable across a power cut.
-#include <unistd.h>
-#define RLMPC_WEIGHT_FILE_POSIX 1
-#endif
-
 #include "rlmpc/detail/message.hpp"
+#include "rlmpc/nn/atomic_file.hpp"
 #include "rlmpc/nn/mlp.hpp"
 #include "rlmpc/nn/parameter_check.hpp"
 
@@ -255,19 +244,6 @@ void parse_weights(Mlp<Scalar, Layers...>& net, const unsigned char* data, std::
   std::copy(params.begin(), params.end(), net.parameter_data());
 }
 
-inline std::string errno_text(int error) { return std::generic_category().message(error); }
-
-// A name for the temporary file of a save, unique within the machine: target + ".tmp.<process>.<n>".
-inline std::string temporary_weight_path(const std::string& path) {
-  static std::atomic<unsigned> counter{0};
-#ifdef RLMPC_WEIGHT_FILE_POSIX
-  static const long process = static_cast<long>(::getpid());
-#else
-  static const long process = static_cast<long>(std::random_device{}() & 0x7fffffffu);
-#endif
-  return message(path, ".tmp.", process, ".", counter.fetch_add(1));
-}
-
 inline const char* file_type_name(std::filesystem::file_type type) {
   using std::filesystem::file_type;
   switch (type) {
@@ -317,59 +293,16 @@ void deserialize_weights(Mlp<Scalar, Layers...>& net, const std::vector<unsigned
   detail::parse_weights(net, bytes.data(), bytes.size(), bytes.size(), source);
 }
 
-// Writes net to path atomically (header comment): the old file, if any, is replaced only by a
-// complete new one. Throws std::runtime_error (naming path, the step that failed and the
-// system's reason) if net has a non-finite value or a non-positive input scale, or if the file
-// cannot be written; then the old file is untouched and no temporary file is left.
+// Writes net to path atomically (header comment, nn/atomic_file.hpp): the old file, if any, is
+// replaced only by a complete new one. Throws std::runtime_error (naming path, the step that
+// failed and the system's reason) if net has a non-finite value or a non-positive input scale,
+// or if the file cannot be written; then the old file is untouched and no temporary is left.
 template <typename Scalar, typename... Layers>
 void save_weights(const Mlp<Scalar, Layers...>& net, const std::string& path) {
-  namespace fs = std::filesystem;
   const std::string problem = parameter_problem(net);
   if (!problem.empty()) detail::weight_file_error(path, detail::message("refusing to save a network whose ", problem));
   const std::vector<unsigned char> bytes = serialize_weights(net);
-  std::error_code ec;
-  if (fs::is_directory(path, ec)) detail::weight_file_error(path, "is a directory, cannot save weights over it");
-
-  // Create the temporary exclusively ("x": never reuse a file someone else made); a name that
-  // exists already is retried with the next counter, a bounded number of times.
-  std::string temporary;
-  std::FILE* file = nullptr;
-  int open_error = 0;
-  for (int attempt = 0; attempt < 16 && file == nullptr; ++attempt) {
-    temporary = detail::temporary_weight_path(path);
-    file = std::fopen(temporary.c_str(), "wbx");
-    open_error = errno;
-    if (file == nullptr && open_error != EEXIST) break;
-  }
-  if (file == nullptr) {
-    detail::weight_file_error(path, detail::message("cannot create the temporary file ", temporary, ": ",
-                                                    detail::errno_text(open_error)));
-  }
-  const auto fail = [&](const char* step, int error) {
-    if (file != nullptr) std::fclose(file);
-    std::remove(temporary.c_str());
-    detail::weight_file_error(path, detail::message(step, " ", temporary, " failed: ", detail::errno_text(error),
-                                                    " (the old file, if any, is untouched)"));
-  };
-  errno = 0;
-  if (std::fwrite(bytes.data(), 1, bytes.size(), file) != bytes.size()) fail("writing", errno);
-  if (std::fflush(file) != 0) fail("flushing", errno);
-#ifdef RLMPC_WEIGHT_FILE_POSIX
-  if (::fsync(::fileno(file)) != 0) fail("syncing", errno);
-#endif
-  const int closed = std::fclose(file);
-  const int close_error = errno;
-  file = nullptr;
-  if (closed != 0) fail("closing", close_error);
-  // Keep the old file's permissions (best effort: a failure here leaves the default ones).
-  const fs::file_status old_status = fs::status(path, ec);
-  if (!ec && fs::is_regular_file(old_status)) fs::permissions(temporary, old_status.permissions(), ec);
-  fs::rename(temporary, path, ec);
-  if (ec) {
-    std::remove(temporary.c_str());
-    detail::weight_file_error(path, detail::message("cannot rename the temporary file ", temporary, " over it: ",
-                                                    ec.message(), " (the old file, if any, is untouched)"));
-  }
+  write_file_atomically(path, bytes.data(), bytes.size());
 }
 
 // Reads path into net. Throws std::runtime_error (missing path, directory, FIFO or device,

@@ -17,6 +17,12 @@
 // Everything (networks, target copies, Adam moments, replay buffer, batch matrices, tapes) is a
 // member: create the learner once at set-up with std::make_unique. act(), explore(), observe()
 // and update() never allocate, throw or print.
+//
+// NaN-safe (issue 15): the networks given at set-up (set_actor, set_anchor, set_critic,
+// set_observation_normalization) must be finite with input scales > 0 (std::invalid_argument
+// naming the layer, nn/parameter_check.hpp); observe() refuses a non-finite transition; update()
+// never steps on a NaN/Inf target, loss or gradient (DdpgStatus::NonFinite, nothing changed), so
+// no NaN reaches the learned weights.
 #pragma once
 
 #include <algorithm>
@@ -34,6 +40,7 @@
 #include "rlmpc/nn/flush_denormals.hpp"
 #include "rlmpc/nn/mlp.hpp"
 #include "rlmpc/nn/optimizer.hpp"
+#include "rlmpc/nn/parameter_check.hpp"
 #include "rlmpc/nn/parameter_transfer.hpp"
 #include "rlmpc/rl/ddpg_settings.hpp"
 #include "rlmpc/rl/exploration_noise.hpp"
@@ -164,13 +171,14 @@ class Ddpg {
   void reset_episode() noexcept { noise_.reset(); }
 
   // Stores a transition. `action` must be the action the learner's actor is trained for (with
-  // RL + MPC: the actor's correction, not the summed voltage); done = terminal s'.
+  // RL + MPC: the actor's correction, not the summed voltage); done = terminal s'. False (not
+  // stored, counted in buffer().refused()) if any of it is NaN/Inf.
   template <typename S, typename A, typename S2>
-  void observe(const Eigen::MatrixBase<S>& state, const Eigen::MatrixBase<A>& action, Scalar reward,
+  bool observe(const Eigen::MatrixBase<S>& state, const Eigen::MatrixBase<A>& action, Scalar reward,
                const Eigen::MatrixBase<S2>& next_state, bool done) noexcept {
-    buffer_.push(state, action, reward, next_state, done);
+    return buffer_.push(state, action, reward, next_state, done);
   }
-  void observe(const Item& t) noexcept { buffer_.push(t); }
+  bool observe(const Item& t) noexcept { return buffer_.push(t); }
 
   // ---- learning (hot path) ----
 
@@ -313,8 +321,9 @@ class Ddpg {
   // Warm start (Warm Start RL: the actor starts as the trained NNMPC): copies the parameters
   // and the input normalization of `source` into the actor and its target. The source's output
   // scale must equal action_bound (std::invalid_argument otherwise), so that the actor
-  // reproduces the source exactly.
+  // reproduces the source exactly, and its values finite with input scales > 0.
   void set_actor(const Actor& source) {
+    check_parameters(source, "Ddpg::set_actor");
     if (!((source.output_scale().array() - settings_.action_bound).abs() <=
           Scalar(1e-6) * settings_.action_bound).all()) {
       throw std::invalid_argument("Ddpg::set_actor: the source's output_scale differs from action_bound");
@@ -325,8 +334,9 @@ class Ddpg {
   }
 
   // The anchor mu_0 of the actor loss (anchor_weight > 0); set_actor sets it too. Same output
-  // scale rule as set_actor (std::invalid_argument).
+  // scale and finiteness rules as set_actor (std::invalid_argument).
   void set_anchor(const Actor& anchor) {
+    check_parameters(anchor, "Ddpg::set_anchor");
     if (!((anchor.output_scale().array() - settings_.action_bound).abs() <=
           Scalar(1e-6) * settings_.action_bound).all()) {
       throw std::invalid_argument("Ddpg::set_anchor: the anchor's output_scale differs from action_bound");
@@ -336,7 +346,9 @@ class Ddpg {
   [[nodiscard]] const Actor& anchor() const noexcept { return anchor_; }
 
   // Critic transfer (pre-trained in simulation): copies `source` into every critic and target.
-  void set_critic(const Critic& source) noexcept {
+  // Throws std::invalid_argument (nothing changed) if a value is NaN/Inf or an input scale <= 0.
+  void set_critic(const Critic& source) {
+    check_parameters(source, "Ddpg::set_critic");
     for (int i = 0; i < 2; ++i) {
       learned_.critic[i] = source;
       learned_.target_critic[i] = source;
@@ -345,7 +357,12 @@ class Ddpg {
 
   // Sets the observation normalization s_n = (s - offset) .* scale of the actor and the
   // critics (the critics' action rows keep offset 0 and scale 1 / action_bound), and targets.
-  void set_observation_normalization(const State& offset, const State& scale) noexcept {
+  // Throws std::invalid_argument (nothing changed) unless offset is finite and scale finite > 0.
+  void set_observation_normalization(const State& offset, const State& scale) {
+    if (!offset.allFinite() || !scale.allFinite() || !(scale.array() > Scalar(0)).all()) {
+      throw std::invalid_argument(
+          "Ddpg::set_observation_normalization: the offset must be finite and the scale finite and > 0");
+    }
     for (Actor* a : {&learned_.actor, &learned_.target_actor, &anchor_}) {
       a->input_offset() = offset;
       a->input_scale() = scale;

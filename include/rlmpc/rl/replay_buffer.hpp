@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 
@@ -60,10 +61,16 @@ class ReplayBuffer {
   template <int Batch>
   using Sample = TransitionBatch<Scalar, StateDim, ActionDim, Batch>;
 
-  // Appends a transition; overwrites the oldest one when full.
+  // Appends a transition; overwrites the oldest one when full. A transition with a NaN/Inf
+  // state, action, reward or next state is refused (false, nothing stored): one such record
+  // would poison every minibatch that samples it.
   template <typename S, typename A, typename S2>
-  void push(const Eigen::MatrixBase<S>& state, const Eigen::MatrixBase<A>& action, Scalar reward,
+  bool push(const Eigen::MatrixBase<S>& state, const Eigen::MatrixBase<A>& action, Scalar reward,
             const Eigen::MatrixBase<S2>& next_state, bool done) noexcept {
+    if (!state.allFinite() || !action.allFinite() || !std::isfinite(reward) || !next_state.allFinite()) {
+      ++refused_;
+      return false;
+    }
     Scalar* r = record(head_);
     Eigen::Map<State>(r + kStateOffset) = state;
     Eigen::Map<Action>(r + kActionOffset) = action;
@@ -73,8 +80,9 @@ class ReplayBuffer {
     head_ = head_ + 1 == Capacity ? 0 : head_ + 1;
     if (size_ < Capacity) ++size_;
     ++pushed_;
+    return true;
   }
-  void push(const Item& t) noexcept { push(t.state, t.action, t.reward, t.next_state, t.done); }
+  bool push(const Item& t) noexcept { return push(t.state, t.action, t.reward, t.next_state, t.done); }
 
   // The transition in slot `index` (0 <= index < size()). Slots are filled in push order and
   // reused cyclically: the newest transition sits in slot (total_pushed() - 1) % Capacity.
@@ -119,12 +127,15 @@ class ReplayBuffer {
   [[nodiscard]] static constexpr int capacity() noexcept { return Capacity; }
   // Transitions pushed since construction or clear(), including overwritten ones.
   [[nodiscard]] std::int64_t total_pushed() const noexcept { return pushed_; }
+  // Non-finite transitions refused by push() since construction or clear().
+  [[nodiscard]] std::int64_t refused() const noexcept { return refused_; }
 
   // Forgets every transition (the memory is kept).
   void clear() noexcept {
     head_ = 0;
     size_ = 0;
     pushed_ = 0;
+    refused_ = 0;
   }
 
  private:
@@ -153,6 +164,7 @@ class ReplayBuffer {
   int head_ = 0;
   int size_ = 0;
   std::int64_t pushed_ = 0;
+  std::int64_t refused_ = 0;
 };
 
 }  // namespace rlmpc
