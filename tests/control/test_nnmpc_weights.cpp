@@ -2,15 +2,23 @@
 // `train_nnmpc --full --ship`): they load, the compiled-in header holds the same network, files
 // of another shape or precision are refused without touching the policy, and the trained
 // network tracks sin(t) from x = 0 with J_ac within 2 % of the DRMPC it imitates (3 s closed
-// loop on the linear and the nonlinear plant).
+// loop on the linear and the nonlinear plant). Hostile*: a file with a NaN weight and a valid
+// checksum, and a truncated file, are refused by Nnmpc::load naming the file and the layer, and
+// the policy keeps its network.
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <limits>
 #include <memory>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "../../examples/weights/nnmpc_qube_float.hpp"
 #include "nnmpc_fixture.hpp"
@@ -89,6 +97,47 @@ TEST(NnmpcWeights, TrainedNetworkTracksSinLikeTheDrmpc) {
         << expert.average_cost;
     EXPECT_LE(learned.max_abs_input, 12.0);
   }
+}
+
+
+TEST(HostileNnmpcWeights, NaNWeightWithAValidChecksumIsRefusedAndThePolicyIsUnchanged) {
+  QubeNnmpc policy;
+  policy.load(kShipped);
+  const NnmpcNetwork before = policy.network();
+  std::vector<unsigned char> bytes = serialize_weights(before);
+  // Layer 0 bias 5: after the header (24 + 12 L + 8), the affine stages (2 I + O) and W0.
+  const std::size_t at = 24 + 12 * 2 + 8 + 4 * (2 * 10 + 1 + NnmpcNetwork::Layer<0>::kWeightCount + 5);
+  const auto nan = std::bit_cast<std::uint32_t>(std::numeric_limits<float>::quiet_NaN());
+  for (int i = 0; i < 4; ++i) bytes[at + i] = static_cast<unsigned char>(nan >> (8 * i));
+  const std::uint32_t crc = detail::crc32(bytes.data(), bytes.size() - 4);
+  for (int i = 0; i < 4; ++i) bytes[bytes.size() - 4 + i] = static_cast<unsigned char>(crc >> (8 * i));
+  const std::string path = temp_path("rlmpc_nnmpc_nan_weight.rlw");
+  {
+    std::ofstream f(path, std::ios::binary | std::ios::trunc);
+    f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  }
+  try {
+    policy.load(path);
+    ADD_FAILURE() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": layer 0 bias 5 is NaN"), std::string::npos) << e.what();
+  }
+  EXPECT_TRUE(policy.ready());
+  EXPECT_TRUE(policy.network() == before);
+  // Truncated: refused the same way.
+  {
+    std::ofstream f(path, std::ios::binary | std::ios::trunc);
+    f.write(reinterpret_cast<const char*>(bytes.data()), 3000);
+  }
+  QubeNnmpc fresh;
+  try {
+    fresh.load(path);
+    ADD_FAILURE() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("truncated: 3000 bytes, expected 6292"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fresh.ready());
+  std::remove(path.c_str());
 }
 
 }  // namespace
