@@ -144,7 +144,8 @@ struct TrainerStep {
 };
 
 // Learner: rl/ddpg.hpp Ddpg (or anything with its State, explore, observe, update,
-// reset_episode). Network: the NNMPC's rlmpc::Mlp on the same observation (12 V bound).
+// reset_episode; update() returns a diagnostics struct whose status enum has Updated and
+// NonFinite). Network: the NNMPC's rlmpc::Mlp on the same observation (12 V bound).
 // Plant: read() -> Measurement, step(u) (io/simulated_qube.hpp). N, Factor: the horizon and
 // the downsampling factor of the observation (paper: 50, 10).
 template <typename Learner, typename Network, int N = 50, int Factor = 10>
