@@ -41,28 +41,40 @@ def stamp_figure(fig, stamp):
 
 
 def tracking_figure(results, img, stamp, prefix, policies, title, out_name, t_from=None):
-    """Arm angle with its reference, pendulum angle and voltage for several policies."""
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
-    drew_reference = False
-    for label, file in policies:
+    """Arm angle with its reference, and the differences the tables are about: each policy's
+    tracking error, its arm angle and voltage minus the first policy's (the MPC's), and the
+    voltage. The controllers' arm angles often lie within a few mrad of each other, so the
+    first panel alone cannot show them apart."""
+    fig, axes = plt.subplots(5, 1, figsize=(8, 11), sharex=True)
+    first = None
+    for index, (label, file) in enumerate(policies):
         rows = read_csv(results / f"{prefix}{file}.csv")
         t = column(rows, "t")
         keep = [i for i, v in enumerate(t) if t_from is None or v >= t_from - 1e-9]
         t = [t[i] for i in keep]
         pick = lambda name: [column(rows, name)[i] for i in keep]  # noqa: E731
-        if not drew_reference:
-            axes[0].plot(t, pick("reference"), "k--", lw=1.2, label="reference")
-            drew_reference = True
-        axes[0].plot(t, pick("x1"), lw=1.2, label=label)
-        axes[1].plot(t, pick("x2"), lw=1.2, label=label)
-        axes[2].plot(t, pick("u1"), lw=1.0, label=label)
+        reference, x1, u = pick("reference"), pick("x1"), pick("u1")
+        colour = f"C{index}"
+        if first is None:
+            axes[0].plot(t, reference, "k--", lw=1.2, label="reference")
+            first = (label, x1, u)
+        axes[0].plot(t, x1, lw=1.2, color=colour, label=label)
+        axes[1].plot(t, [a - r for a, r in zip(x1, reference)], lw=1.0, color=colour, label=label)
+        axes[3].plot(t, u, lw=1.0, color=colour, label=label)
+        if index > 0 and len(x1) == len(first[1]):
+            name = f"{label} - {first[0]}"
+            axes[2].plot(t, [1e3 * (a - b) for a, b in zip(x1, first[1])], lw=1.0, color=colour,
+                         label=name)
+            axes[4].plot(t, [a - b for a, b in zip(u, first[2])], lw=1.0, color=colour, label=name)
     axes[0].set_ylabel("arm angle theta [rad]")
-    axes[1].set_ylabel("pendulum angle alpha [rad]")
-    axes[2].set_ylabel("voltage u [V]")
-    axes[2].set_xlabel("t [s]")
+    axes[1].set_ylabel("theta - reference [rad]")
+    axes[2].set_ylabel(f"theta - theta_{first[0]} [mrad]")
+    axes[3].set_ylabel("voltage u [V]")
+    axes[4].set_ylabel(f"u - u_{first[0]} [V]")
+    axes[4].set_xlabel("t [s]")
     for ax in axes:
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper right", fontsize=8)
+        ax.legend(loc="upper right", fontsize=7, ncol=2)
     fig.suptitle(title)
     stamp_figure(fig, stamp)
     fig.tight_layout()
@@ -91,33 +103,49 @@ def downsampling_figure(results, img, stamp):
     plt.close(fig)
 
 
+def moving_mean(values, window):
+    return [sum(values[max(0, i - window + 1):i + 1]) / len(values[max(0, i - window + 1):i + 1])
+            for i in range(len(values))]
+
+
 def training_figure(results, img, stamp, runs):
+    """runs: list of (label, glob of the seeds' returns CSVs). Per architecture: the mean over
+    seeds of each seed's 10-episode moving mean of the return, with the band from the lowest to
+    the highest seed, for the critic pre-training on the model (negative episodes) and the
+    training on the lab plant (from 0)."""
     fig, axes = plt.subplots(1, len(runs), figsize=(5 * len(runs), 3.8), squeeze=False)
-    for ax, (label, file) in zip(axes[0], runs):
-        rows = read_csv(results / file)
-        # Two phases, each counting episodes from 0: pre-training on the nominal model ("sim")
-        # is drawn at negative episodes, so that it ends where training on the lab plant starts.
-        sim = [r for r in rows if r.get("phase") == "sim"]
-        window = 10
-        for phase, offset, colour, name in (("sim", -len(sim), "C7", "model (critic pre-training)"),
-                                            ("lab", 0, "C0", "lab plant")):
-            part = [r for r in rows if r.get("phase", "lab") == phase]
-            if not part:
+    window = 10
+    for ax, (label, pattern) in zip(axes[0], runs):
+        files = sorted(results.glob(pattern))
+        if not files:
+            raise ValueError(f"no returns file matches {pattern}")
+        seeds = [read_csv(f) for f in files]
+        sim_length = min(len([r for r in rows if r.get("phase") == "sim"]) for rows in seeds)
+        for phase, colour, name in (("sim", "C7", "model (critic pre-training)"),
+                                    ("lab", "C0", "lab plant")):
+            curves = []
+            for rows in seeds:
+                part = [r for r in rows if r.get("phase", "lab") == phase]
+                curves.append(moving_mean(column(part, "return"), window))
+            length = min(len(c) for c in curves)
+            if length == 0:
                 continue
-            episodes = [e + offset for e in column(part, "episode")]
-            returns = column(part, "return")
-            mean = [sum(returns[max(0, i - window + 1):i + 1]) / len(returns[max(0, i - window + 1):i + 1])
-                    for i in range(len(returns))]
-            ax.plot(episodes, returns, ".", ms=3, alpha=0.5, color=colour, label=f"{name}: episode return")
-            ax.plot(episodes, mean, "-", lw=1.5, color="C1" if phase == "lab" else "C3",
-                    label=f"{name}: mean of last {window}")
-        if sim:
+            offset = -sim_length if phase == "sim" else 0
+            episodes = [e + offset for e in range(length)]
+            mean = [sum(c[e] for c in curves) / len(curves) for e in range(length)]
+            low = [min(c[e] for c in curves) for e in range(length)]
+            high = [max(c[e] for c in curves) for e in range(length)]
+            ax.fill_between(episodes, low, high, color=colour, alpha=0.25,
+                            label=f"{name}: lowest to highest seed")
+            ax.plot(episodes, mean, "-", lw=1.5, color="C3" if phase == "sim" else "C1",
+                    label=f"{name}: mean over {len(curves)} seeds")
+        if sim_length:
             ax.axvline(0, color="0.3", lw=0.8, ls=":")
-        ax.set_title(label)
+        ax.set_title(f"{label} (return: {window}-episode moving mean)", fontsize=10)
         ax.set_xlabel("episode (lab plant from 0)")
         ax.set_ylabel("return")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=7)
     stamp_figure(fig, stamp)
     fig.tight_layout()
     fig.savefig(img / "training_returns.png", dpi=110)

@@ -81,8 +81,6 @@ stamp="rlmpc $commit, $machine, g++ -O3 -march=native, $date_utc"
 tracking_policies='[["MPC", "mpc"], ["DRMPC", "drmpc"]'
 [ -f "$out/nonlinear_sin_t_nnmpc.csv" ] && tracking_policies+=', ["NNMPC", "nnmpc"]'
 tracking_policies+=']'
-returns_warm=$(ls "$out"/rlmpc_warm_seed*_returns.csv | head -n1)
-returns_plus=$(ls "$out"/rlmpc_plus_seed*_returns.csv | head -n1)
 cat >"$out/plots.json" <<JSON
 {
   "tracking": {"prefix": "nonlinear_sin_t_", "policies": $tracking_policies,
@@ -91,8 +89,8 @@ cat >"$out/plots.json" <<JSON
           "policies": [["MPC", "mpc_1.0sin"], ["NNMPC", "nnmpc_1.0sin"],
                        ["Warm Start RL", "warm_1.0sin"], ["RL + MPC", "plus_1.0sin"]],
           "title": "sin(t) on the simulated lab plant, 7-14 s", "t_from": 7.0},
-  "training": [["Warm Start RL", "$(basename "$returns_warm")"],
-               ["RL + MPC", "$(basename "$returns_plus")"]],
+  "training": [["Warm Start RL", "rlmpc_warm_seed*_returns.csv"],
+               ["RL + MPC", "rlmpc_plus_seed*_returns.csv"]],
   "latency": [
     ["MPC", "bench_control.json", "TableIV/MPC/double", 220.2],
     ["NNMPC", "bench_control.json", "TableIV/NNMPC/latency", 0.0838],
