@@ -16,6 +16,8 @@
 #include <rlmpc/mpc/linear_mpc.hpp>
 #include <rlmpc/reference/reference_signal.hpp>
 
+#include "cli.hpp"
+
 namespace {
 
 constexpr int kStates = 2;     // [p, v]
@@ -71,9 +73,7 @@ void run(const char* name, Policy& policy, const rlmpc::DiscreteLtiModel<2, 1, d
               name, result.average_cost, result.max_abs_input, max_speed, result.failed_steps);
 }
 
-}  // namespace
-
-int main() {
+int compare() {
   const auto plant = cart_model();
   std::printf("double integrator (cart), Ts = %.2f s, N = %d, square wave of amplitude 0.5 m\n",
               kSampleTime, kHorizon);
@@ -82,4 +82,14 @@ int main() {
   run("MPC", mpc, plant);
   run("DRMPC", drmpc, plant);
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app("rlmpc on a second plant, a cart on a rail (double integrator): MPC and DRMPC track a "
+               "square wave of position for 5 s (docs/new-plant.md). No flags.",
+               "double_integrator");
+  rlmpc_examples::configure(app);
+  return rlmpc_examples::run(app, argc, argv, compare);
 }

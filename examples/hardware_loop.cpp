@@ -3,7 +3,7 @@
 // on the rig, and prints the step timing (compute time read-to-write, start jitter, deadline
 // misses), the stop reason and J_ac. The plant has a 50 ms software watchdog.
 //
-//   ./hardware_loop                          MPC, lab profile, 0.5 sin(t)... see --help
+//   ./hardware_loop                          MPC, lab profile, sin(t), 3 s; see --help
 //   ./hardware_loop --seconds 14             the paper's evaluation run (J_ac over 7-14 s)
 //   ./hardware_loop --policy drmpc --profile nominal --amplitude 1.4
 //
@@ -11,8 +11,6 @@
 // run_policy() with it; anything satisfying the Policy concept with 4 states and 1 input works.
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <memory>
 #include <string>
 
@@ -27,7 +25,7 @@
 #include <rlmpc/mpc/qube_paper_settings.hpp>
 #include <rlmpc/reference/reference_signal.hpp>
 
-#include "flag_value.hpp"
+#include "cli.hpp"
 
 namespace {
 
@@ -40,53 +38,8 @@ struct Options {
   double spin_us = 0.0;
 };
 
-void usage() {
-  std::printf(
-      "usage: hardware_loop [--seconds S] [--policy mpc|drmpc] [--profile lab|nominal]\n"
-      "                     [--amplitude A] [--max-misses K] [--spin-us US]\n"
-      "  --seconds     run length (default 3; 14 gives the paper's 7-14 s J_ac window)\n"
-      "  --policy      controller (mpc: the paper's MPC, drmpc: downsampled-reference MPC)\n"
-      "  --profile     simulated plant (lab: mismatch profile, nominal: the model itself)\n"
-      "  --amplitude   reference A sin(t) (default 1)\n"
-      "  --max-misses  deadline misses tolerated before the safe stop (default 10)\n"
-      "  --spin-us     busy-wait the last US microseconds of each period (less jitter)\n");
-}
-
-using rlmpc_examples::flag_value;
-
-bool parse(int argc, char** argv, Options& o) {
-  for (int i = 1; i < argc; ++i) {
-    const char* a = argv[i];
-    const bool has_value = i + 1 < argc;
-    if (std::strcmp(a, "--help") == 0 || std::strcmp(a, "-h") == 0) return false;
-    if (!has_value) {
-      std::fprintf(stderr, "missing value after %s\n", a);
-      return false;
-    }
-    const char* v = argv[++i];
-    if (std::strcmp(a, "--seconds") == 0) {
-      o.seconds = flag_value<double>(a, v);
-    } else if (std::strcmp(a, "--policy") == 0) {
-      o.policy = v;
-    } else if (std::strcmp(a, "--profile") == 0) {
-      o.profile = v;
-    } else if (std::strcmp(a, "--amplitude") == 0) {
-      o.amplitude = flag_value<double>(a, v);
-    } else if (std::strcmp(a, "--max-misses") == 0) {
-      o.max_misses = flag_value<int>(a, v);
-    } else if (std::strcmp(a, "--spin-us") == 0) {
-      o.spin_us = flag_value<double>(a, v);
-    } else {
-      std::fprintf(stderr, "unknown option %s\n", a);
-      return false;
-    }
-  }
-  if (!(o.seconds > 0) || o.max_misses < 0 || o.spin_us < 0) {
-    std::fprintf(stderr, "--seconds must be > 0, --max-misses and --spin-us >= 0\n");
-    return false;
-  }
-  return true;
-}
+// The longest run: real time, with no output until it ends.
+constexpr double kMaxSeconds = 600.0;
 
 using RealTimeQube = rlmpc::SimulatedQube<double, rlmpc::SteadyClock>;
 
@@ -123,17 +76,11 @@ int run_policy(P& policy, const Options& o) {
               settings.cost_window_end, static_cast<double>(r.average_cost),
               whole_window ? "" : ", INCOMPLETE: the run stopped inside the window");
   std::printf("max |theta|, |alpha| %.3f, %.3f rad (soft limits 1.5, 0.4)\n", r.max_abs_theta, r.max_abs_alpha);
-  return r.reason == StopReason::Completed ? 0 : 2;
+  // A safety stop is a result of the run (exit 1), not a usage error (2).
+  return r.reason == StopReason::Completed ? 0 : rlmpc_examples::kRunFailed;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  Options o;
-  if (!parse(argc, argv, o)) {
-    usage();
-    return 1;
-  }
+int run_loop(const Options& o) {
   using namespace rlmpc;
   // The controllers use the nominal model (Table I), whatever the simulated plant is.
   const auto model = discretize_zoh(QubeServo2<double>().linearized(), kQubePaperSampleTime);
@@ -146,7 +93,31 @@ int main(int argc, char** argv) {
     auto drmpc = std::make_unique<Drmpc<4, 1, kQubePaperHorizon, 10, double>>(model, mpc_settings);
     return run_policy(*drmpc, o);
   }
-  std::fprintf(stderr, "unknown policy %s\n", o.policy.c_str());
-  usage();
-  return 1;
+  throw rlmpc_examples::UsageError("--policy: unknown policy " + o.policy);  // add_choice refuses it first
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  CLI::App app("Runs a controller through the PlantIo concept against the simulated QUBE-Servo 2 in real "
+               "time (Ts = 10 ms, 50 ms watchdog) and prints the step timing, the stop reason and J_ac. "
+               "Exit 1 when the loop stopped before the end (the reason is printed).",
+               "hardware_loop");
+  rlmpc_examples::configure(app);
+  using rlmpc_examples::add_number;
+  using rlmpc_examples::closed;
+  add_number(app, "--seconds", o.seconds, "run length [s] (14: the paper's 7-14 s J_ac window)",
+             closed(0.01, kMaxSeconds));
+  rlmpc_examples::add_choice(app, "--policy", o.policy, {{"mpc", "mpc"}, {"drmpc", "drmpc"}},
+                             "controller: the paper's MPC or the downsampled-reference DRMPC");
+  rlmpc_examples::add_choice(app, "--profile", o.profile, {{"lab", "lab"}, {"nominal", "nominal"}},
+                             "simulated plant: the lab mismatch profile or the nominal model");
+  add_number(app, "--amplitude", o.amplitude, "reference A sin(t) [rad] (the arm's soft limit is 1.5)",
+             closed(0.0, 1.5));
+  add_number(app, "--max-misses", o.max_misses, "deadline misses tolerated before the safe stop",
+             closed(0, 1000000));
+  add_number(app, "--spin-us", o.spin_us, "busy-wait the last US microseconds of each 10 ms period (less jitter)",
+             closed(0.0, 10000.0));
+  return rlmpc_examples::run(app, argc, argv, [&] { return run_loop(o); });
 }

@@ -11,13 +11,12 @@
 // Trajectories go to <out>/<plant>_<reference>_<policy>.csv (eval/csv_log.hpp).
 //
 //   ./pendulum_compare [--out DIR] [--seconds T] [--no-csv]
-//       DIR defaults to build/results (relative to the working directory); T (default 7) is
+//       DIR defaults to build/results (relative to the working directory); T (default 7, at
+//       most kMaxSeconds = 3600: every run keeps its log in memory, ~20 MB at the maximum) is
 //       the simulated time and the J_ac window [0, T] s of table 1.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -35,7 +34,7 @@
 #include <rlmpc/mpc/qube_paper_settings.hpp>
 #include <rlmpc/reference/reference_signal.hpp>
 
-#include "flag_value.hpp"
+#include "cli.hpp"
 #include "weights/nnmpc_qube_float.hpp"
 
 namespace {
@@ -101,32 +100,15 @@ Column make_column(std::string name, std::shared_ptr<PolicyT> policy) {
 
 double percent(double value, double baseline) { return 100.0 * (value - baseline) / baseline; }
 
+// The longest run: the simulator keeps each run's log in memory (~60 bytes a sample, 21 MB at
+// 3600 s); a 3600 s table takes about a minute.
+constexpr double kMaxSeconds = 3600.0;
+
 struct Options {
   std::filesystem::path out = "build/results";
   double seconds = 7.0;
   bool csv = true;
 };
-
-Options parse(int argc, char** argv) {
-  Options o;
-  for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--out") == 0 && i + 1 < argc) {
-      o.out = argv[++i];
-    } else if (std::strcmp(argv[i], "--seconds") == 0 && i + 1 < argc) {
-      o.seconds = rlmpc_examples::flag_value<double>("--seconds", argv[++i]);
-    } else if (std::strcmp(argv[i], "--no-csv") == 0) {
-      o.csv = false;
-    } else {
-      std::fprintf(stderr, "usage: %s [--out DIR] [--seconds T] [--no-csv]\n", argv[0]);
-      std::exit(2);
-    }
-  }
-  if (!(o.seconds >= 0.01)) {
-    std::fprintf(stderr, "--seconds must be >= 0.01\n");
-    std::exit(2);
-  }
-  return o;
-}
 
 // Runs every column on every scenario of the plants given, prints the table, writes CSVs.
 // Returns the largest |% difference| from the baseline (column 0) of the DRMPC column (the
@@ -173,17 +155,14 @@ double print_table(const std::vector<Column>& columns, const std::vector<PlantKi
                     values.size() > 1 ? percent(values[1], ref.paper_drmpc) : 0.0);
       }
       std::printf("\n");
+      std::fflush(stdout);  // a row per scenario: the progress of a long --seconds run
     }
   }
   return worst;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  const Options options = parse(argc, argv);
+int compare(const Options& options) {
   const auto start = std::chrono::steady_clock::now();
-  if (options.csv) std::filesystem::create_directories(options.out);
 
   const double ts = rlmpc::kQubePaperSampleTime;
   const rlmpc::QubeServo2<double> qube;  // Table I parameters
@@ -242,4 +221,27 @@ int main(int argc, char** argv) {
   if (options.csv) std::printf("Trajectories written to %s/\n", options.out.string().c_str());
   std::printf("Total run time %.2f s.\n", seconds);
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options options;
+  std::string out = options.out.string();
+  bool no_csv = false;
+  CLI::App app("Table II analog: MPC, DRMPC and NNMPC on the linear and the nonlinear QUBE-Servo 2 "
+               "(sin(t), 0.8 sin(t), sin(2t)), then the paper-scale table; CSV trajectories.",
+               "pendulum_compare");
+  rlmpc_examples::configure(app);
+  app.add_option("--out", out, "directory of the CSV trajectories (created if its parent exists)")->type_name("DIR");
+  rlmpc_examples::add_number(app, "--seconds", options.seconds,
+                             "simulated time and J_ac window [0, T] of table 1 [s]",
+                             rlmpc_examples::closed(0.01, kMaxSeconds));
+  app.add_flag("--no-csv", no_csv, "write no CSV files");
+  return rlmpc_examples::run(app, argc, argv, [&] {
+    options.out = out;
+    options.csv = !no_csv;
+    if (options.csv) rlmpc_examples::require_output_directory(app, "--out", options.out);  // before any work
+    return compare(options);
+  });
 }

@@ -5,12 +5,13 @@
 //   ./qube_model            Quanser-script inertias (the paper's convention)
 //   ./qube_model --fuller   J_r also counts the pendulum mass at the arm tip
 #include <cstdio>
-#include <cstring>
 
 #include <Eigen/Eigenvalues>
 
 #include <rlmpc/model/qube_servo2.hpp>
 #include <rlmpc/model/zoh_discretization.hpp>
+
+#include "cli.hpp"
 
 namespace {
 
@@ -39,13 +40,9 @@ void print_eigenvalues(const char* name, const Matrix& m) {
   std::printf("\n");
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int print_model(bool fuller) {
   rlmpc::QubeServo2Parameters<double> parameters;  // Table I of the paper
-  if (argc > 1 && std::strcmp(argv[1], "--fuller") == 0) {
-    parameters.inertia_convention = rlmpc::InertiaConvention::ArmWithPendulumMass;
-  }
+  if (fuller) parameters.inertia_convention = rlmpc::InertiaConvention::ArmWithPendulumMass;
   const rlmpc::QubeServo2<double> plant(parameters);
   const double sample_time = 0.01;
 
@@ -67,4 +64,16 @@ int main(int argc, char** argv) {
   print_matrix("B", discrete.B);
   print_eigenvalues("A", discrete.A);
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app("Prints the QUBE-Servo 2 linearisation A_s, B_s, its exact ZOH discretisation A, B at "
+               "Ts = 0.01 s and the eigenvalues.",
+               "qube_model");
+  rlmpc_examples::configure(app);
+  bool fuller = false;
+  app.add_flag("--fuller", fuller, "J_r also counts the pendulum mass at the arm tip (default: Quanser script)");
+  return rlmpc_examples::run(app, argc, argv, [&] { return print_model(fuller); });
 }

@@ -7,10 +7,9 @@
 //   ./reference_downsampling [--out DIR] [--start T]     (defaults: build/results, T = 0.3 s)
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <numbers>
+#include <stdexcept>
 #include <string>
 
 #include <rlmpc/reference/downsampler.hpp>
@@ -18,7 +17,7 @@
 #include <rlmpc/reference/reference_signal.hpp>
 #include <rlmpc/reference/window_extrapolator.hpp>
 
-#include "flag_value.hpp"
+#include "cli.hpp"
 
 namespace {
 
@@ -46,29 +45,20 @@ void illustrate(const char* name, const Signal& signal, double start,
               (window - linear).cwiseAbs().maxCoeff(), (window - cubic).cwiseAbs().maxCoeff());
 
   const std::string file = (out / (std::string("downsampling_") + name + ".csv")).string();
-  if (std::FILE* f = std::fopen(file.c_str(), "w")) {
-    std::fprintf(f, "t,reference,kept,linear,cubic\n");
-    for (int i = 0; i <= kHorizon; ++i) {
-      const bool kept = i % kFactor == 0;
-      std::fprintf(f, "%.4f,%.9g,%s,%.9g,%.9g\n", start + i * kSampleTime, window(i),
-                   kept ? std::to_string(window(i)).c_str() : "", linear(i), cubic(i));
-    }
-    std::fclose(f);
-  } else {
-    std::fprintf(stderr, "cannot write %s\n", file.c_str());
+  std::FILE* f = std::fopen(file.c_str(), "w");
+  if (f == nullptr) throw std::runtime_error("cannot open " + file + " for writing");
+  std::fprintf(f, "t,reference,kept,linear,cubic\n");
+  for (int i = 0; i <= kHorizon; ++i) {
+    const bool kept = i % kFactor == 0;
+    std::fprintf(f, "%.4f,%.9g,%s,%.9g,%.9g\n", start + i * kSampleTime, window(i),
+                 kept ? std::to_string(window(i)).c_str() : "", linear(i), cubic(i));
   }
+  const bool written = std::ferror(f) == 0;
+  if (std::fclose(f) != 0 || !written) throw std::runtime_error("writing " + file + " failed");
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  std::filesystem::path out = "build/results";
-  double start = 0.3;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (std::strcmp(argv[i], "--out") == 0) out = argv[i + 1];
-    if (std::strcmp(argv[i], "--start") == 0) start = rlmpc_examples::flag_value<double>("--start", argv[i + 1]);
-  }
-  std::filesystem::create_directories(out);
+// Both signals of Figure 3.
+int illustrate_both(const std::filesystem::path& out, double start) {
   const double period = 0.4 * std::numbers::pi;
   std::printf("Downsampling N = %d, factor %d -> C = %d points, window %.2f s from t = %.2f s\n",
               kHorizon, kFactor, Sampler::kPoints, kHorizon * kSampleTime, start);
@@ -79,4 +69,24 @@ int main(int argc, char** argv) {
              out);
   std::printf("wrote %s/downsampling_{sine,square}.csv\n", out.string().c_str());
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string out_flag = "build/results";
+  double start = 0.3;
+  CLI::App app("The paper's Figure 3: one reference window downsampled to C = 6 points and regenerated "
+               "(linear, cubic); writes <out>/downsampling_{sine,square}.csv.",
+               "reference_downsampling");
+  rlmpc_examples::configure(app);
+  app.add_option("--out", out_flag, "directory of the CSV files (created if its parent exists)")
+      ->type_name("DIR");
+  rlmpc_examples::add_number(app, "--start", start, "start time of the window [s]",
+                             rlmpc_examples::closed(0.0, 1000.0));
+  return rlmpc_examples::run(app, argc, argv, [&] {
+    const std::filesystem::path out = out_flag;
+    rlmpc_examples::require_output_directory(app, "--out", out);  // before any work
+    return illustrate_both(out, start);
+  });
 }

@@ -15,8 +15,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -35,7 +34,7 @@
 #include <rlmpc/nn/supervised_training.hpp>
 #include <rlmpc/nn/weight_file.hpp>
 
-#include "flag_value.hpp"
+#include "cli.hpp"
 
 namespace {
 
@@ -54,35 +53,11 @@ struct Options {
   std::uint64_t seed = 20240601;
 };
 
-Options parse(int argc, char** argv) {
-  Options o;
-  for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--full") == 0) {
-      o.full = true;
-    } else if (std::strcmp(argv[i], "--ship") == 0) {
-      o.ship = true;
-    } else if (std::strcmp(argv[i], "--quiet") == 0) {
-      o.quiet = true;
-    } else if (std::strcmp(argv[i], "--out") == 0 && i + 1 < argc) {
-      o.out = argv[++i];
-    } else if (std::strcmp(argv[i], "--seed") == 0 && i + 1 < argc) {
-      o.seed = rlmpc_examples::flag_value<std::uint64_t>("--seed", argv[++i]);
-    } else {
-      std::fprintf(stderr, "usage: %s [--full] [--ship] [--quiet] [--out FILE] [--seed S]\n", argv[0]);
-      std::exit(2);
-    }
-  }
-  return o;
-}
-
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  const Options options = parse(argc, argv);
+int train(const Options& options) {
   const auto start = std::chrono::steady_clock::now();
   const double ts = rlmpc::kQubePaperSampleTime;
   const rlmpc::QubeServo2<double> qube;
@@ -213,4 +188,30 @@ int main(int argc, char** argv) {
   std::printf("Largest |NNMPC - MPC| J_ac difference: %.2f %% (target <= 2 %%). Total time %.1f s.\n",
               worst, seconds_since(start));
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  CLI::App app("Builds the paper's NNMPC: DRMPC data (random samples, rollouts, DAgger), the 10-128-1 fit, "
+               "the weight file, then a closed-loop check against the MPC on Table II's references.",
+               "train_nnmpc");
+  rlmpc_examples::configure(app);
+  app.add_flag("--full", o.full, "the run that produced the shipped weights (default: a short run for CI)");
+  app.add_flag("--ship", o.ship, "also write examples/weights/nnmpc_qube_float.{rlw,hpp} in the source tree");
+  app.add_flag("--quiet", o.quiet, "no per-epoch progress lines");
+  app.add_option("--out", o.out, "weight file to write (never the shipped one)")->type_name("FILE");
+  rlmpc_examples::add_number(app, "--seed", o.seed, "seed of the data, the split and the initialisation",
+                             rlmpc_examples::closed<std::uint64_t>(0, std::numeric_limits<std::uint64_t>::max()));
+  return rlmpc_examples::run(app, argc, argv, [&] {
+    // Every output is checked before the training, which would otherwise be lost at the end.
+    rlmpc_examples::require_output_file(o.out, "--out");
+    if (o.ship) {
+      const std::filesystem::path dir = std::filesystem::path(RLMPC_SOURCE_DIR) / "examples/weights";
+      rlmpc_examples::require_output_file(dir / "nnmpc_qube_float.rlw", "--ship");
+      rlmpc_examples::require_output_file(dir / "nnmpc_qube_float.hpp", "--ship");
+    }
+    return train(o);
+  });
 }

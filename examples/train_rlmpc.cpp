@@ -33,21 +33,23 @@
 // flag (--no-shield, --shield-linear, --recovery-rate inf, --anchor 0, --critic 2, --ddpg,
 // --denormals) so that every choice can be re-measured; --trace prints the states before a fault.
 // The NNMPC: --nnmpc FILE (an rlmpc weight file of the 10-128-1 float network), default
-// examples/weights/nnmpc_qube_float.rlw; if absent, a stand-in (an LQR tracking law written as a
-// 10-128-1 network, printed as such) so that the example runs before the NNMPC ships.
+// examples/weights/nnmpc_qube_float.rlw; a missing or unreadable file is an error (exit 2).
+// --stand-in-nnmpc: a stand-in instead (an LQR tracking law written as a 10-128-1 network,
+// printed as such), for a plant whose NNMPC is not trained yet.
+// Flags: --help lists them with their ranges; --config FILE reads them from a TOML/INI file
+// (examples/config/table3.toml: the Table III run), --print-config prints the settings.
 
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <memory>
 #include <numbers>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -71,12 +73,10 @@
 #include <rlmpc/reference/horizon_window.hpp>
 #include <rlmpc/rl/ddpg.hpp>
 
-#include "flag_value.hpp"
+#include "cli.hpp"
 
 namespace {
 
-using rlmpc_examples::flag_value;
-using rlmpc_examples::Infinity;
 using Net = rlmpc::DdpgActor<float, 10, 1, 128>;  // = the NNMPC's 10-128-1 network
 using CriticTwoHidden = rlmpc::DdpgCritic<float, 10, 1, 128>;
 using CriticOneHidden = rlmpc::DdpgCriticOneHidden<float, 10, 1, 128>;
@@ -139,137 +139,119 @@ struct Options {
   int critic_layers = 1;        // hidden layers of the critic: 1 (1x128, default: docs/rlmpc.md) or 2 (2x128)
   bool flush_denormals = true;  // FTZ/DAZ on (x86); --denormals keeps IEEE subnormals
   int updates_per_step = 1;     // learner updates per training step (0: profile the loop without learning)
+  int progress_every = 25;      // --evaluate, unless --quiet: a line on stderr every N episodes of a run
+  std::string progress_label;   // its "architecture seed" prefix
   std::filesystem::path out = "build/results/rlmpc";
   std::filesystem::path nnmpc = std::filesystem::path(RLMPC_SOURCE_DIR) / "examples/weights/nnmpc_qube_float.rlw";
 };
 
-[[noreturn]] void usage(const char* argv0) {
-  std::fprintf(stderr,
-               "usage: %s [--arch warm|plus] [--full | --episodes N] [--pretrain N] [--seed S]\n"
-               "          [--evaluate [--seeds K] [--first-seed S]] [--out DIR] [--nnmpc FILE] [--quiet]\n"
-               "          [--ddpg] [--actor-lr LR] [--reward-scale S] [--lookahead SECONDS]\n"
-               "          [--no-shield] [--shield-horizon STEPS] [--anchor W] [--warm-actor-lr LR]\n"
-               "          [--critic 1|2] [--denormals] [--updates-per-step N]\n"
-               "          [--shield-alpha RAD] [--shield-theta RAD] [--trace] [--recovery-rate RAD_PER_S]\n"
-               "          [--shield-linear] [--plus-anchor W] [--select eval|return|last]\n"
-               "          [--eval-every EPISODES] [--eval-phase RAD] [--eval-phases K] [--actor-lr-decay EPISODES]\n"
-               "          [--critic-lr LR] [--tau TAU] [--trace-eval [--trace-amplitude A]...]\n"
-               "          [--revert F] [--warm-revert F] [--revert-lr G]\n",
-               argv0);
-  std::exit(2);
+// The longest runs the flags allow (each lab episode is 7 s of simulated time, ~0.05 s of CPU).
+constexpr int kMaxEpisodes = 100000;
+constexpr int kMaxSeeds = 1000;
+
+// Flags whose meaning is "off" (the Options fields say what they switch off).
+struct Switches {
+  bool full = false, ddpg = false, no_shield = false, shield_linear = false, keep_last = false,
+       denormals = false, stand_in = false, print_config = false;
+  std::string out = Options().out.string();
+  std::string nnmpc = Options().nnmpc.string();
+};
+
+// Every flag, with its description, default and range (the config file uses the same names).
+void add_flags(CLI::App& app, Options& o, Switches& w) {
+  using rlmpc_examples::add_number;
+  using rlmpc_examples::closed;
+  using rlmpc_examples::left_open;
+  using rlmpc_examples::Infinity;
+  constexpr double kPi = std::numbers::pi;
+  app.set_config("--config", "", "read the flags below from a TOML/INI file (key = value, the flag names "
+                 "without --; examples/config/table3.toml); the command line wins");
+  app.allow_config_extras(CLI::config_extras_mode::error);
+  app.add_flag("--print-config", w.print_config, "print the settings (TOML, usable as --config) and exit")
+      ->configurable(false);
+  app.add_flag("--evaluate", o.evaluate, "the Table III analog: MPC, NNMPC and both RL architectures on 5 amplitudes");
+  rlmpc_examples::add_choice(app, "--arch", o.arch, {{"warm", Arch::WarmStartRl}, {"plus", Arch::RlPlusMpc}},
+                             "architecture trained (not with --evaluate, which trains both)");
+  app.add_flag("--full", w.full, "the paper's run: 50 simulation + 300 lab episodes (unless given)");
+  add_number(app, "--episodes", o.episodes, "lab episodes (7 s each)", closed(1, kMaxEpisodes));
+  add_number(app, "--pretrain", o.pretrain, "simulation episodes of critic pre-training", closed(0, kMaxEpisodes));
+  add_number(app, "--seed", o.seed, "seed of a training run",
+             closed<std::uint64_t>(0, std::numeric_limits<std::uint64_t>::max()));
+  add_number(app, "--seeds", o.seeds, "--evaluate: training runs per architecture", closed(1, kMaxSeeds));
+  add_number(app, "--first-seed", o.first_seed, "--evaluate: the seeds are first-seed .. first-seed + seeds - 1",
+             closed(0, 1000000000));
+  app.add_option("--out", w.out, "directory of the CSV and weight files (created if its parent exists)")
+      ->type_name("DIR");
+  app.add_option("--nnmpc", w.nnmpc, "the NNMPC weight file (10-128-1 float network)")->type_name("FILE");
+  app.add_flag("--stand-in-nnmpc", w.stand_in, "use an LQR tracking law written as a 10-128-1 network instead "
+               "of an NNMPC file (not with --nnmpc)");
+  app.add_flag("--quiet", o.quiet, "no per-episode lines (--evaluate: no progress lines on stderr)");
+  add_number(app, "--progress-every", o.progress_every, "--evaluate: a progress line on stderr every N episodes (0: none)",
+             closed(0, kMaxEpisodes));
+  // The learner.
+  app.add_flag("--ddpg", w.ddpg, "plain DDPG instead of TD3 (twin critics, smoothing, delayed actor)");
+  add_number(app, "--critic", o.critic_layers, "hidden layers of the critic (1x128 or 2x128)", closed(1, 2));
+  add_number(app, "--actor-lr", o.actor_lr, "Adam step of the RL + MPC actor in the lab", closed(0.0f, 1.0f));
+  add_number(app, "--warm-actor-lr", o.warm_actor_lr, "Adam step of the Warm Start RL actor in the lab", closed(0.0f, 1.0f));
+  add_number(app, "--critic-lr", o.critic_lr, "Adam step of the critic(s)", left_open(0.0f, 1.0f));
+  add_number(app, "--tau", o.tau, "soft target update factor", left_open(0.0f, 1.0f));
+  add_number(app, "--reward-scale", o.reward_scale, "rewards are stored times this (critic scale)", left_open(0.0f, 1000.0f));
+  add_number(app, "--anchor", o.anchor, "Warm Start RL: weight of the actor's anchor to the NNMPC (0: off)",
+             closed(0.0f, 1e6f));
+  add_number(app, "--plus-anchor", o.plus_anchor, "RL + MPC: weight of the anchor to the initial correction",
+             closed(0.0f, 1e6f));
+  add_number(app, "--actor-lr-decay", o.actor_lr_decay, "actor step lr / (1 + episode / T) (0: constant)",
+             closed(0.0, 1e9));
+  add_number(app, "--updates-per-step", o.updates_per_step, "learner updates per control step (0: no learning)",
+             closed(0, 100));
+  app.add_flag("--denormals", w.denormals, "keep IEEE subnormals (default: flushed to zero, x86 FTZ/DAZ)");
+  // Safety.
+  add_number(app, "--lookahead", o.lookahead, "soft-range lookahead [s] (0: the paper's table)", closed(0.0f, 1.0f));
+  app.add_flag("--no-shield", w.no_shield, "no recovery shield");
+  add_number(app, "--shield-horizon", o.shield_horizon, "prediction horizon of the shield [steps]", closed(1, 1000));
+  add_number(app, "--shield-alpha", o.shield_alpha, "alpha limit of the shield's fallback prediction [rad] (hard limit 0.5)",
+             left_open(0.0f, 0.5f));
+  add_number(app, "--shield-theta", o.shield_theta, "theta limit of the shield's fallback prediction [rad] (hard limit 2)",
+             left_open(0.0f, 2.0f));
+  app.add_flag("--shield-linear", w.shield_linear, "the shield predicts with the linear model A, B (default: nonlinear)");
+  add_number(app, "--recovery-rate", o.recovery_rate, "rate of the recovery reference [rad/s] (inf: the paper's reset)",
+             left_open(0.0f, std::numeric_limits<float>::infinity()), Infinity::Allowed);
+  app.add_flag("--trace", o.trace, "print the last plant states before a fault or a soft violation");
+  // Selection of the deployed actor and rollback.
+  rlmpc_examples::add_choice(app, "--select", o.select,
+                             {{"eval", Selection::Evaluation}, {"return", Selection::Return}, {"last", Selection::Last}},
+                             "deployed actor: lowest evaluation cost, best 10-episode return, or the last");
+  app.add_flag("--keep-last", w.keep_last, "the same as --select last");
+  add_number(app, "--eval-every", o.eval_every, "--select eval: lab episodes between two evaluations",
+             closed(1, kMaxEpisodes));
+  add_number(app, "--eval-phase", o.eval_phase, "phase of the first evaluation episode's sin reference [rad]",
+             closed(-2 * kPi, 2 * kPi));
+  add_number(app, "--eval-phases", o.eval_phases, "evaluation episodes per evaluation (phases spread over the period)",
+             closed(1, 100));
+  add_number(app, "--revert", o.revert, "RL + MPC: roll back when an evaluation costs > (1 + F) x the best (0: never)",
+             closed(0.0, 100.0));
+  add_number(app, "--warm-revert", o.warm_revert, "the same for Warm Start RL (0: never)", closed(0.0, 100.0));
+  add_number(app, "--revert-lr", o.revert_lr, "the actor's step is multiplied by G at each rollback",
+             left_open(0.0, 1.0));
+  app.add_flag("--trace-eval", o.trace_eval, "print every evaluation's cost");
+  rlmpc_examples::add_numbers(app, "--trace-amplitude", o.trace_amplitudes,
+                              "with --trace-eval, also print J on A sin(t) (repeatable)", closed(0.0, 1.5));
 }
 
-Options parse(int argc, char** argv) {
-  Options o;
-  bool episodes_given = false, pretrain_given = false, full = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const char* flag = argv[i];
-    auto next = [&]() -> const char* {
-      if (i + 1 >= argc) usage(argv[0]);
-      return argv[++i];
-    };
-    if (a == "--arch") {
-      const std::string v = next();
-      if (v == "warm") o.arch = Arch::WarmStartRl;
-      else if (v == "plus") o.arch = Arch::RlPlusMpc;
-      else usage(argv[0]);
-    } else if (a == "--full") {
-      full = true;
-    } else if (a == "--episodes") {
-      o.episodes = flag_value<int>(flag, next());
-      episodes_given = true;
-    } else if (a == "--pretrain") {
-      o.pretrain = flag_value<int>(flag, next());
-      pretrain_given = true;
-    } else if (a == "--seed") {
-      o.seed = flag_value<std::uint64_t>(flag, next());
-    } else if (a == "--seeds") {
-      o.seeds = flag_value<int>(flag, next());
-    } else if (a == "--first-seed") {
-      o.first_seed = flag_value<int>(flag, next());
-    } else if (a == "--evaluate") {
-      o.evaluate = true;
-    } else if (a == "--out") {
-      o.out = next();
-    } else if (a == "--nnmpc") {
-      o.nnmpc = next();
-    } else if (a == "--ddpg") {
-      o.td3 = false;
-    } else if (a == "--critic-lr") {
-      o.critic_lr = flag_value<float>(flag, next());
-    } else if (a == "--tau") {
-      o.tau = flag_value<float>(flag, next());
-    } else if (a == "--actor-lr") {
-      o.actor_lr = flag_value<float>(flag, next());
-    } else if (a == "--lookahead") {
-      o.lookahead = flag_value<float>(flag, next());
-    } else if (a == "--reward-scale") {
-      o.reward_scale = flag_value<float>(flag, next());
-    } else if (a == "--no-shield") {
-      o.shield = false;
-    } else if (a == "--shield-horizon") {
-      o.shield_horizon = flag_value<int>(flag, next());
-    } else if (a == "--shield-alpha") {
-      o.shield_alpha = flag_value<float>(flag, next());
-    } else if (a == "--shield-theta") {
-      o.shield_theta = flag_value<float>(flag, next());
-    } else if (a == "--recovery-rate") {
-      o.recovery_rate = flag_value<float>(flag, next(), Infinity::Allowed);
-    } else if (a == "--shield-linear") {
-      o.shield_nonlinear = false;
-    } else if (a == "--trace") {
-      o.trace = true;
-    } else if (a == "--select") {
-      const std::string v = next();
-      if (v == "eval") o.select = Selection::Evaluation;
-      else if (v == "return") o.select = Selection::Return;
-      else if (v == "last") o.select = Selection::Last;
-      else usage(argv[0]);
-    } else if (a == "--keep-last") {  // the flag of session 2, = --select last
-      o.select = Selection::Last;
-    } else if (a == "--eval-every") {
-      o.eval_every = flag_value<int>(flag, next());
-    } else if (a == "--eval-phase") {
-      o.eval_phase = flag_value<double>(flag, next());
-    } else if (a == "--eval-phases") {
-      o.eval_phases = flag_value<int>(flag, next());
-    } else if (a == "--actor-lr-decay") {
-      o.actor_lr_decay = flag_value<double>(flag, next());
-    } else if (a == "--revert") {
-      o.revert = flag_value<double>(flag, next());
-    } else if (a == "--warm-revert") {
-      o.warm_revert = flag_value<double>(flag, next());
-    } else if (a == "--revert-lr") {
-      o.revert_lr = flag_value<double>(flag, next());
-    } else if (a == "--trace-eval") {
-      o.trace_eval = true;
-    } else if (a == "--trace-amplitude") {
-      o.trace_amplitudes.push_back(flag_value<double>(flag, next()));
-    } else if (a == "--anchor") {
-      o.anchor = flag_value<float>(flag, next());
-    } else if (a == "--plus-anchor") {
-      o.plus_anchor = flag_value<float>(flag, next());
-    } else if (a == "--warm-actor-lr") {
-      o.warm_actor_lr = flag_value<float>(flag, next());
-    } else if (a == "--critic") {
-      o.critic_layers = flag_value<int>(flag, next());
-    } else if (a == "--updates-per-step") {
-      o.updates_per_step = flag_value<int>(flag, next());
-    } else if (a == "--denormals") {
-      o.flush_denormals = false;
-    } else if (a == "--quiet") {
-      o.quiet = true;
-    } else {
-      usage(argv[0]);
-    }
+// The settings after parsing: the switches applied, --full's episode counts where not given.
+void finish(const CLI::App& app, Options& o, const Switches& w) {
+  if (w.stand_in && app.count("--nnmpc") > 0) {
+    throw rlmpc_examples::UsageError("--stand-in-nnmpc: not with --nnmpc (which NNMPC is meant?)");
   }
-  if (full && !episodes_given) o.episodes = 300;
-  if (full && !pretrain_given) o.pretrain = 50;
-  if (o.episodes < 1 || o.pretrain < 0 || o.seeds < 1 || o.first_seed < 0 || (o.critic_layers != 1 && o.critic_layers != 2) ||
-      o.eval_every < 1 || o.eval_phases < 1 || !(o.actor_lr_decay >= 0) ||
-      !(o.revert >= 0) || !(o.warm_revert >= 0) || !(o.revert_lr > 0 && o.revert_lr <= 1)) usage(argv[0]);
-  return o;
+  if (w.full && app.count("--episodes") == 0) o.episodes = 300;
+  if (w.full && app.count("--pretrain") == 0) o.pretrain = 50;
+  if (w.ddpg) o.td3 = false;
+  if (w.no_shield) o.shield = false;
+  if (w.shield_linear) o.shield_nonlinear = false;
+  if (w.keep_last) o.select = Selection::Last;
+  if (w.denormals) o.flush_denormals = false;
+  o.out = w.out;
+  o.nnmpc = w.nnmpc;
 }
 
 // ---- the NNMPC ---------------------------------------------------------------------------
@@ -287,15 +269,20 @@ Net stand_in_nnmpc() {
   return rlmpc::lqr_tracking_network<Net>(k, 12.0f, scale);
 }
 
-Net load_nnmpc(const Options& o, bool& stand_in) {
-  Net net;
-  stand_in = !std::filesystem::exists(o.nnmpc);
+// The NNMPC of --nnmpc, or the stand-in with --stand-in-nnmpc (never as a substitute for a file
+// that is missing or does not load: those are usage errors naming the flag).
+Net load_nnmpc(const Options& o, bool stand_in) {
   if (stand_in) {
-    std::printf("NNMPC weights %s not found: using the stand-in (LQR tracking law as a 10-128-1 network)\n",
-                o.nnmpc.string().c_str());
+    std::printf("NNMPC: the stand-in (--stand-in-nnmpc: LQR tracking law as a 10-128-1 network)\n");
     return stand_in_nnmpc();
   }
-  rlmpc::load_weights(net, o.nnmpc.string());
+  rlmpc_examples::require_input_file(o.nnmpc, "--nnmpc");
+  Net net;
+  try {
+    rlmpc::load_weights(net, o.nnmpc.string());
+  } catch (const std::exception& e) {
+    throw rlmpc_examples::UsageError("--nnmpc " + o.nnmpc.string() + ": " + e.what());
+  }
   std::printf("NNMPC weights: %s\n", o.nnmpc.string().c_str());
   return net;
 }
@@ -496,6 +483,13 @@ void print_episode(const char* phase, const rlmpc::EpisodeSummary<float>& e,
   std::fflush(stdout);
 }
 
+// --evaluate's runs print no episode lines: a line on stderr every progress_every episodes instead.
+void print_progress(const Options& o, const char* phase, std::size_t done, int total, double elapsed) {
+  if (o.progress_label.empty() || o.progress_every <= 0) return;
+  if (done % static_cast<std::size_t>(o.progress_every) != 0 && done != static_cast<std::size_t>(total)) return;
+  std::fprintf(stderr, "  [%s] %s episode %zu/%d, %.1f s\n", o.progress_label.c_str(), phase, done, total, elapsed);
+}
+
 // One training run; saves the lab critic to `critic_file` if given.
 template <typename Critic>
 TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Eigen::Dynamic>& observations,
@@ -519,6 +513,7 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
       const auto mode = trainer.run(plant, o.pretrain, max_steps, [&](const rlmpc::EpisodeSummary<float>& e) {
         run.pretrain_returns.push_back(e);
         if (!o.quiet) print_episode("sim", e, run.pretrain_returns, o.pretrain, trainer.supervisor().counters(), elapsed());
+        print_progress(o, "sim", run.pretrain_returns.size(), o.pretrain, elapsed());
       });
       run.fault = run.fault || mode == rlmpc::SupervisorMode::Fault;
     }
@@ -616,6 +611,7 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
       traced.print();
     }
     if (!o.quiet) print_episode("lab", e, run.lab_returns, o.episodes, trainer.supervisor().counters(), elapsed() - lab_start);
+    print_progress(o, "lab", n, o.episodes, elapsed());
   });
   run.fault = run.fault || mode == rlmpc::SupervisorMode::Fault;
   if (mode == rlmpc::SupervisorMode::Fault) {
@@ -652,6 +648,8 @@ void write_returns(const TrainingRun& run, const std::filesystem::path& path) {
         << e.critic_loss << '\n';
     }
   }
+  f.close();
+  if (!f) throw std::runtime_error("writing " + path.string() + " failed");
 }
 
 const char* selection_name(Selection s) {
@@ -689,16 +687,11 @@ std::vector<double> evaluate_actor(Arch arch, const Net& nnmpc, const Net& actor
   return j;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  const Options o = parse(argc, argv);
+int train_or_evaluate(const Options& o, bool stand_in) {
   // Flush subnormals to zero for the whole run, not only inside the learner's update (which
   // does so itself, DdpgSettings::flush_denormals): the tiny outputs of the near-zero last
   // layers reach the subnormal range in the forward passes of the simulation too.
   const rlmpc::ScopedFlushDenormals flush(o.flush_denormals);
-  std::filesystem::create_directories(o.out);
-  bool stand_in = false;
   const Net nnmpc = load_nnmpc(o, stand_in);
   const auto observations = nnmpc_observations(nnmpc);
   {
@@ -778,6 +771,7 @@ int main(int argc, char** argv) {
       const std::uint64_t seed = static_cast<std::uint64_t>(o.first_seed + s);
       Options quiet = o;
       quiet.quiet = true;
+      if (!o.quiet) quiet.progress_label = std::string(rlmpc::to_string(arch)) + " seed " + std::to_string(seed);
       const TrainingRun run = train_any(arch, nnmpc, observations, quiet, seed, nullptr);
       total_seconds += run.seconds;
       ++runs;
@@ -823,4 +817,28 @@ int main(int argc, char** argv) {
   }
   std::printf("training time: %.1f s per run (mean of %d)\n", total_seconds / runs, runs);
   return any_fault ? 1 : 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  Switches w;
+  CLI::App app("The paper's RLMPC training (Algorithm 1): critic pre-training on the nominal model, transfer "
+               "to the simulated lab plant; --evaluate: the Table III analog. Exit 1 when a run faulted.",
+               "train_rlmpc");
+  rlmpc_examples::configure(app);
+  app.get_formatter()->column_width(40);
+  add_flags(app, o, w);
+  return rlmpc_examples::run(app, argc, argv, [&] {
+    finish(app, o, w);
+    if (w.print_config) {
+      // With the stand-in, no NNMPC file (so that the printed settings read back without a conflict).
+      if (w.stand_in) app.get_option("--nnmpc")->default_function([] { return std::string(); });
+      std::fputs(rlmpc_examples::settings_text(app).c_str(), stdout);
+      return 0;
+    }
+    rlmpc_examples::require_output_directory(app, "--out", o.out);  // before any work
+    return train_or_evaluate(o, w.stand_in);
+  });
 }

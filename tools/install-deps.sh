@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Installs what rlmpc needs on Debian 12 (run as root), skipping packages already present:
-# a C++20 compiler, CMake, Eigen, GoogleTest and Google Benchmark. Pass extra package names as
+# a C++20 compiler, CMake, Eigen, GoogleTest, Google Benchmark and CLI11 (header-only, the
+# examples' command lines; the library itself needs only Eigen). Pass extra package names as
 # arguments (tools/regenerate-results.sh passes its plotting package this way).
 set -euo pipefail
-packages=(g++ cmake make libeigen3-dev libgtest-dev libbenchmark-dev "$@")
+packages=(g++ cmake make libeigen3-dev libgtest-dev libbenchmark-dev libcli11-dev "$@")
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
