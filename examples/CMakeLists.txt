@@ -24,6 +24,7 @@ if(RLMPC_BUILD_TESTS)
   file(MAKE_DIRECTORY ${rlmpc_scratch})
   set(rlmpc_shipped_nnmpc ${CMAKE_CURRENT_SOURCE_DIR}/weights/nnmpc_qube_float.rlw)
   # rlmpc_example_expect(<name> <example> <exit code> <regex> [SETUP <sh command>] ARGS <args...>)
+  # (SETUP: no ';' in it, CMake would split the command there)
   function(rlmpc_example_expect name example code regex)
     cmake_parse_arguments(ARG "" "SETUP" "ARGS" ${ARGN})
     set(setup)
@@ -76,7 +77,7 @@ if(RLMPC_BUILD_TESTS)
   rlmpc_example_expect(critic_layers train_rlmpc 2 "--critic: 3 is outside \\[1, 2\\]" ARGS --critic 3)
   rlmpc_example_expect(shield_beyond_hard_limit train_rlmpc 2 "--shield-alpha: 0.6 is outside \\(0, 0.5\\]"
                        ARGS --shield-alpha 0.6)
-  rlmpc_example_expect(run_length_cap pendulum_compare 2 "--seconds: 1e6 is outside \\[0.01, 3600\\]" ARGS --seconds 1e6)
+  rlmpc_example_expect(run_length_cap pendulum_compare 2 "--seconds: 1e6 is outside \\[0.01, 600\\]" ARGS --seconds 1e6)
   rlmpc_example_expect(zero_seconds hardware_loop 2 "--seconds: 0 is outside \\[0.01, 600\\]" ARGS --seconds 0)
   rlmpc_example_expect(negative_start reference_downsampling 2 "--start: -1 is outside \\[0, 1000\\]" ARGS --start -1)
 
@@ -95,14 +96,14 @@ if(RLMPC_BUILD_TESTS)
                        ARGS --nnmpc ${rlmpc_scratch}/missing.rlw --out ${rlmpc_scratch})
   rlmpc_example_expect(nnmpc_is_a_directory train_rlmpc 2 "--nnmpc ${rlmpc_scratch}: not a regular file"
                        ARGS --nnmpc ${rlmpc_scratch} --out ${rlmpc_scratch})
-  rlmpc_example_expect(truncated_nnmpc train_rlmpc 2 "--nnmpc ${rlmpc_scratch}/truncated.rlw: .*"
+  rlmpc_example_expect(truncated_nnmpc train_rlmpc 2 "--nnmpc ${rlmpc_scratch}/truncated.rlw: .*(truncated|too short|size)"
                        SETUP "head -c 100 '${rlmpc_shipped_nnmpc}' > '${rlmpc_scratch}/truncated.rlw'"
                        ARGS --nnmpc ${rlmpc_scratch}/truncated.rlw --out ${rlmpc_scratch})
   rlmpc_example_expect(bad_magic_nnmpc train_rlmpc 2 "--nnmpc ${rlmpc_scratch}/magic.rlw: .*bad magic"
                        SETUP "printf 'this is not a weight file at all' > '${rlmpc_scratch}/magic.rlw'"
                        ARGS --nnmpc ${rlmpc_scratch}/magic.rlw --out ${rlmpc_scratch})
   rlmpc_example_expect(wrong_version_nnmpc train_rlmpc 2 "--nnmpc ${rlmpc_scratch}/version.rlw: .*version 2"
-                       SETUP "{ printf 'RLMPCNN\\000\\002\\000\\000\\000'; tail -c +13 '${rlmpc_shipped_nnmpc}'; } > '${rlmpc_scratch}/version.rlw'"
+                       SETUP "(printf 'RLMPCNN\\000\\002\\000\\000\\000' && tail -c +13 '${rlmpc_shipped_nnmpc}') > '${rlmpc_scratch}/version.rlw'"
                        ARGS --nnmpc ${rlmpc_scratch}/version.rlw --out ${rlmpc_scratch})
   rlmpc_example_expect(stand_in_and_file train_rlmpc 2 "--stand-in-nnmpc: not with --nnmpc"
                        ARGS --stand-in-nnmpc --nnmpc ${rlmpc_shipped_nnmpc})
@@ -115,7 +116,7 @@ if(RLMPC_BUILD_TESTS)
   rlmpc_example_expect(config_table3_short_run train_rlmpc 0
                        "Table III analog: lab plant, J_ac over 7-14 s, shipped NNMPC, 1 seeds \\(mean \\[min..max\\]\\), 1\\+2 episodes"
                        ARGS --config ${rlmpc_table3} --episodes 2 --pretrain 1 --seeds 1 --quiet --out ${rlmpc_scratch}/table3)
-  rlmpc_example_expect(config_unknown_key train_rlmpc 2 "strat"
+  rlmpc_example_expect(config_unknown_key train_rlmpc 2 "--config: .*strat"
                        SETUP "printf 'strat = 5\\n' > '${rlmpc_scratch}/unknown.toml'"
                        ARGS --config ${rlmpc_scratch}/unknown.toml)
   rlmpc_example_expect(config_out_of_range train_rlmpc 2 "tau: 2 is outside \\(0, 1\\]"

@@ -348,6 +348,10 @@ int run(CLI::App& app, int argc, char** argv, Work&& work) {
       explain_unknown_flags(app, argc, argv);
       std::fprintf(stderr, "Run with --help for the flags.\n");
       return kUsageError;
+    } catch (const CLI::ConfigError& e) {
+      std::fprintf(stderr, "%s: --config: %s\nRun with --help for the flags (the keys of the file).\n",
+                   app.get_name().c_str(), e.what());
+      return kUsageError;
     } catch (const CLI::ParseError& e) {
       std::fprintf(stderr, "%s: %s\nRun with --help for the flags.\n", app.get_name().c_str(), e.what());
       return kUsageError;

@@ -12,8 +12,7 @@
 //
 //   ./pendulum_compare [--out DIR] [--seconds T] [--no-csv]
 //       DIR defaults to build/results (relative to the working directory); T (default 7, at
-//       most kMaxSeconds = 3600: every run keeps its log in memory, ~20 MB at the maximum) is
-//       the simulated time and the J_ac window [0, T] s of table 1.
+//       most kMaxSeconds = 600) is the simulated time and the J_ac window [0, T] s of table 1.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -100,9 +99,9 @@ Column make_column(std::string name, std::shared_ptr<PolicyT> policy) {
 
 double percent(double value, double baseline) { return 100.0 * (value - baseline) / baseline; }
 
-// The longest run: the simulator keeps each run's log in memory (~60 bytes a sample, 21 MB at
-// 3600 s); a 3600 s table takes about a minute.
-constexpr double kMaxSeconds = 3600.0;
+// The longest run. Measured at 3600 s (shared 2-core machine): 27 MB resident, 7 minutes, 900 MB
+// of CSV files; 600 s keeps a run to about a minute and its CSVs to ~150 MB.
+constexpr double kMaxSeconds = 600.0;
 
 struct Options {
   std::filesystem::path out = "build/results";

@@ -163,9 +163,9 @@ void add_flags(CLI::App& app, Options& o, Switches& w) {
   using rlmpc_examples::closed;
   using rlmpc_examples::left_open;
   using rlmpc_examples::Infinity;
-  constexpr double kPi = std::numbers::pi;
   app.set_config("--config", "", "read the flags below from a TOML/INI file (key = value, the flag names "
-                 "without --; examples/config/table3.toml); the command line wins");
+                 "without --; examples/config/table3.toml); the command line wins")
+      ->type_name("FILE");
   app.allow_config_extras(CLI::config_extras_mode::error);
   app.add_flag("--print-config", w.print_config, "print the settings (TOML, usable as --config) and exit")
       ->configurable(false);
@@ -225,7 +225,7 @@ void add_flags(CLI::App& app, Options& o, Switches& w) {
   add_number(app, "--eval-every", o.eval_every, "--select eval: lab episodes between two evaluations",
              closed(1, kMaxEpisodes));
   add_number(app, "--eval-phase", o.eval_phase, "phase of the first evaluation episode's sin reference [rad]",
-             closed(-2 * kPi, 2 * kPi));
+             closed(-7.0, 7.0));
   add_number(app, "--eval-phases", o.eval_phases, "evaluation episodes per evaluation (phases spread over the period)",
              closed(1, 100));
   add_number(app, "--revert", o.revert, "RL + MPC: roll back when an evaluation costs > (1 + F) x the best (0: never)",
@@ -240,7 +240,7 @@ void add_flags(CLI::App& app, Options& o, Switches& w) {
 
 // The settings after parsing: the switches applied, --full's episode counts where not given.
 void finish(const CLI::App& app, Options& o, const Switches& w) {
-  if (w.stand_in && app.count("--nnmpc") > 0) {
+  if (w.stand_in && app.count("--nnmpc") > 0 && !w.nnmpc.empty()) {  // (--print-config writes nnmpc = "")
     throw rlmpc_examples::UsageError("--stand-in-nnmpc: not with --nnmpc (which NNMPC is meant?)");
   }
   if (w.full && app.count("--episodes") == 0) o.episodes = 300;
@@ -281,7 +281,10 @@ Net load_nnmpc(const Options& o, bool stand_in) {
   try {
     rlmpc::load_weights(net, o.nnmpc.string());
   } catch (const std::exception& e) {
-    throw rlmpc_examples::UsageError("--nnmpc " + o.nnmpc.string() + ": " + e.what());
+    const std::string what = e.what();  // the loader's messages usually name the file already
+    throw rlmpc_examples::UsageError(what.find(o.nnmpc.string()) != std::string::npos
+                                         ? "--nnmpc " + what
+                                         : "--nnmpc " + o.nnmpc.string() + ": " + what);
   }
   std::printf("NNMPC weights: %s\n", o.nnmpc.string().c_str());
   return net;
