@@ -126,7 +126,7 @@ int train(const Options& options) {
       std::printf("  round %d stage %zu: %d epochs (%s), best validation MSE %.5f V^2 at epoch %d, "
                   "%d train / %d validation samples\n",
                   round, k + 1, result.epochs,
-                  result.stop == rlmpc::TrainingStop::EarlyStopping ? "early stop" : "max epochs",
+                  rlmpc::to_string(result.stop),
                   result.best_validation_mse, result.best_epoch, result.train_samples, result.validation_samples);
     }
   };

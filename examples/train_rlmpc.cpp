@@ -619,8 +619,8 @@ TrainingRun train(Arch arch, const Net& nnmpc, const Eigen::Matrix<float, 10, Ei
   run.fault = run.fault || mode == rlmpc::SupervisorMode::Fault;
   if (mode == rlmpc::SupervisorMode::Fault) {
     const auto& x = trainer.last_observation();
-    std::printf("  lab run stopped by a fault at x = [%.3f %.3f %.3f %.3f] after %zu episodes\n", x(0), x(1), x(2), x(3),
-                run.lab_returns.size());
+    std::printf("  lab run stopped (%s) at x = [%.3f %.3f %.3f %.3f] after %zu episodes\n",
+                rlmpc::to_string(trainer.status()), x(0), x(1), x(2), x(3), run.lab_returns.size());
     if (o.trace) traced.print();
   }
   run.lab_counters = trainer.supervisor().counters();

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs what rlmpc needs on Debian 12 (run as root), skipping packages already present:
-# a C++20 compiler, CMake, Eigen, GoogleTest, Google Benchmark and CLI11 (header-only, the
+# a C++20 compiler, CMake, pkg-config, Eigen, GoogleTest, Google Benchmark and CLI11 (header-only, the
 # examples' command lines; the library itself needs only Eigen). Pass extra package names as
 # arguments (tools/regenerate-results.sh passes its plotting package this way).
 set -euo pipefail
