@@ -8,8 +8,10 @@
 // act(x, window) downsamples the tracked row of the N + 1 column window itself. The network may
 // run in another precision than the policy interface (the shipped network is float, the
 // simulator double); inputs and outputs are converted. act / act_from_points never allocate,
-// throw or print: NaN/Inf in x or the reference -> InvalidInput, no network -> NotReady, a
-// non-finite network output -> SolverFailure.
+// throw or print: NaN/Inf in x or the reference, or an input outside the network's validity
+// range (control/input_range.hpp: more than input_range standard deviations of the training
+// data from its mean) -> InvalidInput, no network -> NotReady, a non-finite network output
+// -> SolverFailure; u = 0 whenever the status is not Ok.
 #pragma once
 
 #include <stdexcept>
@@ -17,6 +19,7 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/control/input_range.hpp"
 #include "rlmpc/control/policy.hpp"
 #include "rlmpc/nn/mlp.hpp"
 #include "rlmpc/nn/weight_file.hpp"
@@ -36,6 +39,12 @@ void nnmpc_features(const Eigen::MatrixBase<StateVec>& x, const Eigen::MatrixBas
   features.template head<kNx>() = x.template cast<S>();
   features.template tail<kC>() = points.template cast<S>();
 }
+
+// Construction-time settings of an Nnmpc.
+struct NnmpcSettings {
+  int tracked_state = 0;                    // row of the window whose C points are fed
+  double input_range = kDefaultInputRange;  // validity range, control/input_range.hpp
+};
 
 template <typename Network, int NX = 4, int N = 50, int Factor = 10, typename ScalarType = double>
 class Nnmpc {
@@ -66,6 +75,19 @@ class Nnmpc {
     check_tracked_state(tracked_state);
     set_network(network);
   }
+  // Throws std::invalid_argument for a tracked state out of range or an input_range that is
+  // not finite and > 0.
+  Nnmpc(const Network& network, const NnmpcSettings& settings) : Nnmpc(network, settings.tracked_state) {
+    set_input_range(settings.input_range);
+  }
+
+  // The validity range in normalised units (control/input_range.hpp). Throws
+  // std::invalid_argument unless finite and > 0.
+  void set_input_range(double range) {
+    validate_input_range(range, "Nnmpc");
+    input_range_ = range;
+  }
+  [[nodiscard]] double input_range() const noexcept { return input_range_; }
 
   // Replaces the network (parameters, input normalisation, output scale) and makes the policy
   // ready. Throws std::invalid_argument if any of them is not finite.
@@ -113,6 +135,10 @@ class Nnmpc {
       return action;
     }
     nnmpc_features(x, points, features_);
+    if (!within_input_range(network_, features_, input_range_)) {
+      action.status = PolicyStatus::InvalidInput;
+      return action;
+    }
     const typename Network::Output y = network_.forward(features_);
     if (!y.allFinite()) {
       action.status = PolicyStatus::SolverFailure;
@@ -141,6 +167,7 @@ class Nnmpc {
   Network network_{};
   Features features_ = Features::Zero();
   int tracked_state_ = 0;
+  double input_range_ = kDefaultInputRange;
   bool ready_ = false;
 };
 

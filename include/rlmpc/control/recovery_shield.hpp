@@ -27,6 +27,7 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/control/input_range.hpp"
 #include "rlmpc/control/rlmpc_observation.hpp"
 #include "rlmpc/model/qube_servo2.hpp"
 #include "rlmpc/model/rk4.hpp"
@@ -62,6 +63,9 @@ struct RecoveryShieldSettings {
   Scalar sample_time = Scalar(0.01);
   Eigen::Matrix<Scalar, 4, 4> a = Eigen::Matrix<Scalar, 4, 4>::Identity();
   Eigen::Matrix<Scalar, 4, 1> b = Eigen::Matrix<Scalar, 4, 1>::Zero();
+  // Validity range of the state in the fallback's normalised units (control/input_range.hpp):
+  // a state outside it is not recoverable (the network's prediction means nothing there).
+  double input_range = kDefaultInputRange;
 };
 
 // Throws std::invalid_argument if enabled and a setting is out of range; hard_alpha and
@@ -69,6 +73,7 @@ struct RecoveryShieldSettings {
 template <typename Scalar>
 void validate(const RecoveryShieldSettings<Scalar>& s, Scalar hard_alpha, Scalar hard_theta) {
   if (!s.enabled) return;
+  validate_input_range(s.input_range, "RecoveryShieldSettings");
   if (s.horizon < 1 || s.horizon > 10000) throw std::invalid_argument("RecoveryShieldSettings: horizon must lie in [1, 10000]");
   if (!(s.alpha_limit > 0 && s.alpha_limit <= hard_alpha) || !(s.theta_limit > 0 && s.theta_limit <= hard_theta)) {
     throw std::invalid_argument("RecoveryShieldSettings: limits must lie in (0, hard limit]");
@@ -77,7 +82,9 @@ void validate(const RecoveryShieldSettings<Scalar>& s, Scalar hard_alpha, Scalar
     throw std::invalid_argument("RecoveryShieldSettings: actuation_delay must be 0 or 1");
   }
   if (s.nonlinear) {
-    if (!(s.sample_time > 0)) throw std::invalid_argument("RecoveryShieldSettings: sample_time must be > 0");
+    if (!(s.sample_time > 0) || !std::isfinite(s.sample_time)) {
+      throw std::invalid_argument("RecoveryShieldSettings: sample_time must be finite and > 0");
+    }
   } else if (!s.a.allFinite() || !s.b.allFinite() || s.b.isZero()) {
     throw std::invalid_argument("RecoveryShieldSettings: the model (a, b) must be finite with b != 0");
   }
@@ -109,13 +116,18 @@ class RecoveryShield {
 
   // True if applying `u` now (with `applied_now` the voltage the plant applies during this step
   // when actuation_delay = 1) and then the fallback keeps the predicted state inside the limits
-  // for the horizon. Non-finite inputs are not recoverable. Always true when disabled.
+  // for the horizon. Non-finite inputs and a state outside the fallback's validity range
+  // (settings().input_range) are not recoverable. Always true when disabled.
   [[nodiscard]] bool recoverable(const Fallback& fallback, const State& x, Scalar u,
                                  Scalar applied_now = Scalar(0)) const noexcept {
     if (!settings_.enabled) return true;
     if (!x.allFinite() || !std::isfinite(u) || !std::isfinite(applied_now)) return false;
     typename Obs::Vector s;
     Points points;
+    // The observation the fallback would see taking over at x (its reference starting there).
+    recovery_points(x(0), reference_rate_, sample_time_, points);
+    Obs::from_points(x, points, s);
+    if (!within_input_range(fallback, s, settings_.input_range)) return false;
     State xp = x;
     Scalar command = u;               // issued at this predicted step
     Scalar queued = applied_now;      // issued one step earlier (used when delayed)

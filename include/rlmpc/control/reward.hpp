@@ -34,11 +34,20 @@ struct RlmpcConstraints {
   Scalar soft_lookahead = Scalar(0);
 };
 
-// Throws std::invalid_argument unless 0 < reset < soft <= hard for both angles and the penalty
+// Throws std::invalid_argument unless every field is finite, 0 < reset < soft <= hard for
+// both angles and the penalty
 // exceeds the worst stage cost at the soft boundary (the paper's Penalty > |-5(alpha_2 - c1)^2
 // - 5 beta_2^2|, taken with c1 = 0).
 template <typename Scalar>
 void validate(const RlmpcConstraints<Scalar>& c) {
+  const bool finite = std::isfinite(c.reset_alpha) && std::isfinite(c.soft_alpha) &&
+                      std::isfinite(c.hard_alpha) && std::isfinite(c.reset_theta) &&
+                      std::isfinite(c.soft_theta) && std::isfinite(c.hard_theta) &&
+                      std::isfinite(c.penalty) && std::isfinite(c.soft_lookahead);
+  if (!finite) {
+    throw std::invalid_argument(
+        "RlmpcConstraints: every limit, the penalty and soft_lookahead must be finite");
+  }
   if (!(c.reset_alpha > 0 && c.reset_alpha < c.soft_alpha && c.soft_alpha <= c.hard_alpha) ||
       !(c.reset_theta > 0 && c.reset_theta < c.soft_theta && c.soft_theta <= c.hard_theta)) {
     throw std::invalid_argument("RlmpcConstraints: need 0 < reset < soft <= hard for alpha and theta");
@@ -57,6 +66,7 @@ enum class ConstraintZone : std::uint8_t {
   SoftViolation,  // outside the soft range, inside the hard range
   HardViolation,  // outside the hard range
   NonFinite,      // a NaN/Inf angle or velocity
+  WrongSize,      // a run-time sized observation that is not the 4 states (nothing read)
 };
 
 [[nodiscard]] constexpr const char* to_string(ConstraintZone zone) {
@@ -66,14 +76,20 @@ enum class ConstraintZone : std::uint8_t {
     case ConstraintZone::SoftViolation: return "soft violation";
     case ConstraintZone::HardViolation: return "hard violation";
     case ConstraintZone::NonFinite: return "non-finite";
+    case ConstraintZone::WrongSize: return "wrong size";
   }
   return "unknown";
 }
 
-// Classifies x = [theta, alpha, theta_dot, alpha_dot]. Any non-finite entry is NonFinite.
+// Classifies x = [theta, alpha, theta_dot, alpha_dot]. Any non-finite entry is NonFinite. A
+// fixed-size x must have 4 entries (compile-time check); a run-time sized one of another size
+// is WrongSize, and none of it is read.
 template <typename Scalar, typename StateVector>
 [[nodiscard]] ConstraintZone classify(const StateVector& x, const RlmpcConstraints<Scalar>& c) noexcept {
-  for (int i = 0; i < x.size(); ++i) {
+  static_assert(StateVector::SizeAtCompileTime == Eigen::Dynamic || StateVector::SizeAtCompileTime == 4,
+                "classify: the observation is the 4 states [theta, alpha, theta_dot, alpha_dot]");
+  if (x.size() != 4) return ConstraintZone::WrongSize;
+  for (int i = 0; i < 4; ++i) {
     if (!std::isfinite(x(i))) return ConstraintZone::NonFinite;
   }
   const Scalar theta = std::abs(static_cast<Scalar>(x(0)));

@@ -8,10 +8,13 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
+#include <stdexcept>
 #include <type_traits>
 
 #include <Eigen/Core>
 
+#include "rlmpc/control/input_range.hpp"
 #include "rlmpc/control/policy.hpp"
 #include "rlmpc/control/rlmpc_observation.hpp"
 #include "rlmpc/nn/mlp.hpp"
@@ -43,8 +46,16 @@ class RlPlusMpc {
 
   static constexpr double kDefaultSaturation = 15.0;  // the QUBE-Servo 2 amplifier [V]
 
-  RlPlusMpc(const Network& nnmpc, const Actor& actor, Scalar saturation = Scalar(kDefaultSaturation))
-      : nnmpc_(nnmpc), actor_(actor), saturation_(saturation) {}
+  // saturation: finite and > 0 [V]; input_range: the validity range in the NNMPC network's
+  // normalised units (control/input_range.hpp), finite and > 0. Throws std::invalid_argument.
+  RlPlusMpc(const Network& nnmpc, const Actor& actor, Scalar saturation = Scalar(kDefaultSaturation),
+            double input_range = kDefaultInputRange)
+      : nnmpc_(nnmpc), actor_(actor), saturation_(saturation), input_range_(input_range) {
+    if (!(saturation > 0) || !std::isfinite(static_cast<double>(saturation))) {
+      throw std::invalid_argument("RlPlusMpc: saturation must be finite and > 0");
+    }
+    validate_input_range(input_range, "RlPlusMpc");
+  }
 
   [[nodiscard]] Action act(const State& x, const ReferenceWindow& window) noexcept {
     Observation s;
@@ -56,9 +67,11 @@ class RlPlusMpc {
     Obs::from_points(x, points, s);
     return act_from_observation(s);
   }
-  // u = sat(nnmpc(s) + actor(s)). InvalidInput (u = 0) on NaN/Inf.
+  // u = sat(nnmpc(s) + actor(s)). InvalidInput (u = 0) on NaN/Inf or an observation outside
+  // the NNMPC network's validity range.
   [[nodiscard]] Action act_from_observation(const Observation& s) const noexcept {
-    if (!s.allFinite()) {  // ReLU may map NaN to 0: check the input, not only the output
+    // ReLU may map NaN to 0: check the input, not only the output.
+    if (!s.allFinite() || !within_input_range(nnmpc_, s, input_range_)) {
       Action a;
       a.status = PolicyStatus::InvalidInput;
       return a;
@@ -86,11 +99,13 @@ class RlPlusMpc {
   [[nodiscard]] const Actor& actor() const noexcept { return actor_; }
   [[nodiscard]] const Network& nnmpc() const noexcept { return nnmpc_; }
   [[nodiscard]] Scalar saturation() const noexcept { return saturation_; }
+  [[nodiscard]] double input_range() const noexcept { return input_range_; }
 
  private:
   Network nnmpc_;
   Actor actor_;
   Scalar saturation_;
+  double input_range_ = kDefaultInputRange;
 };
 
 }  // namespace rlmpc

@@ -4,6 +4,8 @@
 // the actor reuses the NNMPC's input normalisation (stored in the network, nn/mlp.hpp).
 #pragma once
 
+#include <limits>
+
 #include <Eigen/Core>
 
 #include "rlmpc/reference/downsampler.hpp"
@@ -26,10 +28,16 @@ struct RlmpcObservation {
     s.template head<NX>() = x;
     s.template tail<kPoints>() = points;
   }
-  // s = [x; every Factor-th column of row `tracked_state` of the window].
-  static void from_window(const State& x, const Window& window, Vector& s, int tracked_state = 0) noexcept {
+  // s = [x; every Factor-th column of row `tracked_state` of the window]. A tracked_state
+  // outside [0, NX) reads nothing: the points are NaN (a policy refuses s), returns false.
+  static bool from_window(const State& x, const Window& window, Vector& s, int tracked_state = 0) noexcept {
     s.template head<NX>() = x;
+    if (tracked_state < 0 || tracked_state >= NX) {
+      s.template tail<kPoints>().setConstant(std::numeric_limits<Scalar>::quiet_NaN());
+      return false;
+    }
     for (int j = 0; j < kPoints; ++j) s(NX + j) = window(tracked_state, j * Factor);
+    return true;
   }
 };
 

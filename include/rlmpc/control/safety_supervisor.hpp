@@ -40,6 +40,7 @@ enum class SupervisorEvent : std::uint8_t {
   PredictedViolation,  // Training -> Recovering by intervene(): the shield rejected the RL action (terminal)
   HardViolation,    // -> Fault
   NonFinite,        // -> Fault: NaN/Inf in the observation
+  WrongSize,        // -> Fault: a run-time sized observation that is not the 4 states
   ReachedReset,     // Recovering -> Settling
   LeftReset,        // Settling -> Recovering
 };
@@ -63,6 +64,7 @@ enum class SupervisorEvent : std::uint8_t {
     case SupervisorEvent::PredictedViolation: return "predicted violation";
     case SupervisorEvent::HardViolation: return "hard violation";
     case SupervisorEvent::NonFinite: return "non-finite observation";
+    case SupervisorEvent::WrongSize: return "observation of the wrong size";
     case SupervisorEvent::ReachedReset: return "reached reset range";
     case SupervisorEvent::LeftReset: return "left reset range";
   }
@@ -79,12 +81,17 @@ struct SupervisorSettings {
   Scalar settle_velocity = Scalar(1);
 };
 
+// Throws std::invalid_argument on invalid constraints (validate(RlmpcConstraints): finite,
+// ordered, penalty large enough), episode_steps or settle_steps < 1, or a settle_velocity that
+// is NaN or <= 0 (+inf is allowed: it disables the velocity check).
 template <typename Scalar>
 void validate(const SupervisorSettings<Scalar>& s) {
   validate(s.constraints);
   if (s.episode_steps < 1) throw std::invalid_argument("SupervisorSettings: episode_steps must be >= 1");
   if (s.settle_steps < 1) throw std::invalid_argument("SupervisorSettings: settle_steps must be >= 1");
-  if (!(s.settle_velocity > 0)) throw std::invalid_argument("SupervisorSettings: settle_velocity must be > 0");
+  if (!(s.settle_velocity > 0)) {
+    throw std::invalid_argument("SupervisorSettings: settle_velocity must be > 0 (+inf: no check)");
+  }
 }
 
 struct SupervisorDecision {
@@ -116,6 +123,8 @@ class SafetySupervisor {
   explicit SafetySupervisor(const Settings& settings = {}) : settings_(settings) { validate(settings_); }
 
   // Feeds the observation x_k (before this step's action) and returns the mode to act in.
+  // x: the 4 states; a fixed-size vector of another size does not compile, a run-time sized
+  // one of another size is a Fault (event WrongSize, counted in non_finite: 0 V, stop).
   template <typename StateVector>
   SupervisorDecision update(const StateVector& x) noexcept {
     SupervisorDecision d;
@@ -124,10 +133,14 @@ class SafetySupervisor {
       d.mode = mode_;
       return d;
     }
-    if (d.zone == ConstraintZone::NonFinite || d.zone == ConstraintZone::HardViolation) {
+    if (d.zone == ConstraintZone::NonFinite || d.zone == ConstraintZone::HardViolation ||
+        d.zone == ConstraintZone::WrongSize) {
       mode_ = SupervisorMode::Fault;
       d.mode = mode_;
-      if (d.zone == ConstraintZone::NonFinite) {
+      if (d.zone == ConstraintZone::WrongSize) {
+        d.event = SupervisorEvent::WrongSize;
+        ++counters_.non_finite;
+      } else if (d.zone == ConstraintZone::NonFinite) {
         d.event = SupervisorEvent::NonFinite;
         ++counters_.non_finite;
       } else {

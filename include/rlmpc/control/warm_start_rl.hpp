@@ -18,6 +18,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
+#include "rlmpc/control/input_range.hpp"
 #include "rlmpc/control/policy.hpp"
 #include "rlmpc/control/rlmpc_observation.hpp"
 #include "rlmpc/nn/mlp.hpp"
@@ -118,9 +119,16 @@ class WarmStartRl {
   using Observation = typename Obs::Vector;
   using Action = PolicyAction<Scalar, kInputs>;
 
-  explicit WarmStartRl(const Actor& actor) : actor_(actor) {}
+  // input_range: the validity range in the actor's normalised units (control/input_range.hpp;
+  // the actor carries the NNMPC's input normalisation). Throws std::invalid_argument unless
+  // finite and > 0.
+  explicit WarmStartRl(const Actor& actor, double input_range = kDefaultInputRange)
+      : actor_(actor), input_range_(input_range) {
+    validate_input_range(input_range, "WarmStartRl");
+  }
 
-  // u = mu([x; C]) with C the downsampled x1 row of the window. InvalidInput (u = 0) on NaN/Inf.
+  // u = mu([x; C]) with C the downsampled x1 row of the window. InvalidInput (u = 0) on NaN/Inf
+  // or an observation outside the validity range.
   [[nodiscard]] Action act(const State& x, const ReferenceWindow& window) noexcept {
     Observation s;
     Obs::from_window(x, window, s);
@@ -133,7 +141,7 @@ class WarmStartRl {
   }
   [[nodiscard]] Action act_from_observation(const Observation& s) const noexcept {
     Action a;
-    if (!s.allFinite()) {
+    if (!s.allFinite() || !within_input_range(actor_, s, input_range_)) {
       a.status = PolicyStatus::InvalidInput;
       return a;
     }
@@ -149,9 +157,11 @@ class WarmStartRl {
   void set_actor(const Actor& actor) noexcept { actor_ = actor; }
   [[nodiscard]] const Actor& actor() const noexcept { return actor_; }
   [[nodiscard]] Scalar bound() const noexcept { return actor_.output_scale()(0); }
+  [[nodiscard]] double input_range() const noexcept { return input_range_; }
 
  private:
   Actor actor_;
+  double input_range_ = kDefaultInputRange;
 };
 
 }  // namespace rlmpc

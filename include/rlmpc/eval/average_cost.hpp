@@ -3,6 +3,11 @@
 // and the average cost (equation AverageCost)  J_ac = 1/(t_f - t_s) int_{t_s}^{t_f} l dt.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
 #include <Eigen/Core>
 
 namespace rlmpc {
@@ -19,9 +24,14 @@ struct StageCostWeights {
 };
 
 // l(x, u, w1) for a state x, input u (first component used) and the tracked state's reference.
+// An index of w outside x (or an empty u) reads nothing and gives NaN.
 template <typename Scalar, typename StateVector, typename InputVector>
 [[nodiscard]] Scalar stage_cost(const StateVector& x, const InputVector& u, Scalar reference,
-                                const StageCostWeights<Scalar>& w = {}) {
+                                const StageCostWeights<Scalar>& w = {}) noexcept {
+  if (w.tracked_state < 0 || w.tracked_state >= x.size() || w.regulated_state < 0 ||
+      w.regulated_state >= x.size() || u.size() < 1) {
+    return std::numeric_limits<Scalar>::quiet_NaN();
+  }
   const Scalar e = x(w.tracked_state) - reference;
   const Scalar a = x(w.regulated_state);
   const Scalar v = u(0);
@@ -31,13 +41,37 @@ template <typename Scalar, typename StateVector, typename InputVector>
 // Accumulates J_ac over the samples t_k in [t_s, t_f): each sample holds l(x_k, u_k, w_k) for
 // one sample period (u is held by the ZOH, x sampled at its start), so
 //   J_ac = (sum over t_s <= t_k < t_f of l_k Ts) / (t_f - t_s).
-// Allocation-free; add() ignores samples outside the window.
+// Allocation-free; add() ignores samples outside the window. covered() says whether every
+// sample t_k = k Ts (k >= 0) of the window was added: a run that stopped (or was configured
+// to end) before t_f has a J_ac over part of the window only, or 0 with no sample at all.
 template <typename Scalar = double>
 class AverageCost {
  public:
+  // Throws std::invalid_argument unless the window and the sample time are finite, t_s < t_f,
+  // Ts > 0, the window holds fewer than 2^31 samples, and the weights are finite, >= 0, with
+  // non-negative indices.
   AverageCost(Scalar window_start, Scalar window_end, Scalar sample_time,
               StageCostWeights<Scalar> weights = {})
-      : start_(window_start), end_(window_end), sample_time_(sample_time), weights_(weights) {}
+      : start_(window_start), end_(window_end), sample_time_(sample_time), weights_(weights) {
+    if (!std::isfinite(window_start) || !std::isfinite(window_end) || !(window_start < window_end)) {
+      throw std::invalid_argument("AverageCost: the cost window must be finite with t_s < t_f");
+    }
+    if (!(sample_time > 0) || !std::isfinite(sample_time)) {
+      throw std::invalid_argument("AverageCost: the sample time must be finite and > 0");
+    }
+    if (!std::isfinite(weights.tracking) || !std::isfinite(weights.regulation) ||
+        !std::isfinite(weights.input) || weights.tracking < 0 || weights.regulation < 0 ||
+        weights.input < 0 || weights.tracked_state < 0 || weights.regulated_state < 0) {
+      throw std::invalid_argument("AverageCost: weights must be finite and >= 0, indices >= 0");
+    }
+    // Samples k Ts with t_s - Ts/2 <= k Ts < t_f - Ts/2, k >= 0 (the classification of add()).
+    const double half = static_cast<double>(sample_time) / 2;
+    const double first = std::max(0.0, std::ceil((static_cast<double>(window_start) - half) /
+                                                 static_cast<double>(sample_time)));
+    const double end = std::ceil((static_cast<double>(window_end) - half) / static_cast<double>(sample_time));
+    if (!(end < 2147483647.0)) throw std::invalid_argument("AverageCost: the cost window holds too many samples");
+    window_samples_ = end > first ? static_cast<int>(end - first) : 0;
+  }
 
   template <typename StateVector, typename InputVector>
   void add(Scalar t, const StateVector& x, const InputVector& u, Scalar reference) {
@@ -55,6 +89,9 @@ class AverageCost {
   }
   [[nodiscard]] Scalar sum() const { return sum_; }  // sum of l_k, without Ts (paper scale)
   [[nodiscard]] int samples() const { return samples_; }
+  // The samples t_k = k Ts, k >= 0, inside the window, and whether add() saw all of them.
+  [[nodiscard]] int window_samples() const { return window_samples_; }
+  [[nodiscard]] bool covered() const { return samples_ >= window_samples_; }
 
  private:
   Scalar start_;
@@ -63,6 +100,7 @@ class AverageCost {
   StageCostWeights<Scalar> weights_;
   Scalar sum_ = Scalar(0);
   int samples_ = 0;
+  int window_samples_ = 0;
 };
 
 }  // namespace rlmpc

@@ -39,6 +39,9 @@ struct ClosedLoopResult {
   Scalar average_cost = Scalar(0);      // J_ac = (sum l_k Ts) / (t_f - t_s)
   Scalar paper_scale_cost = Scalar(0);  // (sum l_k) / (t_f - t_s): Table II's scale, no Ts
   int cost_samples = 0;
+  // Whether the run's samples covered the whole cost window (false when the window reaches
+  // beyond settings.steps: J_ac is then over the part covered, 0 if none was).
+  bool cost_window_covered = false;
   int steps = 0;
   int failed_steps = 0;  // steps whose action was not Ok (0 applied)
   PolicyStatus first_failure = PolicyStatus::Ok;
@@ -79,19 +82,32 @@ class ClosedLoopSimulator {
   using Input = Eigen::Matrix<Scalar, NU, 1>;
   using Log = ClosedLoopLog<NX, NU, Scalar>;
 
-  // Allocates the log for settings.steps samples. Throws std::invalid_argument on steps < 1,
-  // a non-positive sample time, an empty cost window or a tracked state out of range.
+  // Allocates the log for settings.steps samples. Throws std::invalid_argument on steps < 1
+  // or above kMaxSteps, a sample time that is not finite and > 0, a cost window that is not
+  // finite with t_s < t_f, a tracked state or a weight index out of [0, NX), or weights that
+  // are not finite and >= 0 (AverageCost's checks).
+  static constexpr int kMaxSteps = 10'000'000;  // the log holds 2 NX + NU + 3 values per step
+
   explicit ClosedLoopSimulator(const ClosedLoopSettings<Scalar>& settings) : settings_(settings) {
-    if (settings.steps < 1) throw std::invalid_argument("ClosedLoopSimulator: steps must be >= 1");
-    if (!(settings.sample_time > 0)) {
-      throw std::invalid_argument("ClosedLoopSimulator: sample time must be positive");
+    if (settings.steps < 1 || settings.steps > kMaxSteps) {
+      throw std::invalid_argument("ClosedLoopSimulator: steps must lie in [1, 1e7]");
     }
-    if (!(settings.cost_window_end > settings.cost_window_start)) {
-      throw std::invalid_argument("ClosedLoopSimulator: cost window must satisfy t_s < t_f");
+    if (!(settings.sample_time > 0) || !std::isfinite(settings.sample_time)) {
+      throw std::invalid_argument("ClosedLoopSimulator: sample time must be finite and positive");
+    }
+    if (!std::isfinite(settings.cost_window_start) || !std::isfinite(settings.cost_window_end) ||
+        !(settings.cost_window_end > settings.cost_window_start)) {
+      throw std::invalid_argument("ClosedLoopSimulator: cost window must be finite with t_s < t_f");
     }
     if (settings.tracked_state < 0 || settings.tracked_state >= NX) {
       throw std::invalid_argument("ClosedLoopSimulator: tracked state out of range");
     }
+    const StageCostWeights<Scalar>& w = settings.weights;
+    if (w.tracked_state < 0 || w.tracked_state >= NX || w.regulated_state < 0 || w.regulated_state >= NX) {
+      throw std::invalid_argument("ClosedLoopSimulator: a stage-cost weight index is out of range");
+    }
+    (void)AverageCost<Scalar>(settings.cost_window_start, settings.cost_window_end,
+                              settings.sample_time, settings.weights);  // its checks, at set-up
     log_.reserve(settings.steps);
   }
 
@@ -140,6 +156,7 @@ class ClosedLoopSimulator {
     result.steps = settings_.steps;
     result.average_cost = cost.value();
     result.cost_samples = cost.samples();
+    result.cost_window_covered = cost.covered();
     result.paper_scale_cost =
         cost.sum() / (settings_.cost_window_end - settings_.cost_window_start);
     return result;

@@ -15,7 +15,14 @@ namespace rlmpc {
 
 // Throws std::runtime_error if the file cannot be written. Set-up/reporting code, not hot path.
 template <int NX, int NU, typename Scalar>
+// Also throws std::invalid_argument (before opening the file) if log.steps does not fit the
+// log's storage (a hand-made or resized log).
 void write_csv(const ClosedLoopLog<NX, NU, Scalar>& log, const std::filesystem::path& path) {
+  if (log.steps < 0 || log.steps > log.capacity() || log.state.cols() < log.steps ||
+      log.input.cols() < log.steps || log.reference.cols() < log.steps ||
+      log.status.size() < static_cast<std::size_t>(log.steps)) {
+    throw std::invalid_argument("write_csv: log.steps exceeds the log's storage");
+  }
   std::FILE* file = std::fopen(path.string().c_str(), "w");
   if (file == nullptr) throw std::runtime_error(detail::message("write_csv: cannot open ", path.string()));
   std::fprintf(file, "t");

@@ -27,6 +27,7 @@
 #include <Eigen/Core>
 
 #include "rlmpc/control/policy.hpp"
+#include "rlmpc/detail/message.hpp"
 #include "rlmpc/eval/average_cost.hpp"
 #include "rlmpc/io/plant_io.hpp"
 #include "rlmpc/io/state_estimator.hpp"
@@ -48,7 +49,13 @@ struct LoopSettings {
   double cost_window_start = 7.0;  // J_ac window [s], relative to the run's start (paper: 7-14 s)
   double cost_window_end = 14.0;
   int max_recorded_steps = 100000;  // steps whose compute time enters the median (1000 s at Ts)
+  // Longest run() accepted, in samples (default 2^31 - 1, 248 days at Ts = 0.01 s): a longer
+  // duration is refused with StopReason::InvalidDuration before anything is commanded.
+  long long max_run_steps = kMaxRunSteps;
   DerivativeFilterSettings<Scalar> estimator{};
+
+  static constexpr long long kMaxRunSteps = 2147483647LL;     // LoopResult::steps is an int
+  static constexpr int kMaxRecordedSteps = 10'000'000;        // 160 MB of timing log
 };
 
 enum class StopReason : std::uint8_t {
@@ -63,6 +70,9 @@ enum class StopReason : std::uint8_t {
   DeadlineMisses,      // more than max_deadline_misses late steps
   Watchdog,            // the backend's watchdog expired (a step took far too long)
   AmplifierError,      // the amplifier could not be enabled
+  InvalidDuration,     // run() was given a NaN, infinite or negative duration, or one of more
+                       // than LoopSettings::max_run_steps samples: nothing was run (0 V written,
+                       // amplifier disabled, 0 steps)
 };
 
 [[nodiscard]] constexpr const char* to_string(StopReason reason) {
@@ -78,6 +88,7 @@ enum class StopReason : std::uint8_t {
     case StopReason::DeadlineMisses: return "deadline misses";
     case StopReason::Watchdog: return "watchdog";
     case StopReason::AmplifierError: return "amplifier error";
+    case StopReason::InvalidDuration: return "invalid duration";
   }
   return "unknown";
 }
@@ -99,7 +110,11 @@ struct LoopResult {
   double stop_time = 0.0;      // run time when 0 V was written [s]
   PolicyStatus policy_status = PolicyStatus::Ok;  // of the last act()
   LoopTiming timing{};
-  Scalar average_cost = Scalar(0);  // J_ac over the settings' window
+  Scalar average_cost = Scalar(0);  // J_ac over the settings' window (the part covered)
+  int cost_samples = 0;              // samples that entered J_ac
+  // Whether the run covered the whole J_ac window (false: average_cost is over the part the
+  // run reached, 0 if it stopped or ended before the window).
+  bool cost_window_covered = false;
   Scalar max_abs_theta = Scalar(0);  // largest measured |theta| and |alpha| [rad]
   Scalar max_abs_alpha = Scalar(0);
 };
@@ -133,7 +148,8 @@ class FixedRateLoop {
   using Result = LoopResult<Scalar>;
   using Record = StepRecord<Scalar>;
 
-  // Throws std::invalid_argument on non-positive times, limits or log size.
+  // Throws std::invalid_argument on invalid settings (validated() below: every time and limit
+  // finite and in range) or an invalid estimator setting (DerivativeFilter).
   explicit FixedRateLoop(const LoopSettings<Scalar>& settings = {})
       : settings_(settings), estimator_(validated(settings).estimator) {
     compute_times_.resize(static_cast<std::size_t>(settings.max_recorded_steps));
@@ -142,7 +158,9 @@ class FixedRateLoop {
 
   // Runs `policy` on `plant` for `duration` seconds (rounded to whole samples) tracking
   // `reference` (row 0 of the window, the arm angle), calling observer(StepRecord) after each
-  // applied step. Resets the policy and the estimator first. Allocation-free.
+  // applied step. Resets the policy and the estimator first. Allocation-free. A duration that
+  // is NaN, infinite, negative or longer than settings().max_run_steps samples runs nothing:
+  // StopReason::InvalidDuration (0 V written and the amplifier disabled, as every stop).
   template <typename Plant, typename Signal, typename Observer = NoStepObserver>
     requires PlantIo<Plant> && std::same_as<typename Plant::Scalar, Scalar> &&
              ReferenceSignal<Signal, Scalar>
@@ -154,8 +172,13 @@ class FixedRateLoop {
     policy.reset();
     AverageCost<Scalar> cost(static_cast<Scalar>(s.cost_window_start),
                              static_cast<Scalar>(s.cost_window_end), static_cast<Scalar>(s.sample_time));
-    const int steps = static_cast<int>(std::llround(duration / s.sample_time));
     const double t0 = plant.now();
+    const double samples = duration / s.sample_time;
+    // Compared as double before any conversion: a NaN or out-of-range cast is undefined.
+    if (!(duration >= 0) || !(samples < static_cast<double>(s.max_run_steps) + 0.5)) {
+      return stop(plant, result, StopReason::InvalidDuration, 0, t0);
+    }
+    const int steps = static_cast<int>(std::llround(samples));
     if (plant.enable_amplifier() != IoStatus::Ok) {
       return stop(plant, result, StopReason::AmplifierError, 0, t0);
     }
@@ -202,6 +225,8 @@ class FixedRateLoop {
       const Eigen::Matrix<Scalar, 1, 1> u_vector(u);
       cost.add(static_cast<Scalar>(t), x, u_vector, window_(0, 0));
       result.average_cost = cost.value();
+      result.cost_samples = cost.samples();
+      result.cost_window_covered = cost.covered();
       observer(Record{k, t, m, x, u, window_(0, 0), end - start, start - scheduled});
       ++result.steps;
     }
@@ -212,14 +237,37 @@ class FixedRateLoop {
   [[nodiscard]] const StateEstimator<Scalar>& estimator() const noexcept { return estimator_; }
 
  private:
+  // Every rule names its setting. Ranges: 0 < sample_time <= 1 s; 0 < deadline <= sample_time;
+  // max_deadline_misses >= 0; theta_limit, max_angle_step, voltage_limit finite and > 0;
+  // 0 < alpha_limit <= pi (alpha is wrapped to (-pi, pi]); 0 <= cost_window_start <
+  // cost_window_end, both finite; 1 <= max_recorded_steps <= kMaxRecordedSteps;
+  // 1 <= max_run_steps <= kMaxRunSteps.
   static const LoopSettings<Scalar>& validated(const LoopSettings<Scalar>& s) {
-    if (!(s.sample_time > 0) || !(s.deadline > 0) || s.max_deadline_misses < 0 ||
-        !(s.theta_limit > 0) || !(s.alpha_limit > 0) || !(s.max_angle_step > 0) ||
-        !(s.voltage_limit > 0) || s.max_recorded_steps < 1 || !(s.cost_window_end > s.cost_window_start)) {
-      throw std::invalid_argument(
-          "FixedRateLoop: sample_time, deadline, limits and log size must be positive, "
-          "max_deadline_misses >= 0 and the cost window non-empty");
-    }
+    const auto require = [](bool ok, const char* what) {
+      if (!ok) throw std::invalid_argument(detail::message("FixedRateLoop: ", what));
+    };
+    const auto finite_positive = [](auto v) {
+      return v > decltype(v)(0) && std::isfinite(static_cast<double>(v));
+    };
+    require(finite_positive(s.sample_time) && s.sample_time <= 1.0, "sample_time must lie in (0, 1] s");
+    require(finite_positive(s.deadline) && s.deadline <= s.sample_time,
+            "deadline must lie in (0, sample_time]");
+    require(s.max_deadline_misses >= 0, "max_deadline_misses must be >= 0");
+    require(finite_positive(s.theta_limit), "theta_limit must be finite and > 0");
+    require(finite_positive(s.alpha_limit) && static_cast<double>(s.alpha_limit) <= 3.141592653589793,
+            "alpha_limit must lie in (0, pi] rad");
+    require(finite_positive(s.max_angle_step), "max_angle_step must be finite and > 0");
+    require(finite_positive(s.voltage_limit), "voltage_limit must be finite and > 0");
+    require(std::isfinite(s.cost_window_start) && std::isfinite(s.cost_window_end) &&
+                s.cost_window_start >= 0 && s.cost_window_end > s.cost_window_start,
+            "the cost window must be finite with 0 <= cost_window_start < cost_window_end");
+    require(s.max_recorded_steps >= 1 && s.max_recorded_steps <= LoopSettings<Scalar>::kMaxRecordedSteps,
+            "max_recorded_steps must lie in [1, 1e7]");
+    require(s.max_run_steps >= 1 && s.max_run_steps <= LoopSettings<Scalar>::kMaxRunSteps,
+            "max_run_steps must lie in [1, 2^31 - 1]");
+    // The J_ac accumulator's own checks (a window of fewer than 2^31 samples), at set-up.
+    (void)AverageCost<Scalar>(static_cast<Scalar>(s.cost_window_start), static_cast<Scalar>(s.cost_window_end),
+                              static_cast<Scalar>(s.sample_time));
     return s;
   }
 

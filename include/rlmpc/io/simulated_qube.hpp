@@ -77,14 +77,25 @@ class SimulatedQube {
   using Settings = SimulatedQubeSettings<Scalar>;
   static constexpr int kMaxDelay = 32;
 
-  // Throws std::invalid_argument on a non-positive sample time or integration step, a delay
-  // outside 0..kMaxDelay, a non-positive amplifier limit or k_m, or negative friction/noise.
+  // Throws std::invalid_argument on a non-positive or non-finite sample time or integration
+  // step, a fault count outside [0, FaultSchedule::kCapacity], a delay outside 0..kMaxDelay, a
+  // non-positive or infinite amplifier limit, a non-positive k_m, or negative friction/noise.
   // Starts at rest upright (x = 0) with the amplifier enabled.
   explicit SimulatedQube(const Settings& settings = {}, Clock clock = Clock{})
       : settings_(settings), model_(settings.parameters), clock_(clock), rng_(settings.seed) {
     const auto& s = settings_;
-    if (!(s.sample_time > 0) || !(s.max_integration_step > 0)) {
-      throw std::invalid_argument("SimulatedQube: sample_time and max_integration_step must be > 0");
+    if (!(s.sample_time > 0) || !(s.max_integration_step > 0) ||
+        !std::isfinite(static_cast<double>(s.sample_time)) ||
+        !std::isfinite(static_cast<double>(s.max_integration_step))) {
+      throw std::invalid_argument("SimulatedQube: sample_time and max_integration_step must be finite and > 0");
+    }
+    if (s.faults.count < 0 || s.faults.count > FaultSchedule<Scalar>::kCapacity) {
+      throw std::invalid_argument("SimulatedQube: faults.count must lie in [0, FaultSchedule::kCapacity]");
+    }
+    if (!std::isfinite(static_cast<double>(s.amplifier_limit)) ||
+        !std::isfinite(static_cast<double>(s.measurement_noise)) ||
+        !std::isfinite(static_cast<double>(s.encoder_resolution))) {
+      throw std::invalid_argument("SimulatedQube: amplifier_limit, noise and resolution must be finite");
     }
     if (s.actuation_delay < 0 || s.actuation_delay > kMaxDelay) {
       throw std::invalid_argument("SimulatedQube: actuation_delay must be within 0..32 samples");

@@ -36,14 +36,16 @@ struct DerivativeFilterSettings {
 template <typename Scalar = double>
 class DerivativeFilter {
  public:
-  // Throws std::invalid_argument unless 0 < w_n < pi / Ts, zeta > 0 and Ts > 0.
+  // Throws std::invalid_argument unless 0 < w_n < pi / Ts, zeta > 0 and Ts > 0, all finite.
   explicit DerivativeFilter(const DerivativeFilterSettings<Scalar>& settings = {}) {
     const double wn = static_cast<double>(settings.bandwidth);
     const double zeta = static_cast<double>(settings.damping);
     const double ts = static_cast<double>(settings.sample_time);
-    if (!(ts > 0) || !(wn > 0) || !(wn * ts < 3.141592653589793) || !(zeta > 0)) {
+    if (!(ts > 0) || !std::isfinite(ts) || !(wn > 0) || !(wn * ts < 3.141592653589793) ||
+        !(zeta > 0) || !std::isfinite(zeta)) {
       throw std::invalid_argument(
-          "DerivativeFilter: need sample_time > 0, 0 < bandwidth < pi / sample_time, damping > 0");
+          "DerivativeFilter: need finite sample_time > 0, 0 < bandwidth < pi / sample_time, "
+          "finite damping > 0");
     }
     const double c = 2 / ts;
     const double a0 = c * c + 2 * zeta * wn * c + wn * wn;

@@ -6,9 +6,11 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 #include <Eigen/Core>
 
+#include "rlmpc/detail/message.hpp"
 #include "rlmpc/model/lti_model.hpp"
 #include "rlmpc/model/matrix_exponential.hpp"
 
@@ -17,7 +19,8 @@ namespace rlmpc {
 // Returns the ZOH discretization of `model` with sample time `sample_time` (> 0, finite).
 // The exponential is always evaluated in double (model/matrix_exponential.hpp), then
 // cast to Scalar, so a float model gets correctly rounded float matrices.
-// Throws std::invalid_argument on a non-positive/non-finite sample time or non-finite matrices.
+// Throws std::invalid_argument on a non-positive/non-finite sample time, non-finite matrices,
+// or discretized matrices that overflow (an unstable mode over a long sample time).
 // Set-up code: allocates nothing for fixed sizes but is not meant for the hot path.
 template <int NX, int NU, typename Scalar>
 [[nodiscard]] DiscreteLtiModel<NX, NU, Scalar> discretize_zoh(
@@ -38,6 +41,14 @@ template <int NX, int NU, typename Scalar>
   DiscreteLtiModel<NX, NU, Scalar> discrete;
   discrete.A = e.template topLeftCorner<NX, NX>().template cast<Scalar>();
   discrete.B = e.template topRightCorner<NX, NU>().template cast<Scalar>();
+  // An unstable mode over a long sample time overflows e^{A_s T} (the QUBE's pendulum pole,
+  // 13.6 rad/s, does at T = 60 s: e^{816}); so can the cast to a narrower Scalar.
+  if (!discrete.A.allFinite() || !discrete.B.allFinite()) {
+    throw std::invalid_argument(detail::message(
+        "discretize_zoh: the discretized matrices overflow (non-finite A or B) at sample time ",
+        std::to_string(static_cast<double>(sample_time)),
+        " s; an unstable mode grows beyond the floating-point range over one sample"));
+  }
   discrete.sample_time = sample_time;
   return discrete;
 }

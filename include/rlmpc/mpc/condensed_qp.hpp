@@ -20,6 +20,7 @@
 // c), so a component whose reference is identically zero in a window is skipped.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -62,9 +63,33 @@ class CondensedQp {
   // Builds every constant matrix. Throws std::invalid_argument on non-finite data, weights that
   // are not symmetric PSD (Q, P) / PD (R), lower > upper bounds, a constrained state index out
   // of range, or rho_1 < 0, rho_2 <= 0.
-  CondensedQp(const Model& model, const Settings& settings) : model_(model), settings_(settings) {
+  // Derives the plausibility limits left at 0 (mpc_settings.hpp) before validating.
+  CondensedQp(const Model& model, const Settings& settings)
+      : model_(model), settings_(with_derived_limits(settings)) {
     validate();
     build();
+  }
+
+  // The settings with every state_limit / reference_limit entry <= 0 replaced by its derived
+  // default: kPlausibilityFactor times the larger soft-bound magnitude of a state whose bounds
+  // are both finite (and not both 0), kDefaultPlausibleMagnitude otherwise. NaN stays NaN (and
+  // is refused by validation).
+  [[nodiscard]] static Settings with_derived_limits(Settings s) {
+    for (int i = 0; i < NX; ++i) {
+      Scalar derived = Settings::kDefaultPlausibleMagnitude;
+      for (int k = 0; k < NS; ++k) {
+        if (s.constrained_states[k] != i) continue;
+        const Scalar lo = s.state_lower(k);
+        const Scalar hi = s.state_upper(k);
+        if (std::isfinite(lo) && std::isfinite(hi)) {
+          const Scalar box = std::max(std::abs(lo), std::abs(hi));
+          if (box > Scalar(0)) derived = Settings::kPlausibilityFactor * box;
+        }
+      }
+      if (s.state_limit(i) <= Scalar(0)) s.state_limit(i) = derived;
+      if (s.reference_limit(i) <= Scalar(0)) s.reference_limit(i) = derived;
+    }
+    return s;
   }
 
   [[nodiscard]] const Model& model() const { return model_; }
@@ -79,7 +104,10 @@ class CondensedQp {
   // The state components whose reference enters the cost (nonzero column of some W_i):
   // referenced_state(c), c < referenced_states().
   [[nodiscard]] int referenced_states() const { return referenced_count_; }
-  [[nodiscard]] int referenced_state(int c) const { return referenced_[c]; }
+  // (-1 for c outside [0, referenced_states()).)
+  [[nodiscard]] int referenced_state(int c) const {
+    return c >= 0 && c < referenced_count_ ? referenced_[static_cast<std::size_t>(c)] : -1;
+  }
   // -2 Gamma' W restricted to referenced components: block c (columns c N .. c N + N - 1)
   // multiplies that component's reference at window columns 1..N.
   [[nodiscard]] const DynamicMatrix& reference_gain() const { return reference_gain_; }
@@ -260,6 +288,9 @@ class CondensedQp {
               "slack quadratic weight rho_2 must be finite and > 0");
     }
     require(s.max_iterations >= 1, "max_iterations must be >= 1");
+    require(s.state_limit.allFinite() && (s.state_limit.array() > Scalar(0)).all() &&
+                s.reference_limit.allFinite() && (s.reference_limit.array() > Scalar(0)).all(),
+            "plausibility limits state_limit and reference_limit must be finite (<= 0: derived)");
   }
 
   // W_i, i = 1..N, per the alignment convention.

@@ -70,8 +70,10 @@ class Drmpc {
   }
 
   // Downsamples every row of `window` to C points, regenerates W_ext and runs the MPC.
+  // A window outside the MPC's validity range (MpcSettings::reference_limit, NaN/Inf) or an
+  // implausible x gives InvalidInput and u = 0, exactly as Mpc::step.
   Step step(const State& x, const ReferenceWindow& window) noexcept {
-    if (!window.allFinite()) return mpc_.step_with_reference_terms(x, nan_plan(), f_reference_);
+    if (!mpc_.plausible_window(window)) return refuse(x);
     Sampler::downsample(window, points_);
     plan_reference_.setZero();
     f_reference_.setZero();
@@ -84,7 +86,11 @@ class Drmpc {
   }
 
   // The C points of the tracked state (others zero): regenerates W_ext and runs the MPC.
+  // Points beyond the tracked state's reference_limit (or NaN/Inf) give InvalidInput, u = 0.
   Step step_from_points(const State& x, const Points& points) noexcept {
+    if (!(points.array().abs() <= mpc_.settings().reference_limit(drmpc_.tracked_state)).all()) {
+      return refuse(x);
+    }
     points_.setZero();
     points_.row(drmpc_.tracked_state) = points.transpose();
     plan_reference_.setZero();
@@ -130,8 +136,13 @@ class Drmpc {
     plan_reference_.noalias() += plan_fold_.template middleCols<kPoints>(c * kPoints) * points;
     f_reference_.noalias() += f_fold_.template middleCols<kPoints>(c * kPoints) * points;
   }
-  static Plan nan_plan() noexcept {
-    return Plan::Constant(std::numeric_limits<Scalar>::quiet_NaN());
+  // InvalidInput through the MPC (a non-finite plan is refused before anything is used), so
+  // the MPC forgets its warm start as on any refused step.
+  Step refuse(const State& x) noexcept {
+    plan_reference_.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
+    const Step s = mpc_.step_with_reference_terms(x, plan_reference_, f_reference_);
+    plan_reference_.setZero();
+    return s;
   }
 
   Controller mpc_;

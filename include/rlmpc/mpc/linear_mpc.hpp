@@ -11,13 +11,19 @@
 
 #include <algorithm>
 #include <array>
+#include <complex>
 #include <cstdint>
+#include <cstdio>
 #include <span>
+#include <stdexcept>
+#include <string>
 
 #include <Eigen/Core>
 
 #include "rlmpc/control/policy.hpp"
+#include "rlmpc/detail/message.hpp"
 #include "rlmpc/model/lti_model.hpp"
+#include "rlmpc/model/stabilizability.hpp"
 #include "rlmpc/mpc/condensed_qp.hpp"
 #include "rlmpc/mpc/mpc_settings.hpp"
 #include "rlmpc/qp/active_set_solver.hpp"
@@ -28,8 +34,10 @@ enum class MpcStatus : std::uint8_t {
   Optimal,         // the QP was solved; u(0) is its first move
   IterationLimit,  // the QP hit the iteration cap; u(0) is the last iterate clipped to the
                    // input bounds (the dual active-set iterate is not primal feasible)
-  InvalidInput,    // NaN/Inf in the state or the reference window (or data overflowing)
-  SolverFailure,   // the QP reported infeasible or not positive definite
+  InvalidInput,    // NaN/Inf or an implausible entry (beyond MpcSettings::state_limit /
+                   // reference_limit) in the state or the reference window
+  SolverFailure,   // the QP reported infeasible, not positive definite, or a numerical
+                   // breakdown (QpStatus::NumericalFailure: overflow in the plan or the solve)
 };
 
 [[nodiscard]] constexpr const char* to_string(MpcStatus status) {
@@ -90,8 +98,19 @@ class Mpc {
   static constexpr int kBounds = Problem::kVariables;
 
   // Condenses the problem and factorizes H inside the solver. Throws std::invalid_argument on
-  // invalid settings (see CondensedQp) and std::runtime_error if the solver rejects H or A.
+  // invalid settings (see CondensedQp) or a model that is not stabilisable (unless
+  // settings.require_stabilizable is false; model/stabilizability.hpp), and
+  // std::runtime_error if the solver rejects H or A.
   Mpc(const Model& model, const Settings& settings) : problem_(model, settings) {
+    if (settings.require_stabilizable) {
+      if (const auto mode = uncontrollable_unstable_mode(model)) {
+        throw std::invalid_argument(detail::message(
+            "Mpc: the model (A, B) is not stabilisable: the eigenvalue ", format_complex(*mode),
+            " (|lambda| >= 1) cannot be moved by the input (rank [A - lambda I, B] < NX); "
+            "set MpcSettings::require_stabilizable = false to accept it"));
+      }
+    }
+    for (int i = 0; i <= N; ++i) reference_limits_.col(i) = problem_.settings().reference_limit;
     if (solver_.set_hessian(problem_.hessian()) != QpStatus::Optimal) {
       throw std::runtime_error("Mpc: the condensed Hessian is not positive definite");
     }
@@ -107,7 +126,7 @@ class Mpc {
   // One control step: u(0) of the MPC for the state x and the reference window (column i =
   // reference at t_k + i Ts). Never allocates or throws.
   Step step(const State& x, const ReferenceWindow& window) noexcept {
-    if (!x.allFinite() || !window.allFinite()) return invalid();
+    if (!plausible_state(x) || !plausible_window(window)) return invalid();
     problem_.gather_reference(window);
     problem_.unconstrained_plan(x, plan_);
     return finish_step(x, [this](const State& state, Vector& f) {
@@ -117,10 +136,11 @@ class Mpc {
 
   // The same step for a caller that forms the reference's contributions itself (Drmpc folds
   // its regeneration into them): `plan_reference` = M_r R (see CondensedQp), `f_reference` =
-  // the reference part of f_U (reference_gain() R). Both must be finite.
+  // the reference part of f_U (reference_gain() R). Both must be finite, x plausible; the
+  // caller checks its own reference against settings().reference_limit.
   Step step_with_reference_terms(const State& x, const typename Problem::Prediction& plan_reference,
                                  const typename Problem::InputVector& f_reference) noexcept {
-    if (!x.allFinite() || !plan_reference.allFinite() || !f_reference.allFinite()) {
+    if (!plausible_state(x) || !plan_reference.allFinite() || !f_reference.allFinite()) {
       return invalid();
     }
     plan_.noalias() = problem_.unconstrained_state_map() * x;
@@ -139,6 +159,15 @@ class Mpc {
   PolicyAction<Scalar, NU> act(const State& x, const ReferenceWindow& window) noexcept {
     const Step s = step(x, window);
     return {s.u, to_policy_status(s.status)};
+  }
+
+  // The validity range (MpcSettings::state_limit, reference_limit; docs/mpc.md
+  // "Plausibility"): false for NaN/Inf or an entry beyond its limit. O(NX) and O(NX (N + 1)).
+  [[nodiscard]] bool plausible_state(const State& x) const noexcept {
+    return (x.array().abs() <= problem_.settings().state_limit.array()).all();
+  }
+  [[nodiscard]] bool plausible_window(const ReferenceWindow& window) const noexcept {
+    return (window.array().abs() <= reference_limits_.array()).all();
   }
 
   // Forgets the warm start (start of a new run).
@@ -183,6 +212,14 @@ class Mpc {
   Step finish_step(const State& x, FormLinearTerm&& form_linear_term) noexcept {
     Step out;
     last_state_ = x;
+    if (!plan_.allFinite()) {
+      // Plausible but overflowing data (limits configured near the floating-point range): a
+      // numerical breakdown, never a solution.
+      out.status = MpcStatus::SolverFailure;
+      out.qp_status = QpStatus::NumericalFailure;
+      has_solution_ = false;
+      return out;
+    }
     if (problem_.plan_feasible(plan_)) {
       // Unconstrained optimum with eps = 0: only the bound eps >= 0 is active, with multiplier
       // -rho_1 (stationarity in eps: 2 rho_2 0 + rho_1 + y = 0).
@@ -265,8 +302,15 @@ class Mpc {
                             std::span<const ConstraintState>(row_guess_));
   }
 
+  static std::string format_complex(std::complex<double> z) {
+    char text[64];
+    std::snprintf(text, sizeof text, "%.6g%+.6gi", z.real(), z.imag());
+    return text;
+  }
+
   Problem problem_;
   Solver solver_{};
+  ReferenceWindow reference_limits_ = ReferenceWindow::Zero();  // reference_limit per column
   Vector f_ = Vector::Zero();
   RowVector lower_rows_ = RowVector::Zero();
   RowVector upper_rows_ = RowVector::Zero();

@@ -59,6 +59,26 @@ struct MpcSettings {
 
   int max_iterations = 100;  // QP iteration cap per control step
   bool warm_start = true;    // start each solve from the previous, shifted working set
+
+  // Validity range of a step's inputs (docs/mpc.md, "Plausibility"): a step whose state has
+  // |x_i| > state_limit(i), or whose reference window has an entry of row i above
+  // reference_limit(i) in magnitude (or any NaN/Inf), returns InvalidInput and u = 0 without
+  // touching the QP. An entry <= 0 (the default) is derived at construction:
+  //   kPlausibilityFactor (1e3) times the larger magnitude of the soft bounds of state i when
+  //   both are finite and not both zero, otherwise kDefaultPlausibleMagnitude (1e6), a finite
+  //   default for a state without a box. The reference of state i gets the same limit.
+  // Set entries must be finite; Mpc::settings() shows the limits in force.
+  using StateVector = Eigen::Matrix<Scalar, NX, 1>;
+  static constexpr Scalar kPlausibilityFactor = Scalar(1e3);
+  static constexpr Scalar kDefaultPlausibleMagnitude = Scalar(1e6);
+  StateVector state_limit = StateVector::Zero();
+  StateVector reference_limit = StateVector::Zero();
+
+  // The MPC's constructor refuses a model (A, B) that is not stabilisable (an eigenvalue with
+  // |lambda| >= 1 that the input cannot move: rank [A - lambda I, B] < NX, the PBH test,
+  // model/stabilizability.hpp). false skips the check (e.g. a model augmented with a constant
+  // disturbance state, which is uncontrollable by design).
+  bool require_stabilizable = true;
 };
 
 }  // namespace rlmpc

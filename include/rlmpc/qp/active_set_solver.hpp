@@ -176,7 +176,9 @@ class ActiveSetSolver {
   // Hot path: solves the QP for this f and these bounds, warm-started from the current working
   // set (left by the previous solve or given by set_working_set). noexcept and allocation-free.
   // Every status but InvalidInput / NotPositiveDefinite updates solution(), the multipliers and
-  // the working set; those two leave them as they were.
+  // the working set; those two leave them as they were. NumericalFailure (finite data whose
+  // solve overflowed: a non-finite unconstrained minimum, iterate or objective) is never
+  // Optimal; after it solution() is meaningless (possibly non-finite).
   Result solve(const Vector& f, const Vector& lb, const Vector& ub, const RowVector& lbA,
                const RowVector& ubA) noexcept {
     Result result;
@@ -194,6 +196,12 @@ class ActiveSetSolver {
     // [z0; A z0] for the unconstrained minimum z0 = -H^{-1} f: the first NV columns of G are
     // [H^{-1}; A H^{-1}].
     g_.noalias() = G_.leftCols(n_) * (-f);
+    // Finite data can still overflow here (|f| near the top of the range times H^{-1}): the
+    // iteration would then compare infinities and report a meaningless status.
+    if (!g_.allFinite()) {
+      result.status = QpStatus::NumericalFailure;
+      return result;
+    }
 
     int iterations = build_working_set(bounds);
     QpStatus status = QpStatus::Optimal;
@@ -225,6 +233,9 @@ class ActiveSetSolver {
     x_ = y_.head(n_);
     if (status == QpStatus::Optimal && q_ > 0) polish(f);
     finish(f, violation, status, iterations, result);
+    // Breakdown inside the iteration (an overflowing dual step, a NaN from inf - inf): never
+    // report it as a solution. O(NV), once per solve.
+    if (!x_.allFinite() || !std::isfinite(result.objective)) result.status = QpStatus::NumericalFailure;
     return result;
   }
 

@@ -13,6 +13,9 @@ enum class QpStatus : std::uint8_t {
   Infeasible,           // no point satisfies the constraints (a violated constraint cannot enter)
   InvalidInput,         // NaN/Inf data, lb > ub, lbA > ubA, wrong sizes, or set-up missing
   NotPositiveDefinite,  // H is not symmetric positive definite (set_hessian)
+  NumericalFailure,     // the data were finite but the solve overflowed: a non-finite
+                        // unconstrained minimum, iterate or objective (data too large for
+                        // the floating-point range); solution() must not be used
 };
 
 [[nodiscard]] constexpr const char* to_string(QpStatus status) {
@@ -22,6 +25,7 @@ enum class QpStatus : std::uint8_t {
     case QpStatus::Infeasible: return "infeasible";
     case QpStatus::InvalidInput: return "invalid input";
     case QpStatus::NotPositiveDefinite: return "not positive definite";
+    case QpStatus::NumericalFailure: return "numerical failure";
   }
   return "unknown";
 }

@@ -6,6 +6,8 @@
 // divisible by Factor, so the last kept point is the end of the horizon.
 #pragma once
 
+#include <limits>
+
 #include <Eigen/Core>
 
 namespace rlmpc {
@@ -29,11 +31,18 @@ class Downsampler {
     for (int j = 0; j < kPoints; ++j) points.col(j) = window.col(j * Factor);
   }
 
-  // The C points of one row (e.g. the tracked state x1): the NNMPC input C(1,:).
+  // The C points of one row (e.g. the tracked state x1): the NNMPC input C(1,:). A row outside
+  // [0, Rows) reads nothing: the points are set to NaN (a policy refuses them) and the call
+  // returns false. Allocation-free, noexcept.
   template <typename Scalar, int Rows>
-  static void downsample_row(const Eigen::Matrix<Scalar, Rows, N + 1>& window, int row,
-                             Eigen::Matrix<Scalar, kPoints, 1>& points) {
+  static bool downsample_row(const Eigen::Matrix<Scalar, Rows, N + 1>& window, int row,
+                             Eigen::Matrix<Scalar, kPoints, 1>& points) noexcept {
+    if (row < 0 || row >= window.rows()) {
+      points.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
+      return false;
+    }
     for (int j = 0; j < kPoints; ++j) points(j) = window(row, j * Factor);
+    return true;
   }
 };
 

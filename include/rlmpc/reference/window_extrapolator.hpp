@@ -14,6 +14,8 @@
 //     can overshoot near jumps. Needs C >= 4.
 #pragma once
 
+#include <type_traits>
+
 #include <Eigen/Core>
 
 #include "rlmpc/reference/downsampler.hpp"
@@ -67,10 +69,17 @@ class WindowExtrapolator {
   }
   [[nodiscard]] const Weights& weights() const { return weights_; }
 
-  // Regenerates one row: out(i) = W_ext at t_k + i Ts, i = 0..N. Allocation-free.
+  // Regenerates one row: out(i) = W_ext at t_k + i Ts, i = 0..N. Allocation-free. `out` must
+  // have N + 1 entries: checked at compile time for a fixed size; a run-time sized `out` of
+  // another size is left untouched and the call returns false.
   template <typename Out>
-  void regenerate(const Points& points, Out&& out) const {
+  bool regenerate(const Points& points, Out&& out) const noexcept {
+    constexpr int kSize = std::remove_cvref_t<Out>::SizeAtCompileTime;
+    static_assert(kSize == Eigen::Dynamic || kSize == kColumns,
+                  "WindowExtrapolator::regenerate: the output needs N + 1 entries");
+    if (out.size() != kColumns) return false;
     out.noalias() = (weights_ * points).transpose();
+    return true;
   }
 
  private:
