@@ -109,5 +109,55 @@ TEST(NnmpcPolicy, ResetKeepsTheNetworkAndIsStateless) {
   EXPECT_EQ(policy.act(x, w).u(0), before);
 }
 
+// docs/reliability.md: a state of 1e3 rad (the network was trained within |theta| <= 1.7) is
+// outside the validity range: InvalidInput and exactly 0 V, never the network's 12 V.
+TEST(HostileNnmpcPolicy, ThousandRadiansIsRefusedWithZeroVolts) {
+  const NnmpcNetwork net = test::random_nnmpc_network();
+  QubeNnmpc policy(net);
+  EXPECT_EQ(policy.input_range(), kDefaultInputRange);
+  const QubeNnmpc::ReferenceWindow w = QubeNnmpc::ReferenceWindow::Zero();
+  for (int i = 0; i < 4; ++i) {
+    for (const double v : {1e3, -1e3, 1e300}) {
+      QubeNnmpc::State x = QubeNnmpc::State::Zero();
+      x(i) = v;
+      const auto a = policy.act(x, w);
+      EXPECT_EQ(a.status, PolicyStatus::InvalidInput) << "state " << i << " = " << v;
+      EXPECT_EQ(a.u(0), 0.0) << "state " << i << " = " << v;
+    }
+  }
+  QubeNnmpc::Points points = QubeNnmpc::Points::Zero();
+  points(3) = 1e3;  // a reference point far outside the training references
+  const auto b = policy.act_from_points(QubeNnmpc::State::Zero(), points);
+  EXPECT_EQ(b.status, PolicyStatus::InvalidInput);
+  EXPECT_EQ(b.u(0), 0.0);
+}
+
+// The range is |x_i - offset_i| * scale_i <= input_range: just inside is served, just outside
+// refused, for the default and for a configured range.
+TEST(HostileNnmpcPolicy, RangeFollowsTheNetworkNormalisationAndIsConfigurable) {
+  const NnmpcNetwork net = test::random_nnmpc_network();
+  for (const double range : {kDefaultInputRange, 3.0}) {
+    QubeNnmpc policy(net, NnmpcSettings{0, range});
+    for (int i = 0; i < 4; ++i) {
+      const double edge = static_cast<double>(net.input_offset()(i)) +
+                          range / static_cast<double>(net.input_scale()(i));
+      QubeNnmpc::State x = QubeNnmpc::State::Constant(0.0);
+      x(i) = 0.99 * edge;
+      EXPECT_EQ(policy.act(x, QubeNnmpc::ReferenceWindow::Zero()).status, PolicyStatus::Ok) << i;
+      x(i) = 1.01 * edge;
+      const auto a = policy.act(x, QubeNnmpc::ReferenceWindow::Zero());
+      EXPECT_EQ(a.status, PolicyStatus::InvalidInput) << i;
+      EXPECT_EQ(a.u(0), 0.0) << i;
+    }
+  }
+  QubeNnmpc policy(net);
+  EXPECT_THROW(policy.set_input_range(0.0), std::invalid_argument);
+  EXPECT_THROW(policy.set_input_range(std::numeric_limits<double>::infinity()), std::invalid_argument);
+  EXPECT_THROW(policy.set_input_range(std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);
+  EXPECT_THROW(QubeNnmpc(net, NnmpcSettings{0, -1.0}), std::invalid_argument);
+  EXPECT_THROW(QubeNnmpc(net, NnmpcSettings{4, kDefaultInputRange}), std::invalid_argument);
+  EXPECT_EQ(policy.input_range(), kDefaultInputRange);
+}
+
 }  // namespace
 }  // namespace rlmpc

@@ -167,5 +167,42 @@ TEST(RecoveryShield, InvalidSettingsAreRejected) {
   EXPECT_NO_THROW(validate(s, 0.5, 2.0));
 }
 
+// docs/reliability.md: a state outside the fallback's validity range is not recoverable (the
+// RL action is rejected, the fallback refuses it in turn), and bad shield settings are refused.
+TEST(HostileRecoveryShield, StateOutsideTheValidityRangeIsNotRecoverable) {
+  const Fallback fallback = test::lqr_network<double, 32>(12.0);
+  const Shield on(nominal_shield(), kRate, kTs);
+  EXPECT_FALSE(on.recoverable(fallback, State(1e3, 0.0, 0.0, 0.0), 0.0));
+  EXPECT_FALSE(on.recoverable(fallback, State(0.0, 0.0, 1e300, 0.0), 0.0));
+  // The range decides, not the prediction: a calm state inside the prediction's limits is
+  // recoverable with the default range and refused with a range of 0.05 normalised units.
+  const State calm(0.1, 0.0, 0.0, 0.0);
+  ASSERT_TRUE(on.recoverable(fallback, calm, 0.0));
+  auto narrow = nominal_shield();
+  narrow.input_range = 0.05;
+  const Shield tight(narrow, kRate, kTs);
+  EXPECT_FALSE(tight.recoverable(fallback, calm, 0.0));
+}
+
+TEST(HostileRecoveryShield, NonFiniteOrBadSettingsAreRefused) {
+  const double inf = std::numeric_limits<double>::infinity();
+  auto s = nominal_shield();
+  s.input_range = inf;
+  EXPECT_THROW(validate(s, 0.5, 2.0), std::invalid_argument);
+  s = nominal_shield();
+  s.input_range = 0.0;
+  EXPECT_THROW(validate(s, 0.5, 2.0), std::invalid_argument);
+  s = nominal_shield();
+  s.nonlinear = true;
+  s.sample_time = inf;
+  EXPECT_THROW(validate(s, 0.5, 2.0), std::invalid_argument);
+  s = nominal_shield();
+  s.a(2, 1) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(validate(s, 0.5, 2.0), std::invalid_argument);
+  s = nominal_shield();
+  s.theta_limit = inf;  // beyond any hard limit
+  EXPECT_THROW(validate(s, 0.5, 2.0), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace rlmpc

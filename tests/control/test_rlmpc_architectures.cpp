@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "control/rlmpc_fixture.hpp"
 #include "rlmpc/control/policy.hpp"
@@ -153,6 +154,67 @@ TEST(RlmpcArchitectures, WarmStartActorWithTheWiderBoundReproducesTheNnmpc) {
     std::printf("warm start refit, seed %llu: mean |error| %.4g V, worst %.4g V, max |u| %.2f V\n",
                 static_cast<unsigned long long>(seed), mean, worst, max_u);
   }
+}
+
+// docs/reliability.md: observations far outside the networks' validity range (1e3 rad, 1e300)
+// give InvalidInput and exactly 0 V from both architectures, through every entry point.
+TEST(HostileRlmpcArchitectures, ImplausibleObservationsGiveInvalidInputAndZeroVolts) {
+  const Net nnmpc = random_net(6, 12.0);
+  Warm warm(nnmpc);
+  Plus plus(nnmpc, random_net(7, 3.0));
+  const Eigen::Matrix<double, 6, 1> points = Eigen::Matrix<double, 6, 1>::Zero();
+  for (int i = 0; i < 4; ++i) {
+    for (const double v : {1e3, -1e300}) {
+      Eigen::Vector4d x = Eigen::Vector4d::Zero();
+      x(i) = v;
+      Eigen::Matrix<double, 4, 51> window = Eigen::Matrix<double, 4, 51>::Zero();
+      for (const auto& a : {warm.act_from_points(x, points), plus.act_from_points(x, points),
+                            warm.act(x, window), plus.act(x, window)}) {
+        EXPECT_EQ(a.status, PolicyStatus::InvalidInput) << i << " " << v;
+        EXPECT_EQ(a.u(0), 0.0) << i << " " << v;
+      }
+    }
+  }
+  Eigen::Matrix<double, 10, 1> s = Eigen::Matrix<double, 10, 1>::Zero();
+  s(7) = 1e3;  // a reference point
+  EXPECT_EQ(warm.act_from_observation(s).status, PolicyStatus::InvalidInput);
+  EXPECT_EQ(warm.act_from_observation(s).u(0), 0.0);
+  EXPECT_EQ(plus.act_from_observation(s).status, PolicyStatus::InvalidInput);
+  EXPECT_EQ(plus.act_from_observation(s).u(0), 0.0);
+}
+
+TEST(HostileRlmpcArchitectures, ConfiguredRangeAppliesAndBadRangesAreRefused) {
+  const Net nnmpc = random_net(6, 12.0);  // normalisation offset 0, scale 1: raw units
+  Warm warm(nnmpc, 2.0);
+  Plus plus(nnmpc, random_net(7, 3.0), 15.0, 2.0);
+  const Eigen::Matrix<double, 6, 1> points = Eigen::Matrix<double, 6, 1>::Zero();
+  const Eigen::Vector4d inside(1.9, 0.0, 0.0, 0.0);
+  const Eigen::Vector4d outside(2.1, 0.0, 0.0, 0.0);
+  EXPECT_EQ(warm.act_from_points(inside, points).status, PolicyStatus::Ok);
+  EXPECT_EQ(plus.act_from_points(inside, points).status, PolicyStatus::Ok);
+  EXPECT_EQ(warm.act_from_points(outside, points).status, PolicyStatus::InvalidInput);
+  EXPECT_EQ(warm.act_from_points(outside, points).u(0), 0.0);
+  EXPECT_EQ(plus.act_from_points(outside, points).status, PolicyStatus::InvalidInput);
+  EXPECT_EQ(plus.act_from_points(outside, points).u(0), 0.0);
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(Warm(nnmpc, 0.0), std::invalid_argument);
+  EXPECT_THROW(Warm(nnmpc, inf), std::invalid_argument);
+  EXPECT_THROW(Plus(nnmpc, nnmpc, 15.0, -1.0), std::invalid_argument);
+  EXPECT_THROW(Plus(nnmpc, nnmpc, inf), std::invalid_argument);
+  EXPECT_THROW(Plus(nnmpc, nnmpc, 0.0), std::invalid_argument);
+}
+
+// A tracked row outside the window reads nothing: the observation's points are NaN.
+TEST(HostileRlmpcArchitectures, ObservationFromAWindowRowOutOfRangeIsRefused) {
+  using Obs = RlmpcObservation<double, 50, 10, 4>;
+  const Eigen::Matrix<double, 4, 51> window = Eigen::Matrix<double, 4, 51>::Ones();
+  Obs::Vector s;
+  EXPECT_FALSE(Obs::from_window(Eigen::Vector4d::Zero(), window, s, 4));
+  EXPECT_TRUE(s.tail<6>().array().isNaN().all());
+  EXPECT_FALSE(Obs::from_window(Eigen::Vector4d::Zero(), window, s, -1));
+  EXPECT_EQ(Warm(random_net(6, 12.0)).act_from_observation(s).u(0), 0.0);
+  EXPECT_TRUE(Obs::from_window(Eigen::Vector4d::Zero(), window, s, 3));
+  EXPECT_TRUE((s.tail<6>().array() == 1.0).all());
 }
 
 }  // namespace

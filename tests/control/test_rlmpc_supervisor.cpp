@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
 
 #include "rlmpc/control/reward.hpp"
 #include "rlmpc/control/safety_supervisor.hpp"
@@ -232,6 +233,69 @@ TEST(SafetySupervisor, InvalidSettingsAreRejected) {
   s = {};
   s.settle_velocity = 0;
   EXPECT_THROW(SafetySupervisor<double>{s}, std::invalid_argument);
+}
+
+// docs/reliability.md: a run-time sized observation of the wrong size is a Fault (the caller
+// commands 0 V and stops), read nowhere out of bounds, from every mode, and stays a Fault.
+TEST(HostileSafetySupervisor, WrongSizedDynamicObservationFaultsWithoutReadingIt) {
+  for (const int size : {0, 2, 3, 5, 40}) {
+    SafetySupervisor<double> sup(short_settings());
+    feed(sup, State::Zero(), 3);
+    ASSERT_EQ(sup.mode(), SupervisorMode::Training);
+    const Eigen::VectorXd x = Eigen::VectorXd::Zero(size);
+    const SupervisorDecision d = sup.update(x);
+    EXPECT_EQ(d.zone, ConstraintZone::WrongSize) << size;
+    EXPECT_EQ(d.event, SupervisorEvent::WrongSize) << size;
+    EXPECT_TRUE(d.fault()) << size;
+    EXPECT_FALSE(d.training()) << size;
+    EXPECT_EQ(sup.counters().non_finite, 1) << size;
+    EXPECT_EQ(feed(sup, State::Zero(), 3).mode, SupervisorMode::Fault) << size;
+  }
+  // The right run-time size is served as the fixed one.
+  SafetySupervisor<double> sup(short_settings());
+  const Eigen::VectorXd ok = Eigen::VectorXd::Zero(4);
+  EXPECT_EQ(sup.update(ok).zone, ConstraintZone::Reset);
+  EXPECT_EQ(classify(Eigen::VectorXd::Zero(3), RlmpcConstraints<double>{}), ConstraintZone::WrongSize);
+  EXPECT_TRUE(rlmpc_reward(Eigen::VectorXd::Zero(2), Input(0.0), 0.0).terminal);
+}
+
+// hard_theta = Inf and penalty = Inf (and every other non-finite limit) are refused at
+// construction with a message naming the rule.
+TEST(HostileSafetySupervisor, NonFiniteConstraintsAndSettingsAreRefused) {
+  const double inf = std::numeric_limits<double>::infinity();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const auto expect_refused = [](const SupervisorSettings<double>& s, const char* what) {
+    try {
+      SafetySupervisor<double> sup(s);
+      ADD_FAILURE() << what << " was accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("RlmpcConstraints"), std::string::npos) << e.what();
+    }
+  };
+  SupervisorSettings<double> s;
+  s.constraints.hard_theta = inf;
+  expect_refused(s, "hard_theta = inf");
+  s = {};
+  s.constraints.penalty = inf;
+  expect_refused(s, "penalty = inf");
+  s = {};
+  s.constraints.hard_alpha = inf;
+  expect_refused(s, "hard_alpha = inf");
+  s = {};
+  s.constraints.soft_lookahead = inf;
+  expect_refused(s, "soft_lookahead = inf");
+  s = {};
+  s.constraints.reset_theta = nan;
+  expect_refused(s, "reset_theta = nan");
+  s = {};
+  s.settle_velocity = nan;
+  EXPECT_THROW(SafetySupervisor<double>{s}, std::invalid_argument);
+  s = {};
+  s.settle_steps = -3;
+  EXPECT_THROW(SafetySupervisor<double>{s}, std::invalid_argument);
+  s = {};
+  s.settle_velocity = inf;  // documented: disables the velocity check
+  EXPECT_NO_THROW(SafetySupervisor<double>{s});
 }
 
 }  // namespace
