@@ -4,6 +4,7 @@
 // covered.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -12,6 +13,8 @@
 #include <vector>
 
 #include "rlmpc/io/fixed_rate_loop.hpp"
+#include "rlmpc/io/loop_clock.hpp"
+#include "rlmpc/io/software_watchdog.hpp"
 #include "rlmpc/io/simulated_qube.hpp"
 #include "rlmpc/reference/reference_signal.hpp"
 #include "test_policies.hpp"
@@ -161,6 +164,14 @@ TEST(HostileSimulatedQube, FaultCountOutsideTheScheduleIsRefused) {
   s = {};
   s.amplifier_limit = kHostileInf;
   EXPECT_THROW(HostilePlant{s}, std::invalid_argument);
+}
+
+TEST(HostileSoftwareWatchdog, ZeroOrNegativeTimeoutIsRefusedBeforeTheThreadStarts) {
+  SimulatedQube<double, SteadyClock> plant;
+  EXPECT_THROW(plant.start_watchdog(std::chrono::nanoseconds(0)), std::invalid_argument);
+  EXPECT_THROW(plant.start_watchdog(std::chrono::milliseconds(-5)), std::invalid_argument);
+  EXPECT_THROW(SoftwareWatchdog(std::chrono::milliseconds(10), nullptr), std::invalid_argument);
+  EXPECT_FALSE(plant.watchdog_expired());
 }
 
 }  // namespace

@@ -95,8 +95,9 @@ TEST(HostileMpc, DefaultRangeIsDerivedFromTheConstraintBox) {
   const auto settings = qube_paper_mpc_settings<double>();
   auto p = hostile_pair(settings);
   const auto& limits = p.mpc->settings().state_limit;
-  EXPECT_EQ(limits(0), MpcSettings<4, 1>::kPlausibilityFactor * settings.state_upper(0));
-  for (int i = 1; i < 4; ++i) EXPECT_EQ(limits(i), MpcSettings<4, 1>::kDefaultPlausibleMagnitude);
+  using PaperSettings = MpcSettings<4, 1, double, 1>;
+  EXPECT_EQ(limits(0), PaperSettings::kPlausibilityFactor * settings.state_upper(0));
+  for (int i = 1; i < 4; ++i) EXPECT_EQ(limits(i), PaperSettings::kDefaultPlausibleMagnitude);
   EXPECT_EQ(p.mpc->settings().reference_limit, limits);
   for (int i = 0; i < 4; ++i) {
     PaperMpc::State x = PaperMpc::State::Zero();

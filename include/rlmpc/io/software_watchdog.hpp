@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <functional>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 #include <utility>
 
@@ -24,9 +25,10 @@ namespace rlmpc {
 class SoftwareWatchdog {
  public:
   // The thread checks for kicks every timeout / 4, so expiry is detected between 1 and 1.25
-  // timeouts after the last kick.
+  // timeouts after the last kick. Throws std::invalid_argument (before starting the thread)
+  // for a timeout below 4 ns (no check period) or an empty on_expire.
   SoftwareWatchdog(std::chrono::nanoseconds timeout, std::function<void()> on_expire)
-      : timeout_(timeout), on_expire_(std::move(on_expire)), thread_([this] { watch(); }) {}
+      : timeout_(checked(timeout, on_expire)), on_expire_(std::move(on_expire)), thread_([this] { watch(); }) {}
   SoftwareWatchdog(const SoftwareWatchdog&) = delete;
   SoftwareWatchdog& operator=(const SoftwareWatchdog&) = delete;
   ~SoftwareWatchdog() {
@@ -65,6 +67,14 @@ class SoftwareWatchdog {
         on_expire_();
       }
     }
+  }
+
+  static std::chrono::nanoseconds checked(std::chrono::nanoseconds timeout,
+                                          const std::function<void()>& on_expire) {
+    if (timeout < std::chrono::nanoseconds(4) || !on_expire) {
+      throw std::invalid_argument("SoftwareWatchdog: need a timeout >= 4 ns and an on_expire action");
+    }
+    return timeout;
   }
 
   std::chrono::nanoseconds timeout_;
