@@ -202,6 +202,7 @@ TEST(HostileRlmpcArchitectures, ConfiguredRangeAppliesAndBadRangesAreRefused) {
   EXPECT_THROW(Plus(nnmpc, nnmpc, 15.0, -1.0), std::invalid_argument);
   EXPECT_THROW(Plus(nnmpc, nnmpc, inf), std::invalid_argument);
   EXPECT_THROW(Plus(nnmpc, nnmpc, 0.0), std::invalid_argument);
+  EXPECT_THROW((void)warm_start_actor(nnmpc, inf, operating_samples(200, 1)), std::invalid_argument);
 }
 
 // A tracked row outside the window reads nothing: the observation's points are NaN.

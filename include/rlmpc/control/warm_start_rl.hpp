@@ -28,7 +28,7 @@ namespace rlmpc {
 // The actor of Warm Start RL initialised from `nnmpc` (same architecture) with output bound
 // `bound`. `observations` (kInputs x M, raw, un-normalised) are the states the fit should be
 // good on, e.g. closed-loop samples of the NNMPC; ignored when the bounds are equal. Set-up
-// code: allocates; throws std::invalid_argument on a non-positive bound, a non-tanh output
+// code: allocates; throws std::invalid_argument on a non-positive or infinite bound, a non-tanh output
 // layer or too few observations for the fit.
 template <typename Net>
   requires MlpNetwork<Net>
@@ -41,7 +41,9 @@ template <typename Net>
   static_assert(std::is_same_v<typename LastLayer::ActivationType, Tanh> ||
                     std::is_same_v<typename LastLayer::ActivationType, TanhExact>,
                 "warm_start_actor: the output layer must be tanh");
-  if (!(bound > 0)) throw std::invalid_argument("warm_start_actor: the bound must be > 0");
+  if (!(bound > 0) || !std::isfinite(static_cast<double>(bound))) {
+    throw std::invalid_argument("warm_start_actor: the bound must be finite and > 0");
+  }
   Net actor = nnmpc;
   actor.output_scale().setConstant(bound);
   if ((nnmpc.output_scale().array() == bound).all()) return actor;
