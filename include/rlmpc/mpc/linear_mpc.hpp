@@ -14,6 +14,7 @@
 #include <complex>
 #include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -167,7 +168,10 @@ class Mpc {
     return (x.array().abs() <= problem_.settings().state_limit.array()).all();
   }
   [[nodiscard]] bool plausible_window(const ReferenceWindow& window) const noexcept {
-    return (window.array().abs() <= reference_limits_.array()).all();
+    // One vectorised reduction (a comparison's all() is a scalar loop): NaN propagates to the
+    // maximum and fails the test, +-inf exceeds every finite limit.
+    return (window.array().abs() - reference_limits_.array()).template maxCoeff<Eigen::PropagateNaN>() <=
+           Scalar(0);
   }
 
   // Forgets the warm start (start of a new run).
@@ -212,7 +216,7 @@ class Mpc {
   Step finish_step(const State& x, FormLinearTerm&& form_linear_term) noexcept {
     Step out;
     last_state_ = x;
-    if (!plan_.allFinite()) {
+    if (!(plan_.array().abs().template maxCoeff<Eigen::PropagateNaN>() <= std::numeric_limits<Scalar>::max())) {
       // Plausible but overflowing data (limits configured near the floating-point range): a
       // numerical breakdown, never a solution.
       out.status = MpcStatus::SolverFailure;
