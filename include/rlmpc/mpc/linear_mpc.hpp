@@ -112,6 +112,10 @@ class Mpc {
       }
     }
     for (int i = 0; i <= N; ++i) reference_limits_.col(i) = problem_.settings().reference_limit;
+    bounds_finite_ = problem_.settings().input_lower.allFinite() &&
+                     problem_.settings().input_upper.allFinite() &&
+                     problem_.settings().state_lower.allFinite() &&
+                     problem_.settings().state_upper.allFinite();
     if (solver_.set_hessian(problem_.hessian()) != QpStatus::Optimal) {
       throw std::runtime_error("Mpc: the condensed Hessian is not positive definite");
     }
@@ -216,7 +220,10 @@ class Mpc {
   Step finish_step(const State& x, FormLinearTerm&& form_linear_term) noexcept {
     Step out;
     last_state_ = x;
-    if (!(plan_.array().abs().template maxCoeff<Eigen::PropagateNaN>() <= std::numeric_limits<Scalar>::max())) {
+    // A plan that meets finite bounds everywhere is finite; only with an infinite bound does
+    // the fast path need its own finiteness check (so the paper's design pays nothing for it).
+    const bool feasible = problem_.plan_feasible(plan_) && (bounds_finite_ || plan_finite());
+    if (!feasible && !plan_finite()) {
       // Plausible but overflowing data (limits configured near the floating-point range): a
       // numerical breakdown, never a solution.
       out.status = MpcStatus::SolverFailure;
@@ -224,7 +231,7 @@ class Mpc {
       has_solution_ = false;
       return out;
     }
-    if (problem_.plan_feasible(plan_)) {
+    if (feasible) {
       // Unconstrained optimum with eps = 0: only the bound eps >= 0 is active, with multiplier
       // -rho_1 (stationarity in eps: 2 rho_2 0 + rho_1 + y = 0).
       solution_.template head<Problem::kInputVariables>() =
@@ -306,6 +313,10 @@ class Mpc {
                             std::span<const ConstraintState>(row_guess_));
   }
 
+  [[nodiscard]] bool plan_finite() const noexcept {
+    return plan_.array().abs().template maxCoeff<Eigen::PropagateNaN>() <= std::numeric_limits<Scalar>::max();
+  }
+
   static std::string format_complex(std::complex<double> z) {
     char text[64];
     std::snprintf(text, sizeof text, "%.6g%+.6gi", z.real(), z.imag());
@@ -315,6 +326,7 @@ class Mpc {
   Problem problem_;
   Solver solver_{};
   ReferenceWindow reference_limits_ = ReferenceWindow::Zero();  // reference_limit per column
+  bool bounds_finite_ = false;  // every input and soft state bound finite
   Vector f_ = Vector::Zero();
   RowVector lower_rows_ = RowVector::Zero();
   RowVector upper_rows_ = RowVector::Zero();
