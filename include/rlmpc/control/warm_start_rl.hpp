@@ -18,6 +18,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
+#include "rlmpc/control/input_range.hpp"
 #include "rlmpc/core/policy.hpp"
 #include "rlmpc/control/rlmpc_observation.hpp"
 #include "rlmpc/nn/mlp.hpp"
@@ -27,7 +28,7 @@ namespace rlmpc {
 // The actor of Warm Start RL initialised from `nnmpc` (same architecture) with output bound
 // `bound`. `observations` (kInputs x M, raw, un-normalised) are the states the fit should be
 // good on, e.g. closed-loop samples of the NNMPC; ignored when the bounds are equal. Set-up
-// code: allocates; throws std::invalid_argument on a non-positive bound, a non-tanh output
+// code: allocates; throws std::invalid_argument on a non-positive or infinite bound, a non-tanh output
 // layer or too few observations for the fit.
 template <typename Net>
   requires MlpNetwork<Net>
@@ -40,7 +41,9 @@ template <typename Net>
   static_assert(std::is_same_v<typename LastLayer::ActivationType, Tanh> ||
                     std::is_same_v<typename LastLayer::ActivationType, TanhExact>,
                 "warm_start_actor: the output layer must be tanh");
-  if (!(bound > 0)) throw std::invalid_argument("warm_start_actor: the bound must be > 0");
+  if (!(bound > 0) || !std::isfinite(static_cast<double>(bound))) {
+    throw std::invalid_argument("warm_start_actor: the bound must be finite and > 0");
+  }
   Net actor = nnmpc;
   actor.output_scale().setConstant(bound);
   if ((nnmpc.output_scale().array() == bound).all()) return actor;
@@ -118,9 +121,16 @@ class WarmStartRl {
   using Observation = typename Obs::Vector;
   using Action = PolicyAction<Scalar, kInputs>;
 
-  explicit WarmStartRl(const Actor& actor) : actor_(actor) {}
+  // input_range: the validity range in the actor's normalised units (control/input_range.hpp;
+  // the actor carries the NNMPC's input normalisation). Throws std::invalid_argument unless
+  // finite and > 0.
+  explicit WarmStartRl(const Actor& actor, double input_range = kDefaultInputRange)
+      : actor_(actor), input_range_(input_range) {
+    validate_input_range(input_range, "WarmStartRl");
+  }
 
-  // u = mu([x; C]) with C the downsampled x1 row of the window. InvalidInput (u = 0) on NaN/Inf.
+  // u = mu([x; C]) with C the downsampled x1 row of the window. InvalidInput (u = 0) on NaN/Inf
+  // or an observation outside the validity range.
   [[nodiscard]] Action act(const State& x, const ReferenceWindow& window) noexcept {
     Observation s;
     Obs::from_window(x, window, s);
@@ -133,7 +143,7 @@ class WarmStartRl {
   }
   [[nodiscard]] Action act_from_observation(const Observation& s) const noexcept {
     Action a;
-    if (!s.allFinite()) {
+    if (!s.allFinite() || !within_input_range(actor_, s, input_range_)) {
       a.status = PolicyStatus::InvalidInput;
       return a;
     }
@@ -149,9 +159,11 @@ class WarmStartRl {
   void set_actor(const Actor& actor) noexcept { actor_ = actor; }
   [[nodiscard]] const Actor& actor() const noexcept { return actor_; }
   [[nodiscard]] Scalar bound() const noexcept { return actor_.output_scale()(0); }
+  [[nodiscard]] double input_range() const noexcept { return input_range_; }
 
  private:
   Actor actor_;
+  double input_range_ = kDefaultInputRange;
 };
 
 }  // namespace rlmpc
