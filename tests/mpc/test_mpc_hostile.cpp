@@ -187,5 +187,15 @@ TEST(HostileMpc, NonStabilisableModelIsRefusedAtConstruction) {
   EXPECT_TRUE(is_stabilizable(test::qube_discrete_model()));
 }
 
+// CondensedQp::referenced_state(c) outside [0, referenced_states()) reads nothing: -1.
+TEST(HostileMpc, ReferencedStateIndexOutOfRangeIsMinusOne) {
+  auto p = hostile_pair();
+  const auto& problem = p.mpc->problem();
+  ASSERT_EQ(problem.referenced_states(), 2);  // theta and alpha carry weight (Q = diag(5, 5, 0, 0))
+  EXPECT_EQ(problem.referenced_state(0), 0);
+  EXPECT_EQ(problem.referenced_state(1), 1);
+  for (const int c : {2, 3, 4, -1, 1000}) EXPECT_EQ(problem.referenced_state(c), -1) << c;
+}
+
 }  // namespace
 }  // namespace rlmpc
