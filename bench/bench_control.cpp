@@ -1,14 +1,22 @@
 // The Table IV analog ("RLMPC Runtime Analysis"): the per control step cost of MPC (condensed QP,
-// N = 50, warm-started, double and float), NNMPC (one 10-128-1 forward pass), Warm Start RL
-// (the actor) and RL + MPC (NNMPC + actor, saturated), float, each with the downsampling of the
-// reference window included; plus one DDPG update (batch 64 and 128; critic 2x128 and 1x128)
-// and one whole RLMPC trainer step (estimator, supervisor, explore, observe, update, plant).
+// N = 50, warm-started, double and float) with its two kinds of step shown apart: the fast path
+// (the unconstrained plan is feasible, no QP solve) and the constrained step (the QP solver is
+// called), both from the S3 closed loop (square +-1.9, bench/mpc_scenarios.hpp), with median,
+// p99 and max; NNMPC (one 10-128-1 forward pass), Warm Start RL (the actor) and RL + MPC
+// (NNMPC + actor, saturated), float, each with the downsampling of the reference window
+// included; plus one DDPG update (batch 64 and 128; critic 2x128 and 1x128) and one whole RLMPC
+// trainer step (estimator, supervisor, explore, observe, update, plant).
+//
+// Next to each time: its FLOP count ("FLOP", flop_count.hpp, from the network and problem sizes)
+// and its share of this process's FMA peak ("peak_share", fma_peak.hpp; float peak for float
+// code, double for double), so that the figures compare across machines.
 //
 // Latency: every input depends on the previous output (x(0) += 1e-6 u), so the calls cannot
 // overlap. Throughput: independent inputs.
 #include <benchmark/benchmark.h>
 
 #include <memory>
+#include <vector>
 
 #include <rlmpc/control/lqr_network.hpp>
 #include <rlmpc/control/rl_plus_mpc.hpp>
@@ -24,7 +32,9 @@
 #include <rlmpc/rl/ddpg.hpp>
 
 #include "ddpg_fixture.hpp"
+#include "flop_count.hpp"
 #include "fma_peak.hpp"
+#include "mpc_scenarios.hpp"
 
 namespace {
 
@@ -69,50 +79,99 @@ void run_throughput(benchmark::State& state, PolicyT& policy) {
   }
 }
 
-template <typename Scalar>
+// The paper's MPC over the S3 closed loop (mpc_scenarios.hpp), every step timed on its own; only
+// the steps of one kind count: the fast path (Solver = false: the unconstrained plan was feasible,
+// 0 QP iterations) or the constrained steps (Solver = true: the QP solver was called). Manual
+// time per iteration = the time of those steps in one 1000-step pass (items_per_second: those
+// steps per second; a sum rather than a mean keeps --benchmark_min_time=0.001 runs to a few
+// passes); counters median_us, p99_us, max_us (and x_floor_*: each step over its own FLOP floor)
+// of those steps over all passes, their share of the pass (steps_share), mean QP iterations
+// (iter_mean), FLOP (of those steps, per pass) and peak_share. Read the per-step figures from the
+// counters, not from the Time column.
+template <typename Scalar, bool Solver>
 void BM_Mpc(benchmark::State& state) {
-  const rlmpc::QubeServo2<Scalar> qube;
-  auto mpc = std::make_unique<rlmpc::Mpc<4, 1, 50, Scalar>>(rlmpc::discretize_zoh(qube.linearized(), Scalar(0.01)),
-                                                            rlmpc::qube_paper_mpc_settings<Scalar>());
-  // A closed-loop-like sequence: the state moves a little each step (warm start as in a run).
-  const Eigen::Matrix<Scalar, 4, 51> window = sine_window<Scalar>();
-  Eigen::Matrix<Scalar, 4, 1> x(Scalar(0.1), Scalar(0.02), Scalar(-0.1), Scalar(0.05));
+  using PaperMpc = rlmpc::Mpc<4, 1, 50, Scalar>;
+  const double peak = rlmpc_bench::peak_gflops<Scalar>();
+  auto mpc = std::make_unique<PaperMpc>(rlmpc_bench::paper_model<Scalar>(), rlmpc::qube_paper_mpc_settings<Scalar>());
+  const auto scenario = rlmpc_bench::Scenario::Square;
+  const auto states = rlmpc_bench::record_scenario(*mpc, scenario);
+  std::vector<rlmpc_bench::StepSample> samples;
+  samples.reserve(static_cast<std::size_t>(rlmpc_bench::kScenarioSteps) * 64);
+  typename PaperMpc::ReferenceWindow w;
+  double flops = 0.0;
+  long selected = 0;
+  long steps = 0;
+  long iterations = 0;
   for (auto _ : state) {
-    const auto a = mpc->act(x, window);
-    x(0) += Scalar(1e-6) * a.u(0);
-    benchmark::DoNotOptimize(x);
+    mpc->reset();
+    double time = 0.0;
+    long count = 0;
+    for (int k = 0; k < rlmpc_bench::kScenarioSteps; ++k) {
+      rlmpc_bench::fill_scenario_window(scenario, k, w);
+      const auto step = rlmpc_bench::timed_step(*mpc, states[static_cast<std::size_t>(k)], w);
+      ++steps;
+      if (step.solver != Solver) continue;
+      time += step.us;
+      flops += step.flops;
+      iterations += step.iterations;
+      ++count;
+      if (samples.size() < samples.capacity()) samples.push_back(step);
+    }
+    if (count == 0) {
+      state.SkipWithError("no step of this kind in the closed loop");
+      return;
+    }
+    selected += count;
+    state.SetIterationTime(time * 1e-6);
   }
+  rlmpc_bench::step_counters(state, std::move(samples), peak, false);
+  rlmpc_bench::flop_counters(state, flops / static_cast<double>(state.iterations()), peak);
+  state.SetItemsProcessed(selected);
+  state.counters["steps_share"] = static_cast<double>(selected) / static_cast<double>(steps);
+  state.counters["iter_mean"] = static_cast<double>(iterations) / static_cast<double>(selected);
 }
-BENCHMARK(BM_Mpc<double>)->Name("TableIV/MPC/double")->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_Mpc<float>)->Name("TableIV/MPC/float")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Mpc<double, false>)->Name("TableIV/MPC/fast_path/double")->UseManualTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Mpc<double, true>)->Name("TableIV/MPC/constrained/double")->UseManualTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Mpc<float, false>)->Name("TableIV/MPC/fast_path/float")->UseManualTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Mpc<float, true>)->Name("TableIV/MPC/constrained/float")->UseManualTime()->Unit(benchmark::kMicrosecond);
 
 void BM_NnmpcLatency(benchmark::State& state) {
   rlmpc::WarmStartRl<Net> nnmpc(make_net(1, 12.0f));  // u = network([x, C]): the NNMPC
+  const double peak = rlmpc_bench::peak_gflops<float>();
   run_latency<decltype(nnmpc), float>(state, nnmpc);
+  rlmpc_bench::flop_counters(state, rlmpc_bench::forward_flops<Net>(), peak);
 }
 BENCHMARK(BM_NnmpcLatency)->Name("TableIV/NNMPC/latency");
 
 void BM_WarmStartLatency(benchmark::State& state) {
   rlmpc::WarmStartRl<Net> policy(make_net(2, 15.0f));
+  const double peak = rlmpc_bench::peak_gflops<float>();
   run_latency<decltype(policy), float>(state, policy);
+  rlmpc_bench::flop_counters(state, rlmpc_bench::forward_flops<Net>(), peak);
 }
 BENCHMARK(BM_WarmStartLatency)->Name("TableIV/WarmStartRL/latency");
 
 void BM_WarmStartThroughput(benchmark::State& state) {
   rlmpc::WarmStartRl<Net> policy(make_net(2, 15.0f));
+  const double peak = rlmpc_bench::peak_gflops<float>();
   run_throughput<decltype(policy), float>(state, policy);
+  rlmpc_bench::flop_counters(state, rlmpc_bench::forward_flops<Net>(), peak);
 }
 BENCHMARK(BM_WarmStartThroughput)->Name("TableIV/WarmStartRL/throughput");
 
 void BM_RlPlusMpcLatency(benchmark::State& state) {
   rlmpc::RlPlusMpc<Net, Net> policy(make_net(1, 12.0f), make_net(3, 3.0f));
+  const double peak = rlmpc_bench::peak_gflops<float>();
   run_latency<decltype(policy), float>(state, policy);
+  rlmpc_bench::flop_counters(state, 2 * rlmpc_bench::forward_flops<Net>(), peak);
 }
 BENCHMARK(BM_RlPlusMpcLatency)->Name("TableIV/RLplusMPC/latency");
 
 void BM_RlPlusMpcThroughput(benchmark::State& state) {
   rlmpc::RlPlusMpc<Net, Net> policy(make_net(1, 12.0f), make_net(3, 3.0f));
+  const double peak = rlmpc_bench::peak_gflops<float>();
   run_throughput<decltype(policy), float>(state, policy);
+  rlmpc_bench::flop_counters(state, 2 * rlmpc_bench::forward_flops<Net>(), peak);
 }
 BENCHMARK(BM_RlPlusMpcThroughput)->Name("TableIV/RLplusMPC/throughput");
 
@@ -126,7 +185,9 @@ void BM_RlPlusMpcDoubleLatency(benchmark::State& state) {
   b.weights<1>() *= 0.1;
   b.output_scale().setConstant(3.0);
   rlmpc::RlPlusMpc<NetD, NetD> policy(a, b);
+  const double peak = rlmpc_bench::peak_gflops<double>();
   run_latency<decltype(policy), double>(state, policy);
+  rlmpc_bench::flop_counters(state, 2 * rlmpc_bench::forward_flops<NetD>(), peak);
 }
 BENCHMARK(BM_RlPlusMpcDoubleLatency)->Name("TableIV/RLplusMPC/double_latency");
 
@@ -139,7 +200,9 @@ void BM_DdpgUpdate(benchmark::State& state) {
   s.gradient_clip_norm = 10.0f;
   s.seed = 1;
   auto learner = rlmpc_bench::filled_learner<rlmpc::Ddpg<float, Net, Critic, 1 << 16, Batch>>(s, 1 << 16, 0.5);
+  const double peak = rlmpc_bench::peak_gflops<float>();
   rlmpc_bench::time_updates(state, *learner);
+  rlmpc_bench::flop_counters(state, rlmpc_bench::ddpg_update_flops<Net, Critic>(Batch), peak);
 }
 BENCHMARK(BM_DdpgUpdate<Critic2, 64>)->Name("TableIV/DDPGupdate/critic_2x128/batch_64")->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_DdpgUpdate<Critic2, 128>)->Name("TableIV/DDPGupdate/critic_2x128/batch_128")->Unit(benchmark::kMicrosecond);
@@ -172,6 +235,8 @@ void BM_TrainerStep(benchmark::State& state) {
   // fault restarts the run from rest outside the timing (the learner keeps its buffer and
   // networks), and the "faults" counter says how often that happened.
   long faults = 0;
+  const double peak = rlmpc_bench::peak_gflops<float>();
+  const long updates_before = learner->critic_updates();
   for (auto _ : state) {
     auto r = trainer->step(*plant);
     benchmark::DoNotOptimize(r);
@@ -184,10 +249,20 @@ void BM_TrainerStep(benchmark::State& state) {
     }
   }
   state.counters["faults"] = static_cast<double>(faults);
+  // The multiply-add work per step: the updates the learner took during the timed steps (recovery
+  // steps take none: "update_share" of the steps did), the actor's exploration forward and the
+  // NNMPC's forward on every step.
+  const double updates = static_cast<double>(learner->critic_updates() - updates_before);
+  const double steps = static_cast<double>(state.iterations());
+  state.counters["update_share"] = updates / steps;
+  rlmpc_bench::flop_counters(
+      state, updates / steps * rlmpc_bench::ddpg_update_flops<Net, Critic2>(64) + 2 * rlmpc_bench::forward_flops<Net>(), peak);
 }
 BENCHMARK(BM_TrainerStep)->Name("RLMPC/trainer_step/plus_lab_batch64")->Unit(benchmark::kMicrosecond);
 
-// This machine's FMA peak in the same run (fma_peak.hpp): read the update times against it.
-BENCHMARK(rlmpc_bench::BM_FmaPeak)->Name("Calibration/FmaPeak/float");
+// This machine's FMA peaks in the same run (fma_peak.hpp), as benchmarks of their own; the
+// peak_share counters above use peak_gflops(), measured the same way at the first benchmark.
+BENCHMARK(rlmpc_bench::BM_FmaPeak<float>)->Name("Calibration/FmaPeak/float");
+BENCHMARK(rlmpc_bench::BM_FmaPeak<double>)->Name("Calibration/FmaPeak/double");
 
 }  // namespace

@@ -1,124 +1,79 @@
 // Per-control-step latency of the paper's MPC and DRMPC (N = 50, Ts = 0.01 s, |u| <= 12 V, soft
-// |x1| <= 2 rad) on the scenarios of issue 3, plus construction (condensing and the solver's
-// set-up) and one cold solve.
+// |x1| <= 2 rad) over full closed loops of the scenarios of issue 3 (bench/mpc_scenarios.hpp:
+// S1 sin t, S2 1.4 sin t, S3 square +-1.9 period 2 s, S4 0.5 sin t with alpha_dot kicks), a
+// cold first step, and construction (condensing and the solver's set-up).
 //
-// Each scenario is first run once in closed loop on the linear plant to record the state
-// sequence x_0..x_999; the benchmark then replays that sequence with the controller reset at
-// the start of each pass (so the warm starts are those of the real closed loop) and times every
-// step() on its own (steady_clock around the call; filling the reference window is outside the
-// timed region). Counters: median, p99 and max of the per-step time over all passes [us], mean
-// and max QP iterations, and the share of steps with active state rows / input bounds.
+// Each scenario is recorded once in closed loop and replayed (controller reset per pass, every
+// step() timed on its own with a steady clock; manual time = the pass). Counters
+// (mpc_scenarios.hpp step_counters): median, p99 and max of the per-step time [us] over all
+// passes, and each as a multiple of that step's FLOP floor at this process's double FMA peak
+// (x_floor_*; flop_count.hpp has the counts); the same for the steps that call the solver
+// (solver_*), the time per working-set change (per_change_us, its floor multiple, and the
+// fitted marginal cost per_change_slope_us); mean and max QP iterations, the share of steps with
+// active state rows / input bounds; FLOP and peak_share of the whole pass.
 //
 //   ./bench_mpc --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <memory>
 #include <vector>
 
-#include <rlmpc/model/qube_servo2.hpp>
-#include <rlmpc/model/zoh_discretization.hpp>
 #include <rlmpc/mpc/drmpc.hpp>
 #include <rlmpc/mpc/linear_mpc.hpp>
 #include <rlmpc/mpc/qube_paper_settings.hpp>
-#include <rlmpc/reference/horizon_window.hpp>
-#include <rlmpc/reference/reference_signal.hpp>
+
+#include "flop_count.hpp"
+#include "mpc_scenarios.hpp"
 
 namespace {
 
+using rlmpc_bench::Scenario;
 constexpr int kN = rlmpc::kQubePaperHorizon;
-constexpr int kSteps = 1000;
-constexpr double kTs = rlmpc::kQubePaperSampleTime;
+constexpr int kSteps = rlmpc_bench::kScenarioSteps;
 using PaperMpc = rlmpc::Mpc<4, 1, kN>;
 using PaperDrmpc = rlmpc::Drmpc<4, 1, kN, 10>;
-using Window = PaperMpc::ReferenceWindow;
-
-const rlmpc::DiscreteLtiModel<4, 1>& model() {
-  static const auto m = rlmpc::discretize_zoh(rlmpc::QubeServo2<double>{}.linearized(), kTs);
-  return m;
-}
-
-enum class Scenario { Sine, Sine14, Square, KickedSine };
-
-double reference(Scenario s, double t) {
-  switch (s) {
-    case Scenario::Sine: return std::sin(t);
-    case Scenario::Sine14: return 1.4 * std::sin(t);
-    case Scenario::Square: return rlmpc::SquareReference<double>{1.9, 2.0, 0.0, 0.0}.value(t);
-    case Scenario::KickedSine: return 0.5 * std::sin(t);
-  }
-  return 0.0;
-}
-
-struct FunctionReference {
-  Scenario scenario;
-  [[nodiscard]] double value(double t) const { return reference(scenario, t); }
-};
-
-// +-8 rad/s on alpha_dot every second (alternating), after the step's input is computed.
-void kick(Scenario s, int k, Eigen::Vector4d& x) {
-  if (s == Scenario::KickedSine && k > 0 && k % 100 == 0) x(3) += (k / 100) % 2 == 1 ? 8.0 : -8.0;
-}
-
-template <typename Controller>
-std::vector<Eigen::Vector4d> record(Controller& c, Scenario s) {
-  std::vector<Eigen::Vector4d> states(kSteps);
-  Eigen::Vector4d x = Eigen::Vector4d::Zero();
-  Window w;
-  c.reset();
-  for (int k = 0; k < kSteps; ++k) {
-    rlmpc::fill_horizon_window(FunctionReference{s}, k * kTs, kTs, w);
-    states[static_cast<std::size_t>(k)] = x;
-    const auto step = c.step(x, w);
-    kick(s, k, x);
-    x = model().next(x, step.u);
-  }
-  return states;
-}
 
 template <typename Controller>
 void replay(benchmark::State& state, Scenario s) {
-  auto controller = std::make_unique<Controller>(model(), rlmpc::qube_paper_mpc_settings<double>());
-  const auto states = record(*controller, s);
-  std::vector<double> times;
-  times.reserve(static_cast<std::size_t>(kSteps) * 64);
+  const double peak = rlmpc_bench::peak_gflops<double>();
+  auto controller = std::make_unique<Controller>(rlmpc_bench::paper_model<double>(),
+                                                 rlmpc::qube_paper_mpc_settings<double>());
+  const auto states = rlmpc_bench::record_scenario(*controller, s);
+  std::vector<rlmpc_bench::StepSample> samples;
+  samples.reserve(static_cast<std::size_t>(kSteps) * 64);
   long iterations = 0;
   int max_iterations = 0;
   long with_rows = 0;
   long at_input_bound = 0;
   int max_rows = 0;
   long steps = 0;
-  Window w;
+  double flops = 0.0;
+  typename Controller::ReferenceWindow w;
   for (auto _ : state) {
     controller->reset();
     double pass = 0.0;
     for (int k = 0; k < kSteps; ++k) {
-      rlmpc::fill_horizon_window(FunctionReference{s}, k * kTs, kTs, w);
-      const auto start = std::chrono::steady_clock::now();
-      const auto step = controller->step(states[static_cast<std::size_t>(k)], w);
-      const auto stop = std::chrono::steady_clock::now();
-      benchmark::DoNotOptimize(step);
-      const double us = std::chrono::duration<double, std::micro>(stop - start).count();
-      pass += us;
-      if (times.size() < times.capacity()) times.push_back(us);
+      rlmpc_bench::fill_scenario_window(s, k, w);
+      const auto step = rlmpc_bench::timed_step(*controller, states[static_cast<std::size_t>(k)], w);
+      pass += step.us;
+      flops += step.flops;
+      if (samples.size() < samples.capacity()) samples.push_back(step);
       iterations += step.iterations;
       max_iterations = std::max(max_iterations, step.iterations);
-      with_rows += step.active_constraints > 0;
-      max_rows = std::max(max_rows, step.active_constraints);
-      at_input_bound += std::abs(step.u(0)) >= 12.0 - 1e-9;
+      with_rows += step.rows > 0;
+      max_rows = std::max(max_rows, step.rows);
+      at_input_bound += std::abs(step.u0) >= 12.0 - 1e-9;
       ++steps;
     }
     state.SetIterationTime(pass * 1e-6);
   }
-  std::sort(times.begin(), times.end());
-  auto quantile = [&](double q) {
-    return times[static_cast<std::size_t>(q * static_cast<double>(times.size() - 1))];
-  };
-  state.counters["median_us"] = quantile(0.5);
-  state.counters["p99_us"] = quantile(0.99);
-  state.counters["max_us"] = times.back();
+  const bool floors = rlmpc_bench::IsMpc<Controller>::value;
+  rlmpc_bench::step_counters(state, std::move(samples), peak, true);
+  if (floors) {
+    rlmpc_bench::flop_counters(state, flops / static_cast<double>(state.iterations()), peak);
+  }
   state.counters["iter_mean"] = static_cast<double>(iterations) / static_cast<double>(steps);
   state.counters["iter_max"] = max_iterations;
   state.counters["rows_share"] = static_cast<double>(with_rows) / static_cast<double>(steps);
@@ -148,31 +103,39 @@ BENCHMARK(BM_DrmpcKickedSine)->UseManualTime()->Unit(benchmark::kMillisecond);
 void BM_MpcConstruction(benchmark::State& state) {
   const auto settings = rlmpc::qube_paper_mpc_settings<double>();
   for (auto _ : state) {
-    auto mpc = std::make_unique<PaperMpc>(model(), settings);
+    auto mpc = std::make_unique<PaperMpc>(rlmpc_bench::paper_model<double>(), settings);
     benchmark::DoNotOptimize(mpc.get());
   }
 }
 BENCHMARK(BM_MpcConstruction)->Unit(benchmark::kMicrosecond);
 
-// One cold solve (no warm start) at the square wave's jump, where state rows are active.
+// The cold first step (no warm start: right after construction or reset()) at the square wave's
+// jump, where state rows are active: every iteration resets and times one step; the same
+// counters as the replays (manual time = the step).
 void BM_MpcColdSolveAtSquareJump(benchmark::State& state) {
-  auto mpc = std::make_unique<PaperMpc>(model(), rlmpc::qube_paper_mpc_settings<double>());
-  const auto states = record(*mpc, Scenario::Square);
+  const double peak = rlmpc_bench::peak_gflops<double>();
+  auto mpc = std::make_unique<PaperMpc>(rlmpc_bench::paper_model<double>(), rlmpc::qube_paper_mpc_settings<double>());
+  const auto states = rlmpc_bench::record_scenario(*mpc, Scenario::Square);
   const int k = 190;  // 0.1 s before the first jump of the reference (t = 1 s)
-  Window w;
-  rlmpc::fill_horizon_window(FunctionReference{Scenario::Square}, k * kTs, kTs, w);
-  int iterations = 0;
-  int rows = 0;
+  PaperMpc::ReferenceWindow w;
+  rlmpc_bench::fill_scenario_window(Scenario::Square, k, w);
+  std::vector<rlmpc_bench::StepSample> samples;
+  samples.reserve(1 << 16);
+  rlmpc_bench::StepSample last;
   for (auto _ : state) {
     mpc->reset();
-    const auto step = mpc->step(states[k], w);
-    benchmark::DoNotOptimize(step);
-    iterations = step.iterations;
-    rows = step.active_constraints;
+    last = rlmpc_bench::timed_step(*mpc, states[k], w);
+    if (samples.size() < samples.capacity()) samples.push_back(last);
+    state.SetIterationTime(last.us * 1e-6);
   }
-  state.counters["iterations"] = iterations;
-  state.counters["active_rows"] = rows;
+  rlmpc_bench::step_counters(state, std::move(samples), peak, true);
+  rlmpc_bench::flop_counters(state, last.flops, peak);
+  state.counters["iterations"] = last.iterations;
+  state.counters["active_rows"] = last.rows;
 }
-BENCHMARK(BM_MpcColdSolveAtSquareJump)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_MpcColdSolveAtSquareJump)->UseManualTime()->Unit(benchmark::kMicrosecond);
+
+// This process's double FMA peak (the one the floors above use is measured the same way).
+BENCHMARK(rlmpc_bench::BM_FmaPeak<double>)->Name("Calibration/FmaPeak/double");
 
 }  // namespace

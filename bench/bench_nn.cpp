@@ -2,6 +2,9 @@
 // independent inputs, latency with each input depending on the previous output), batch-64
 // forward+backward of 10-128-1 and of the 11-128-128-1 DDPG critic, an Adam step on ~18k
 // parameters, and the rational tanh against std::tanh. Figures: docs/benchmarks.md ("## nn").
+// The network benchmarks print their FLOP count per call ("FLOP", flop_count.hpp, from the layer
+// sizes) and its share of this process's FMA peak for their Scalar ("peak_share", fma_peak.hpp).
+// Adam and tanh are element-wise, not multiply-add bound work: no FLOP floor is given for them.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -9,6 +12,9 @@
 
 #include <rlmpc/nn/mlp.hpp>
 #include <rlmpc/nn/optimizer.hpp>
+
+#include "flop_count.hpp"
+#include "fma_peak.hpp"
 
 namespace {
 
@@ -26,12 +32,14 @@ void BM_ForwardThroughput(benchmark::State& state) {
   net->output_scale().setConstant(S(12));
   std::array<typename Paper<S>::Input, 64> inputs;
   for (auto& x : inputs) x.setRandom();
+  const double peak = rlmpc_bench::peak_gflops<S>();
   std::size_t i = 0;
   for (auto _ : state) {
     auto y = net->forward(inputs[i++ & 63]);
     benchmark::DoNotOptimize(y);
   }
   state.SetItemsProcessed(state.iterations());
+  rlmpc_bench::flop_counters(state, rlmpc_bench::forward_flops<Paper<S>>(), peak);
 }
 BENCHMARK(BM_ForwardThroughput<float>)->Name("ForwardThroughput/10-128-1/float");
 BENCHMARK(BM_ForwardThroughput<double>)->Name("ForwardThroughput/10-128-1/double");
@@ -42,12 +50,14 @@ void BM_ForwardLatency(benchmark::State& state) {
   auto net = std::make_unique<Paper<S>>();
   net->initialize(1);
   typename Paper<S>::Input x = Paper<S>::Input::Random();
+  const double peak = rlmpc_bench::peak_gflops<S>();
   for (auto _ : state) {
     const auto y = net->forward(x);
     x(0) = y(0);
   }
   benchmark::DoNotOptimize(x);
   state.SetItemsProcessed(state.iterations());
+  rlmpc_bench::flop_counters(state, rlmpc_bench::forward_flops<Paper<S>>(), peak);
 }
 BENCHMARK(BM_ForwardLatency<float>)->Name("ForwardLatency/10-128-1/float");
 BENCHMARK(BM_ForwardLatency<double>)->Name("ForwardLatency/10-128-1/double");
@@ -66,6 +76,7 @@ void BM_Batch64ForwardBackward(benchmark::State& state) {
   auto dx = std::make_unique<Eigen::Matrix<S, Net::kInputs, kBatch>>();
   auto gradient = std::make_unique<std::array<S, Net::kParameterCount>>();
   Eigen::Map<Eigen::Matrix<S, Eigen::Dynamic, 1>> g(gradient->data(), Net::kParameterCount);
+  const double peak = rlmpc_bench::peak_gflops<S>();
   for (auto _ : state) {
     net->forward(*x, *tape);
     net->backward(*tape, *dy, g, dx.get());
@@ -73,6 +84,9 @@ void BM_Batch64ForwardBackward(benchmark::State& state) {
     benchmark::ClobberMemory();
   }
   state.SetItemsProcessed(state.iterations() * kBatch);
+  // forward + backward with the parameter gradient and the full input gradient (dx).
+  rlmpc_bench::flop_counters(
+      state, kBatch * (rlmpc_bench::forward_flops<Net>() + rlmpc_bench::backward_flops<Net>(true, Net::kInputs)), peak);
 }
 BENCHMARK(BM_Batch64ForwardBackward<Paper<float>>)->Name("Batch64ForwardBackward/10-128-1/float");
 BENCHMARK(BM_Batch64ForwardBackward<Paper<double>>)->Name("Batch64ForwardBackward/10-128-1/double");
@@ -128,5 +142,8 @@ void BM_TanhArray(benchmark::State& state) {
 }
 BENCHMARK(BM_TanhArray<float, true>)->Name("TanhArray1024/rational/float");
 BENCHMARK(BM_TanhArray<float, false>)->Name("TanhArray1024/std/float");
+
+BENCHMARK(rlmpc_bench::BM_FmaPeak<float>)->Name("Calibration/FmaPeak/float");
+BENCHMARK(rlmpc_bench::BM_FmaPeak<double>)->Name("Calibration/FmaPeak/double");
 
 }  // namespace

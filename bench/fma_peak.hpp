@@ -1,35 +1,80 @@
-// Calibration: this machine's single-core peak of float multiply-adds, measured in the same run
-// as the benchmarks that include this header, so that a time can be read against the FLOP
-// floor of the machine it ran on (the project's machines differ by 2x in this figure:
-// docs/benchmarks.md). Twelve independent accumulators of 16 floats (enough to cover the FMA
-// latency on AVX-512 and AVX2 cores), Eigen's packets, counter "GFLOPs" = 2 flops per FMA.
+// Calibration: this machine's single-core peak of multiply-adds (float or double), measured in
+// the same run as the benchmarks that include this header, so that a time can be read against
+// the FLOP floor of the machine it ran on (the project's machines differ by 2x in this figure:
+// docs/benchmarks.md). Twelve independent accumulators of 64 bytes each (16 floats or 8
+// doubles: enough to cover the FMA latency on AVX-512 and AVX2 cores), Eigen's packets, 2 flops
+// per FMA.
+//
+// Two uses of the same kernel:
+// - BM_FmaPeak<Scalar>: a benchmark of its own (counter "GFLOPs"), as read by
+//   tools/regenerate-results.sh ("Calibration/FmaPeak/float").
+// - peak_gflops<Scalar>(): the peak measured once per process, on first use (call it before a
+//   benchmark's timed loop): the best of kCalibrationRounds timed runs of the kernel (best, not
+//   mean, because a loaded machine only ever slows the kernel down). The benchmarks divide their
+//   FLOP counts (flop_count.hpp) by it to print "peak_share" and floor multiples.
 #pragma once
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <array>
+#include <chrono>
 
 #include <Eigen/Core>
 
 namespace rlmpc_bench {
 
-inline void BM_FmaPeak(benchmark::State& state) {
-  using Vector = Eigen::Array<float, 16, 1>;
-  constexpr int kAccumulators = 12;
-  constexpr int kRepeats = 1000;
+template <typename Scalar>
+struct FmaKernel {
+  static constexpr int kLanes = 64 / static_cast<int>(sizeof(Scalar));
+  static constexpr int kAccumulators = 12;
+  static constexpr int kRepeats = 1000;
+  // FLOPs of one run().
+  static constexpr double kFlops = 2.0 * kLanes * kAccumulators * kRepeats;
+  using Vector = Eigen::Array<Scalar, kLanes, 1>;
+
   std::array<Vector, kAccumulators> acc;
-  for (int i = 0; i < kAccumulators; ++i) acc[i].setConstant(1.0f + 1e-3f * static_cast<float>(i));
-  const Vector m = Vector::Constant(0.9999f);
-  const Vector c = Vector::Constant(1e-4f);
-  for (auto _ : state) {
+  FmaKernel() {
+    for (int i = 0; i < kAccumulators; ++i) {
+      acc[i].setConstant(Scalar(1) + Scalar(1e-3) * static_cast<Scalar>(i));
+    }
+  }
+  void run() {
+    const Vector m = Vector::Constant(Scalar(0.9999));
+    const Vector c = Vector::Constant(Scalar(1e-4));
     for (int k = 0; k < kRepeats; ++k) {
       for (auto& a : acc) a = a * m + c;
     }
     for (auto& a : acc) benchmark::DoNotOptimize(a.data());
   }
-  state.counters["GFLOPs"] = benchmark::Counter(2.0 * 16 * kAccumulators * kRepeats,
-                                                benchmark::Counter::kIsIterationInvariantRate,
+};
+
+template <typename Scalar>
+void BM_FmaPeak(benchmark::State& state) {
+  FmaKernel<Scalar> kernel;
+  for (auto _ : state) kernel.run();
+  state.counters["GFLOPs"] = benchmark::Counter(FmaKernel<Scalar>::kFlops, benchmark::Counter::kIsIterationInvariantRate,
                                                 benchmark::Counter::kIs1000);
+}
+
+// This process's peak in GFLOP/s for Scalar (see above): ~25 ms (float) or ~50 ms (double) on first call, cached after.
+template <typename Scalar>
+double peak_gflops() {
+  static const double peak = [] {
+    constexpr int kCalibrationRounds = 30;
+    constexpr int kRunsPerRound = 200;  // ~0.8 ms per round at ~100 GFLOP/s
+    FmaKernel<Scalar> kernel;
+    kernel.run();  // warm-up (frequency, caches)
+    double best = 0.0;
+    for (int r = 0; r < kCalibrationRounds; ++r) {
+      const auto start = std::chrono::steady_clock::now();
+      for (int i = 0; i < kRunsPerRound; ++i) kernel.run();
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      best = std::max(best, kRunsPerRound * FmaKernel<Scalar>::kFlops / s * 1e-9);
+    }
+    return best;
+  }();
+  return peak;
 }
 
 }  // namespace rlmpc_bench

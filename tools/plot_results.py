@@ -162,33 +162,84 @@ def median_benchmark(results, file, name):
 
 
 def latency_figure(results, img, stamp, picks):
-    """picks: list of (label, json file, benchmark name, paper figure in us or None)."""
-    labels, ours, paper = [], [], []
-    for label, file, name, paper_us in picks:
+    """picks: list of (label, json file, benchmark name, paper figure in us or None[, options]).
+    Without options the time is the benchmark's CPU time (robust to a shared machine) and its
+    share of the FMA peak the "peak_share" counter (FLOP / (CPU time x peak), bench/flop_count.hpp).
+    options (for the per-step distributions of UseManualTime benchmarks such as the MPC's):
+    {"time": counter of the median [us], "p99": counter of the p99 [us],
+     "floor_multiple": counter of the median step's time / its FLOP floor (share = 1 / it)}.
+    Returns rows (label, median us, paper us, p99 us or None, FLOP or None, share or None)."""
+    rows = []
+    for pick in picks:
+        label, file, name, paper_us = pick[:4]
+        options = pick[4] if len(pick) > 4 else {}
         b = median_benchmark(results, file, name)
         if b is None:
             raise ValueError(f"benchmark {name} not found in {file}")
-        scale = {"ns": 1e-3, "us": 1.0, "ms": 1e3}[b["time_unit"]]
-        labels.append(label)
-        ours.append(b["cpu_time"] * scale)  # CPU time: robust to a shared machine
-        paper.append(paper_us)
+        if "time" in options:
+            us = b[options["time"]]
+        else:
+            scale = {"ns": 1e-3, "us": 1.0, "ms": 1e3}[b["time_unit"]]
+            us = b["cpu_time"] * scale
+        p99 = b.get(options["p99"]) if "p99" in options else None
+        if "floor_multiple" in options:
+            multiple = b.get(options["floor_multiple"])
+            share = 1.0 / multiple if multiple else None
+        else:
+            share = b.get("peak_share")
+        rows.append((label, us, paper_us, p99, b.get("FLOP"), share))
+    labels = [r[0] for r in rows]
+    ours = [r[1] for r in rows]
+    paper = [r[2] for r in rows]
     fig, ax = plt.subplots(figsize=(max(8, 1.3 * len(labels)), 4.5))
     x = range(len(labels))
-    ax.bar([i - 0.2 for i in x], ours, 0.4, label="rlmpc (this machine)")
+    ax.bar([i - 0.2 for i in x], ours, 0.4, label="rlmpc (this machine), median")
+    tails = [(i - 0.2, r[3]) for i, r in zip(x, rows) if r[3] is not None]
+    if tails:
+        ax.plot([t[0] for t in tails], [t[1] for t in tails], "k_", markersize=14, label="rlmpc p99")
     ax.bar([i + 0.2 for i in x], [p if p is not None else 0 for p in paper], 0.4,
            label="paper (Table IV)")
     ax.set_yscale("log")
     ax.set_xticks(list(x))
-    ax.set_xticklabels([label.replace(" (", "\n(").replace(", ", ",\n") for label in labels], fontsize=8)
+    ax.set_xticklabels([label.replace(" (", "\n(").replace(", ", ",\n") for label in labels], fontsize=7)
     ax.set_ylabel("time per call [us] (log)")
-    ax.set_ylim(top=max(ours + [p for p in paper if p is not None]) * 30)  # room for the legend
+    tops = ours + [p for p in paper if p is not None] + [t[1] for t in tails]
+    ax.set_ylim(top=max(tops) * 30)  # room for the legend
     ax.grid(alpha=0.3, axis="y")
     ax.legend(loc="upper left", fontsize=8)
     stamp_figure(fig, stamp)
     fig.tight_layout(rect=(0, 0.03, 1, 1))  # the stamp below the three-line labels
     fig.savefig(img / "latency.png", dpi=110)
     plt.close(fig)
-    return list(zip(labels, ours, paper))
+    return rows
+
+
+def latency_table(results, rows, calibrations):
+    """The Table IV markdown: each row's median and p99, FLOP count, share of the FMA peak."""
+    def num(v, fmt):
+        return format(v, fmt) if v is not None else "-"
+    out = ["| step | rlmpc median [us] | p99 [us] | FLOP | share of the FMA peak | paper [us] |",
+           "|---|---|---|---|---|---|"]
+    for label, us, paper, p99, flop, share in rows:
+        share_text = f"{100 * share:.1f} %" if share is not None else "-"
+        out.append(f"| {label} | {us:.4g} | {num(p99, '.4g')} | {num(flop, '.4g')} | {share_text} | "
+                   f"{paper if paper is not None else '-'} |")
+    out.append("")
+    out.append("Median: the CPU time of one call (median of the repetitions); for the two MPC rows, the "
+               "median over all their steps in 1000-step closed loops of the square reference (S3), "
+               "each step timed on its own, and p99 over the same steps. The fast path is a step whose "
+               "unconstrained plan is feasible (no QP solve, 0 iterations); the constrained step calls "
+               "the QP solver (the paper's 220 us is a QP solve). FLOP: the multiply-add work of one "
+               "call from the problem and network sizes (bench/flop_count.hpp); share: FLOP / (time x "
+               "the FMA peak of the same process, float for float code, double for double); for the "
+               "MPC rows the median step's FLOP floor / its time.")
+    for file, name in calibrations:
+        peak = median_benchmark(results, file, name)
+        if peak is not None:
+            out.append("")
+            out.append(f"This machine's single-core FMA peak in the same run ({name}): "
+                       f"{peak['GFLOPs'] / 1e9:.1f} GFLOP/s.")
+    return "\n".join(out) + "\n"
 
 
 def main():
@@ -225,16 +276,11 @@ def main():
         rows = attempt("latency", latency_figure, args.results, args.img, args.stamp,
                        config["latency"])
         if rows:
-            with open(args.results / "latency_table.md", "w") as f:
-                f.write("| step | rlmpc median CPU time [us] | paper [us] |\n|---|---|---|\n")
-                for label, us, paper in rows:
-                    f.write(f"| {label} | {us:.4g} | {paper if paper is not None else '-'} |\n")
-                if "calibration" in config:
-                    file, name = config["calibration"]
-                    peak = median_benchmark(args.results, file, name)
-                    if peak is not None:
-                        f.write(f"\nThis machine's single-core float FMA peak in the same run ({name}): "
-                                f"{peak['GFLOPs'] / 1e9:.1f} GFLOP/s.\n")
+            calibrations = config.get("calibration", [])
+            if calibrations and isinstance(calibrations[0], str):  # one [file, name] pair
+                calibrations = [calibrations]
+            (args.results / "latency_table.md").write_text(
+                latency_table(args.results, rows, calibrations))
     for line in failures:
         print("plot_results: cannot draw", line, file=sys.stderr)
     return 1 if failures else 0

@@ -92,7 +92,10 @@ cat >"$out/plots.json" <<JSON
   "training": [["Warm Start RL", "rlmpc_warm_seed*_returns.csv"],
                ["RL + MPC", "rlmpc_plus_seed*_returns.csv"]],
   "latency": [
-    ["MPC", "bench_control.json", "TableIV/MPC/double", 220.2],
+    ["MPC fast path (no QP solve, double)", "bench_control.json", "TableIV/MPC/fast_path/double", null,
+     {"time": "median_us", "p99": "p99_us", "floor_multiple": "x_floor_median"}],
+    ["MPC constrained step (QP solve, double)", "bench_control.json", "TableIV/MPC/constrained/double", 220.2,
+     {"time": "median_us", "p99": "p99_us", "floor_multiple": "x_floor_median"}],
     ["NNMPC", "bench_control.json", "TableIV/NNMPC/latency", 0.0838],
     ["Warm Start RL", "bench_control.json", "TableIV/WarmStartRL/latency", 0.0850],
     ["RL + MPC", "bench_control.json", "TableIV/RLplusMPC/latency", 0.2513],
@@ -101,7 +104,8 @@ cat >"$out/plots.json" <<JSON
     ["DDPG update (batch 128, critic 2x128)", "bench_control.json", "TableIV/DDPGupdate/critic_2x128/batch_128", null],
     ["DDPG update (batch 128, critic 1x128)", "bench_control.json", "TableIV/DDPGupdate/critic_1x128/batch_128", null]
   ],
-  "calibration": ["bench_control.json", "Calibration/FmaPeak/float"]
+  "calibration": [["bench_control.json", "Calibration/FmaPeak/float"],
+                  ["bench_control.json", "Calibration/FmaPeak/double"]]
 }
 JSON
 /usr/bin/python3 tools/plot_results.py --results "$out" --img "$img" --config "$out/plots.json" \
@@ -155,7 +159,8 @@ rel_img=img
   echo
   echo "## Table IV analog: latency per control step"
   echo
-  echo "\`build/release/bench/bench_control ${bench_args[*]}\` (median of the repetitions)"
+  echo "\`build/release/bench/bench_control ${bench_args[*]}\` (median of the repetitions; the"
+  echo "MPC's fast-path and constrained steps are shown apart, each with its p99)"
   echo
   cat "$out/latency_table.md"
   echo

@@ -1,0 +1,109 @@
+// FLOP counts of the benchmarked work, derived from the problem and network sizes (never
+// literals), and the counters that set a time against the FMA peak measured in the same process
+// (fma_peak.hpp). A FLOP floor is "the work at the peak": count / peak. Multiply-adds count 2,
+// comparisons 1; element-wise work that is O(parameters) or O(outputs) and not multiply-add
+// bound (activations, Adam, soft target updates, copies) is left out, so each floor is a lower
+// bound of the time.
+#pragma once
+
+#include <benchmark/benchmark.h>
+
+#include <cstddef>
+
+#include "fma_peak.hpp"
+
+namespace rlmpc_bench {
+
+// ---- networks (rlmpc::Mlp: kLayerInputs / kLayerOutputs) ----
+
+// One sample through every dense layer: sum_l 2 in_l out_l.
+template <typename Net>
+constexpr double forward_flops() {
+  double f = 0.0;
+  for (std::size_t l = 0; l < Net::kLayerInputs.size(); ++l) {
+    f += 2.0 * Net::kLayerInputs[l] * Net::kLayerOutputs[l];
+  }
+  return f;
+}
+
+// One sample backward: the weight gradients (one forward's worth, if parameter_gradient), the
+// deltas through layers 1..L-1 (sum_{l>=1} 2 in_l out_l) and, of the first layer's input
+// gradient, `first_layer_input_rows` rows (0: none, Net::kInputs: all; dQ/da: the action rows).
+template <typename Net>
+constexpr double backward_flops(bool parameter_gradient, int first_layer_input_rows) {
+  double f = parameter_gradient ? forward_flops<Net>() : 0.0;
+  for (std::size_t l = 1; l < Net::kLayerInputs.size(); ++l) {
+    f += 2.0 * Net::kLayerInputs[l] * Net::kLayerOutputs[l];
+  }
+  return f + 2.0 * first_layer_input_rows * Net::kLayerOutputs[0];
+}
+
+// One Ddpg::update() (rl/ddpg.hpp) on a batch, per sample:
+//   TD targets:   forward(actor') + critics forward(critic')
+//   critic steps: critics [forward(critic) + backward(critic, parameters, no input gradient)]
+//   actor step:   forward(actor) + forward(critic) + backward(critic, no parameters, action rows)
+//                 + backward(actor, parameters, no input gradient),
+// the actor step taken on `actor_steps` of the updates (1 for DDPG, 1 / policy_delay for TD3).
+// Batch 64, actor 10-128-1, critic 11-128-128-1: 218368 per sample, 14.0 MFLOP per update.
+template <typename Actor, typename Critic>
+constexpr double ddpg_update_flops(int batch, int critics = 1, double actor_steps = 1.0) {
+  const double targets = forward_flops<Actor>() + critics * forward_flops<Critic>();
+  const double critic_steps = critics * (forward_flops<Critic>() + backward_flops<Critic>(true, 0));
+  const double actor_step = forward_flops<Actor>() + forward_flops<Critic>() +
+                            backward_flops<Critic>(false, Actor::kOutputs) + backward_flops<Actor>(true, 0);
+  return batch * (targets + critic_steps + actor_steps * actor_step);
+}
+
+// ---- the MPC step (mpc/linear_mpc.hpp, mpc/condensed_qp.hpp, qp/active_set_solver.hpp) ----
+// P = kPredictions = N NU + N NS (the plan [U*; X_c*]), r = referenced state components whose
+// window is nonzero (the reference map's columns actually used: N per component), items = NV + NC.
+
+// Fast path: plan = M_x x0 + M_r R (2 P NX + 2 P N r) and the feasibility scan of the plan
+// against both bounds (2 P comparisons).
+template <typename MpcT>
+constexpr double mpc_fast_path_flops(int nonzero_references) {
+  constexpr int kP = MpcT::Problem::kPredictions;
+  return 2.0 * kP * MpcT::kStates + 2.0 * kP * MpcT::kHorizon * nonzero_references + 2.0 * kP;
+}
+
+// One working-set change with q constraints in the working set: the two triangular solves with
+// R (q x q; R' d1 = w and R r = d1: q^2 multiply-adds, 2 q^2 flops), and over all items one column
+// update of the constraint values (2 items) and the scaled violation scan (4 items).
+template <typename MpcT>
+constexpr double mpc_working_set_change_flops(int q) {
+  constexpr int kItems = MpcT::kVariables + MpcT::kRows;
+  return 2.0 * q * q + 6.0 * kItems;
+}
+
+// A step that calls the solver: the fast path's work (done first, found infeasible), the linear
+// term f (2 NU_N NX + 2 NU_N N r, NU_N = N NU), the row bounds (2 N NS NX + 2 NC), the solver's
+// initial mat-vec [z0; A z0] = -G(:, bounds) f (2 (NV + NC) NV), the first scan (4 items) and
+// `iterations` working-set changes at the final working-set size q (an upper bound of the
+// sizes on the way when the warm start grows, a lower one when it shrinks).
+template <typename MpcT>
+constexpr double mpc_solver_step_flops(int nonzero_references, int iterations, int q) {
+  using P = typename MpcT::Problem;
+  constexpr int kNv = MpcT::kVariables;
+  constexpr int kNc = MpcT::kRows;
+  const double f = 2.0 * P::kInputVariables * MpcT::kStates +
+                   2.0 * P::kInputVariables * MpcT::kHorizon * nonzero_references;
+  const double rows = 2.0 * (kNc / 2) * MpcT::kStates + 2.0 * kNc;  // N NS = NC / 2 offsets
+  const double solve = 2.0 * (kNv + kNc) * kNv + 4.0 * (kNv + kNc);
+  return mpc_fast_path_flops<MpcT>(nonzero_references) + f + rows + solve +
+         iterations * mpc_working_set_change_flops<MpcT>(q);
+}
+
+// ---- counters ----
+
+// "FLOP" per iteration, the peak used ("peak_GFLOPs", this process's, fma_peak.hpp) and
+// "peak_share" = FLOP / (time per iteration x peak): the share of the peak the work reached
+// (1 / share = the time as a multiple of its floor). The time is the one Google Benchmark
+// reports (CPU time, or the manual time of a UseManualTime benchmark).
+inline void flop_counters(benchmark::State& state, double flops_per_iteration, double peak_gflops) {
+  state.counters["FLOP"] = flops_per_iteration;
+  state.counters["peak_GFLOPs"] = peak_gflops;
+  state.counters["peak_share"] = benchmark::Counter(flops_per_iteration / (peak_gflops * 1e9),
+                                                    benchmark::Counter::kIsIterationInvariantRate);
+}
+
+}  // namespace rlmpc_bench
