@@ -86,8 +86,8 @@ void run_throughput(benchmark::State& state, PolicyT& policy) {
 // steps per second; a sum rather than a mean keeps --benchmark_min_time=0.001 runs to a few
 // passes); counters median_us, p99_us, max_us (and x_floor_*: each step over its own FLOP floor)
 // of those steps over all passes, their share of the pass (steps_share), mean QP iterations
-// (iter_mean), FLOP (of those steps, per pass) and peak_share. Read the per-step figures from the
-// counters, not from the Time column.
+// (iter_mean), FLOP (mean per step) and peak_share (those steps' FLOP / their time / peak).
+// Read the per-step figures from the counters, not from the Time column.
 template <typename Scalar, bool Solver>
 void BM_Mpc(benchmark::State& state) {
   using PaperMpc = rlmpc::Mpc<4, 1, 50, Scalar>;
@@ -126,6 +126,7 @@ void BM_Mpc(benchmark::State& state) {
   }
   rlmpc_bench::step_counters(state, std::move(samples), peak, false);
   rlmpc_bench::flop_counters(state, flops / static_cast<double>(state.iterations()), peak);
+  state.counters["FLOP"] = flops / static_cast<double>(selected);  // per step (the rate used the pass)
   state.SetItemsProcessed(selected);
   state.counters["steps_share"] = static_cast<double>(selected) / static_cast<double>(steps);
   state.counters["iter_mean"] = static_cast<double>(iterations) / static_cast<double>(selected);

@@ -1,7 +1,9 @@
 // Per-control-step latency of the paper's MPC and DRMPC (N = 50, Ts = 0.01 s, |u| <= 12 V, soft
 // |x1| <= 2 rad) over full closed loops of the scenarios of issue 3 (bench/mpc_scenarios.hpp:
-// S1 sin t, S2 1.4 sin t, S3 square +-1.9 period 2 s, S4 0.5 sin t with alpha_dot kicks), a
-// cold first step, and construction (condensing and the solver's set-up).
+// S1 sin t, S2 1.4 sin t, S3 square +-1.9 period 2 s, S4 0.5 sin t with alpha_dot kicks), cold
+// first steps (*ColdSteps: every state of the S1/S3/S4 closed loops solved right after reset();
+// ColdSolveAtSquareJump: one such state, repeated), and construction (condensing and the
+// solver's set-up).
 //
 // Each scenario is recorded once in closed loop and replayed (controller reset per pass, every
 // step() timed on its own with a steady clock; manual time = the pass). Counters
@@ -35,8 +37,10 @@ constexpr int kSteps = rlmpc_bench::kScenarioSteps;
 using PaperMpc = rlmpc::Mpc<4, 1, kN>;
 using PaperDrmpc = rlmpc::Drmpc<4, 1, kN, 10>;
 
+// cold: reset() before every step, so every state of the closed loop is solved as a first step
+// after construction or reset (no warm start): the distribution of cold first steps.
 template <typename Controller>
-void replay(benchmark::State& state, Scenario s) {
+void replay(benchmark::State& state, Scenario s, bool cold = false) {
   const double peak = rlmpc_bench::peak_gflops<double>();
   auto controller = std::make_unique<Controller>(rlmpc_bench::paper_model<double>(),
                                                  rlmpc::qube_paper_mpc_settings<double>());
@@ -56,6 +60,7 @@ void replay(benchmark::State& state, Scenario s) {
     double pass = 0.0;
     for (int k = 0; k < kSteps; ++k) {
       rlmpc_bench::fill_scenario_window(s, k, w);
+      if (cold) controller->reset();
       const auto step = rlmpc_bench::timed_step(*controller, states[static_cast<std::size_t>(k)], w);
       pass += step.us;
       flops += step.flops;
@@ -90,10 +95,16 @@ void BM_DrmpcSine(benchmark::State& s) { replay<PaperDrmpc>(s, Scenario::Sine); 
 void BM_DrmpcSine14(benchmark::State& s) { replay<PaperDrmpc>(s, Scenario::Sine14); }
 void BM_DrmpcSquare(benchmark::State& s) { replay<PaperDrmpc>(s, Scenario::Square); }
 void BM_DrmpcKickedSine(benchmark::State& s) { replay<PaperDrmpc>(s, Scenario::KickedSine); }
+void BM_MpcSineColdSteps(benchmark::State& s) { replay<PaperMpc>(s, Scenario::Sine, true); }
+void BM_MpcSquareColdSteps(benchmark::State& s) { replay<PaperMpc>(s, Scenario::Square, true); }
+void BM_MpcKickedSineColdSteps(benchmark::State& s) { replay<PaperMpc>(s, Scenario::KickedSine, true); }
 BENCHMARK(BM_MpcSine)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcSine14)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcSquare)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcKickedSine)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcSineColdSteps)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcSquareColdSteps)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcKickedSineColdSteps)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DrmpcSine)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DrmpcSine14)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DrmpcSquare)->UseManualTime()->Unit(benchmark::kMillisecond);
