@@ -141,7 +141,7 @@ void BM_MpcColdSolveAtSquareJump(benchmark::State& state) {
   }
   rlmpc_bench::step_counters(state, std::move(samples), peak, true);
   rlmpc_bench::flop_counters(state, last.flops, peak);
-  state.counters["iterations"] = last.iterations;
+  state.counters["qp_iterations"] = last.iterations;  // not "iterations": JSON has that key
   state.counters["active_rows"] = last.rows;
 }
 BENCHMARK(BM_MpcColdSolveAtSquareJump)->UseManualTime()->Unit(benchmark::kMicrosecond);
