@@ -256,8 +256,9 @@ void BM_TrainerStep(benchmark::State& state) {
   const double updates = static_cast<double>(learner->critic_updates() - updates_before);
   const double steps = static_cast<double>(state.iterations());
   state.counters["update_share"] = updates / steps;
-  rlmpc_bench::flop_counters(
-      state, updates / steps * rlmpc_bench::ddpg_update_flops<Net, Critic2>(64) + 2 * rlmpc_bench::forward_flops<Net>(), peak);
+  const double flops = updates / steps * rlmpc_bench::ddpg_update_flops<Net, Critic2>(64) +
+                       2 * rlmpc_bench::forward_flops<Net>();
+  rlmpc_bench::flop_counters(state, flops, peak);
 }
 BENCHMARK(BM_TrainerStep)->Name("RLMPC/trainer_step/plus_lab_batch64")->Unit(benchmark::kMicrosecond);
 

@@ -53,8 +53,8 @@ template <typename Scalar>
 void BM_FmaPeak(benchmark::State& state) {
   FmaKernel<Scalar> kernel;
   for (auto _ : state) kernel.run();
-  state.counters["GFLOPs"] = benchmark::Counter(FmaKernel<Scalar>::kFlops, benchmark::Counter::kIsIterationInvariantRate,
-                                                benchmark::Counter::kIs1000);
+  state.counters["GFLOPs"] = benchmark::Counter(
+      FmaKernel<Scalar>::kFlops, benchmark::Counter::kIsIterationInvariantRate, benchmark::Counter::kIs1000);
 }
 
 // This process's peak in GFLOP/s for Scalar (see above): ~25 ms (float) or ~50 ms (double) on first call, cached after.
