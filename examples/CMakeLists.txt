@@ -91,6 +91,18 @@ if(RLMPC_BUILD_TESTS)
   rlmpc_example_expect(unwritable_out_file train_nnmpc 2 "--out /proc/rlmpc-no/n.rlw: cannot write there"
                        ARGS --out /proc/rlmpc-no/n.rlw)
 
+  # A disk that fills up during training (a file-size limit of 2-4 kB, SIGXFSZ ignored, below
+  # the 6292-byte weight file): the error names the path and the failed write, and says where
+  # the trained network went (here the rescue copy hits the same limit, so "nowhere"); exit 1.
+  # (No ';' in the sh command: expect_exit.cmake receives it as a CMake list.)
+  add_test(NAME example_flags.out_fills_up_after_training
+           COMMAND ${CMAKE_COMMAND} -DCODE=1
+                   "-DMATCH=full.rlw: writing .*full.rlw.tmp.* failed: File too large.*the trained network could not be saved anywhere"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake --
+                   sh -c "trap '' XFSZ && ulimit -f 4 && exec \"$0\" --quiet --out ${rlmpc_scratch}/full.rlw"
+                   $<TARGET_FILE:train_nnmpc>)
+  set_tests_properties(example_flags.out_fills_up_after_training PROPERTIES LABELS "examples;hostile")
+
   # Input files: never a silent substitute.
   rlmpc_example_expect(missing_nnmpc train_rlmpc 2 "--nnmpc ${rlmpc_scratch}/missing.rlw: no such file"
                        ARGS --nnmpc ${rlmpc_scratch}/missing.rlw --out ${rlmpc_scratch})

@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -55,6 +56,25 @@ struct Options {
 
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// The trained network is minutes of work: if --out cannot be written after all (the disk
+// filled up during training; the path was checked writable before it), it is saved next to the
+// system's temporary files instead and the error names both paths, so nothing is lost.
+void save_or_rescue(const Network& network, const std::string& out) {
+  try {
+    rlmpc::save_weights(network, out);
+  } catch (const std::exception& e) {
+    const std::string rescue =
+        (std::filesystem::temp_directory_path() / "train_nnmpc.rescue.rlw").string();
+    std::string where = "could not be saved anywhere";
+    try {
+      rlmpc::save_weights(network, rescue);
+      where = "was saved to " + rescue + " instead";
+    } catch (const std::exception&) {
+    }
+    throw std::runtime_error(std::string(e.what()) + "; the trained network " + where);
+  }
 }
 
 int train(const Options& options) {
@@ -153,7 +173,7 @@ int train(const Options& options) {
   std::printf("Validation MSE %.5f V^2 (RMS %.3f V) after %.1f s\n", last_validation_mse,
               std::sqrt(last_validation_mse), seconds_since(start));
 
-  rlmpc::save_weights(*network, options.out);
+  save_or_rescue(*network, options.out);
   std::printf("Weights written to %s\n", options.out.c_str());
   if (options.ship) {
     const std::string dir = std::string(RLMPC_SOURCE_DIR) + "/examples/weights/";

@@ -263,7 +263,9 @@ class ActiveSetSolver {
       return false;
     }
     std::copy(bounds.begin(), bounds.end(), bound_states_.begin());
-    std::copy(rows.begin(), rows.end(), row_states_.begin());
+    // (No rows with NC = 0: copying into a std::array of size 0 is a memmove to a null pointer,
+    // which g++ 12 -O2 reports as -Wnonnull.)
+    if constexpr (NC != 0) std::copy(rows.begin(), rows.end(), row_states_.begin());
     return true;
   }
 
@@ -357,11 +359,23 @@ class ActiveSetSolver {
       return false;
     }
     if (!f.allFinite()) return false;
-    lo_.head(n_) = lb;
-    up_.head(n_) = ub;
-    if constexpr (NC != 0) {
-      lo_.tail(m_) = lbA;
-      up_.tail(m_) = ubA;
+    if constexpr (kDynamic) {
+      lo_.head(n_) = lb;
+      up_.head(n_) = ub;
+      if constexpr (NC != 0) {
+        lo_.tail(m_) = lbA;
+        up_.tail(m_) = ubA;
+      }
+    } else {
+      // Fixed-size blocks for fixed sizes: a run-time-sized copy into a small fixed vector
+      // makes g++ 12 -O2 -march=native report a false -Warray-bounds (it cannot see that the
+      // size check rules out the 8-wide AVX-512 packet loop) in users' -Werror builds.
+      lo_.template head<NV>() = lb;
+      up_.template head<NV>() = ub;
+      if constexpr (NC != 0) {
+        lo_.template tail<NC>() = lbA;
+        up_.template tail<NC>() = ubA;
+      }
     }
     // NaN fails every comparison, so `lo <= up` also rejects it.
     if (!((lo_.array() <= up_.array()) && (lo_.array() < kInf) && (up_.array() > -kInf)).all()) {
