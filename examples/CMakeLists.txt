@@ -90,8 +90,12 @@ if(RLMPC_BUILD_TESTS)
                        ARGS --out ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt)
   rlmpc_example_expect(unwritable_out_file train_nnmpc 2 "--out /proc/rlmpc-no/n.rlw: cannot write there"
                        ARGS --out /proc/rlmpc-no/n.rlw)
+  # --smoke's network is not usable: never shipped, and not a variant of the full run.
+  rlmpc_example_expect(smoke_not_shipped train_nnmpc 2 "--smoke excludes --ship" ARGS --smoke --ship)
+  rlmpc_example_expect(smoke_not_full train_nnmpc 2 "--full excludes --smoke" ARGS --smoke --full)
 
-  # A disk that fills up during training (a file-size limit of 2-4 kB, SIGXFSZ ignored, below
+  # A disk that fills up during training (--smoke: seconds of training, also under the
+  # sanitizers, where the short run took 65 s; a file-size limit of 2-4 kB, SIGXFSZ ignored, below
   # the 6292-byte weight file): the error names the path and the failed write, and says where
   # the trained network went (here the rescue copy hits the same limit, so "nowhere"); exit 1.
   # (No ';' in the sh command: expect_exit.cmake receives it as a CMake list.)
@@ -99,7 +103,7 @@ if(RLMPC_BUILD_TESTS)
            COMMAND ${CMAKE_COMMAND} -DCODE=1
                    "-DMATCH=full.rlw: writing .*full.rlw.tmp.* failed: File too large.*the trained network could not be saved anywhere"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake --
-                   sh -c "trap '' XFSZ && ulimit -f 4 && exec \"$0\" --quiet --out ${rlmpc_scratch}/full.rlw"
+                   sh -c "trap '' XFSZ && ulimit -f 4 && exec \"$0\" --smoke --quiet --out ${rlmpc_scratch}/full.rlw"
                    $<TARGET_FILE:train_nnmpc>)
   set_tests_properties(example_flags.out_fills_up_after_training PROPERTIES LABELS "examples;hostile")
 

@@ -5,10 +5,12 @@
 // closed loop against the MPC on Table II's references (sin(t), 0.8 sin(t), sin(2t), x0 = 0,
 // linear and nonlinear plant, J_ac over 7 s).
 //
-//   ./train_nnmpc [--full] [--ship] [--quiet] [--out FILE] [--seed S]
+//   ./train_nnmpc [--full | --smoke] [--ship] [--quiet] [--out FILE] [--seed S]
 //     default  a short run for CI (seconds); writes FILE (default nnmpc_qube_float.rlw in the
 //              working directory, i.e. the build tree), never the shipped weights
 //     --full   the run that produced the shipped weights (docs/nnmpc.md)
+//     --smoke  every stage on a tiny dataset (the network is not usable): for the tests of the
+//              program's own behaviour (its outputs, its errors), which run under sanitizers too
 //     --ship   also write examples/weights/nnmpc_qube_float.rlw and .hpp in the source tree
 //     --quiet  no per-epoch lines
 
@@ -48,6 +50,7 @@ using NonlinearPlant = rlmpc::RungeKuttaPlant<rlmpc::QubeServo2<double>>;
 
 struct Options {
   bool full = false;
+  bool smoke = false;
   bool ship = false;
   bool quiet = false;
   std::string out = "nnmpc_qube_float.rlw";
@@ -94,6 +97,12 @@ int train(const Options& options) {
     settings.dagger_rounds = 1;
     settings.dagger_rollouts = 40;
   }
+  if (options.smoke) {
+    settings.random_samples = 2000;
+    settings.expert_rollouts = 4;
+    settings.dagger_rounds = 1;
+    settings.dagger_rollouts = 2;
+  }
   auto generator = std::make_unique<Generator>(*drmpc, settings.dataset);
 
   // The fit: a step-decayed learning rate (three train_supervised stages per round, each with
@@ -105,9 +114,11 @@ int train(const Options& options) {
   };
   const std::vector<Stage> first_round = options.full
                                              ? std::vector<Stage>{{1e-3f, 40}, {3e-4f, 20}, {1e-4f, 20}}
-                                             : std::vector<Stage>{{1e-3f, 25}, {3e-4f, 10}};
-  const std::vector<Stage> later_rounds = options.full ? std::vector<Stage>{{3e-4f, 15}, {1e-4f, 15}}
-                                                       : std::vector<Stage>{{3e-4f, 10}};
+                                             : options.smoke ? std::vector<Stage>{{1e-3f, 2}}
+                                                             : std::vector<Stage>{{1e-3f, 25}, {3e-4f, 10}};
+  const std::vector<Stage> later_rounds = options.full    ? std::vector<Stage>{{3e-4f, 15}, {1e-4f, 15}}
+                                           : options.smoke ? std::vector<Stage>{{3e-4f, 1}}
+                                                           : std::vector<Stage>{{3e-4f, 10}};
   double last_validation_mse = 0;
   auto fit = [&](Network& net, const Dataset& d, int round) {
     const Eigen::MatrixXf inputs = d.features().cast<float>();
@@ -153,7 +164,7 @@ int train(const Options& options) {
 
   std::printf("NNMPC training (%s run): %d random samples, %d DRMPC rollouts, %d DAgger rounds of %d "
               "rollouts, %d-step rollouts, seed %llu\n",
-              options.full ? "full" : "short", settings.random_samples, settings.expert_rollouts,
+              options.full ? "full" : (options.smoke ? "smoke" : "short"), settings.random_samples, settings.expert_rollouts,
               settings.dagger_rounds, settings.dagger_rollouts, settings.dataset.rollout_steps,
               static_cast<unsigned long long>(options.seed));
   auto network = std::make_unique<Network>();
@@ -207,6 +218,7 @@ int train(const Options& options) {
   }
   std::printf("Largest |NNMPC - MPC| J_ac difference: %.2f %% (target <= 2 %%). Total time %.1f s.\n",
               worst, seconds_since(start));
+  if (options.smoke) std::printf("(--smoke: the network is barely trained, so these figures only show that the check runs.)\n");
   return 0;
 }
 
@@ -218,8 +230,11 @@ int main(int argc, char** argv) {
                "the weight file, then a closed-loop check against the MPC on Table II's references.",
                "train_nnmpc");
   rlmpc_examples::configure(app);
-  app.add_flag("--full", o.full, "the run that produced the shipped weights (default: a short run for CI)");
-  app.add_flag("--ship", o.ship, "also write examples/weights/nnmpc_qube_float.{rlw,hpp} in the source tree");
+  auto* full = app.add_flag("--full", o.full, "the run that produced the shipped weights (default: a short run for CI)");
+  app.add_flag("--smoke", o.smoke, "every stage on a tiny dataset, seconds (the network is not usable): for tests")
+      ->excludes(full);
+  app.add_flag("--ship", o.ship, "also write examples/weights/nnmpc_qube_float.{rlw,hpp} in the source tree")
+      ->excludes("--smoke");
   app.add_flag("--quiet", o.quiet, "no per-epoch progress lines");
   app.add_option("--out", o.out, "weight file to write (never the shipped one)")->type_name("FILE");
   rlmpc_examples::add_number(app, "--seed", o.seed, "seed of the data, the split and the initialisation",

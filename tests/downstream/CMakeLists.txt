@@ -1,5 +1,6 @@
-# Proves every way of consuming rlmpc, with README.md's code sample as the consumer program:
-# find_package after `cmake --install`, add_subdirectory of the source tree, and pkg-config.
+# Proves every way of consuming rlmpc: find_package after `cmake --install` (with README.md's
+# code sample as the consumer program), add_subdirectory of the source tree and pkg-config (with
+# consumer_smoke.cpp: every public header, through the path's flags only).
 # Each consumer is a tiny project (or one compiler call) run by CTest itself with the same
 # compiler as this build, so a broken install or a README sample that no longer compiles, or
 # no longer tracks its reference, fails a test.
@@ -56,7 +57,7 @@ find_program(RLMPC_PKG_CONFIG pkg-config)
 if(RLMPC_PKG_CONFIG)
   add_test(NAME downstream.pkg_config
     COMMAND ${CMAKE_COMMAND} -DPKG_CONFIG=${RLMPC_PKG_CONFIG} -DPREFIX=${prefix}
-            -DCXX=${CMAKE_CXX_COMPILER} -DSOURCE=${RLMPC_README_SAMPLE}
+            -DCXX=${CMAKE_CXX_COMPILER} -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumer_smoke.cpp
             -DBINARY=${CMAKE_BINARY_DIR}/downstream/pkg_config_consumer
             -DEXPECTED_VERSION=${PROJECT_VERSION}
             -P ${CMAKE_CURRENT_SOURCE_DIR}/pkg_config_consumer.cmake)
