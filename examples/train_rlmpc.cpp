@@ -105,7 +105,7 @@ int train_or_evaluate(const Options& o, bool stand_in) {
 
   // Table III: MPC and NNMPC, then both architectures trained on every seed and evaluated.
   Report report(o, nnmpc, Arch::WarmStartRl, false);
-  const auto table = rlmpc::run_rlmpc_table3(nnmpc, observations, o.run, o.table, o.out, report);
+  const auto table = rlmpc::run_qube_rlmpc_table3(nnmpc, observations, o.run, o.table, o.out, report);
   print_table3(table, o, stand_in);
   return table.any_fault ? 1 : 0;
 }

@@ -5,7 +5,7 @@
 // over seeds and the spread (min..max) of the per-seed costs (rlmpc_cost_spread).
 //
 //   RlmpcTable3Settings table;                                      // 5 amplitudes, seeds 1-5
-//   auto result = run_rlmpc_table3(nnmpc, observations, settings, table, out_dir, observer);
+//   auto result = run_qube_rlmpc_table3(nnmpc, observations, settings, table, out_dir, observer);
 //   CostSpread s = result.spread(RlmpcArchitecture::RlPlusMpc, 2);  // 1.0 sin(t)
 //
 // With a non-empty `out_dir`: the 7-14 s trajectories of MPC, NNMPC and of the first seed of
@@ -154,10 +154,11 @@ void rlmpc_table3_baselines(const Net& nnmpc, const RlmpcExperimentSettings& o, 
   }
 }
 
-// The whole table (header comment): baselines, then seeds runs of Warm Start RL, then of
-// RL + MPC. Throws std::invalid_argument on invalid settings.
-template <typename Observer = RlmpcTable3Observer>
-RlmpcTable3Result run_rlmpc_table3(const QubeRlmpcNet& nnmpc, const NnmpcObservations<QubeRlmpcNet>& observations,
+// The whole table (header comment) with the learner type Learner (rl/ddpg.hpp's Ddpg on Net):
+// the baselines, then table.seeds runs of Warm Start RL, then of RL + MPC, each evaluated on
+// every amplitude. Throws std::invalid_argument on invalid settings.
+template <typename Learner, typename Net, typename Observer = RlmpcTable3Observer>
+RlmpcTable3Result run_rlmpc_table3(const Net& nnmpc, const NnmpcObservations<Net>& observations,
                                    const RlmpcExperimentSettings& o, const RlmpcTable3Settings& table,
                                    const std::filesystem::path& out_dir, Observer&& observer = Observer{}) {
   validate(o);
@@ -169,7 +170,7 @@ RlmpcTable3Result run_rlmpc_table3(const QubeRlmpcNet& nnmpc, const NnmpcObserva
     for (int s = 0; s < table.seeds; ++s) {
       const auto seed = static_cast<std::uint64_t>(table.first_seed + s);
       observer.on_run_start(arch, seed);
-      const auto run = run_qube_rlmpc_training(arch, nnmpc, observations, o, seed, observer);
+      const auto run = run_rlmpc_training<Learner>(arch, nnmpc, observations, o, seed, observer);
       result.total_seconds += run.seconds;
       ++result.runs;
       result.any_fault = result.any_fault || run.fault || run.lab_counters.hard_violations > 0 ||
@@ -182,6 +183,17 @@ RlmpcTable3Result run_rlmpc_table3(const QubeRlmpcNet& nnmpc, const NnmpcObserva
     }
   }
   return result;
+}
+
+// The QUBE table with the critic of settings.critic_layers (1: 1x128, 2: 2x128).
+template <typename Observer = RlmpcTable3Observer>
+RlmpcTable3Result run_qube_rlmpc_table3(const QubeRlmpcNet& nnmpc, const NnmpcObservations<QubeRlmpcNet>& observations,
+                                        const RlmpcExperimentSettings& o, const RlmpcTable3Settings& table,
+                                        const std::filesystem::path& out_dir, Observer&& observer = Observer{}) {
+  if (o.critic_layers == 1) {
+    return run_rlmpc_table3<QubeRlmpcLearner<QubeRlmpcCriticOneHidden>>(nnmpc, observations, o, table, out_dir, observer);
+  }
+  return run_rlmpc_table3<QubeRlmpcLearner<QubeRlmpcCriticTwoHidden>>(nnmpc, observations, o, table, out_dir, observer);
 }
 
 }  // namespace rlmpc

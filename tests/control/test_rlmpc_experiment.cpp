@@ -1,0 +1,290 @@
+// The library's Algorithm 1 harness (control/rlmpc_experiment_settings.hpp, rlmpc_checkpoint.hpp,
+// rlmpc_training_run.hpp, rlmpc_table3.hpp): settings refused naming the field; checkpoint
+// selection keeps the actor with the lowest evaluation cost and rolls a drifting learner back to
+// the best one (a fake learner whose "actor" is an id with a known cost, then a tiny real run);
+// the Table III aggregate is the mean/min/max of the per-seed costs the run returns.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "control/rlmpc_trainer_fixture.hpp"
+#include "rlmpc/control/rlmpc_checkpoint.hpp"
+#include "rlmpc/control/rlmpc_experiment_settings.hpp"
+#include "rlmpc/control/rlmpc_table3.hpp"
+#include "rlmpc/control/rlmpc_training_run.hpp"
+
+namespace rlmpc {
+namespace experiment_test {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// `change(settings)` makes validate throw std::invalid_argument whose message names `field`.
+template <typename Settings, typename Change>
+void expect_refused(Change change, const std::string& field) {
+  Settings s;
+  change(s);
+  try {
+    validate(s);
+    ADD_FAILURE() << field << ": accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+  }
+}
+
+TEST(HostileRlmpcExperimentSettings, RefusesBadValuesNamingTheField) {
+  using S = RlmpcExperimentSettings;
+  EXPECT_NO_THROW(validate(S{}));
+  const float inf = std::numeric_limits<float>::infinity();
+  expect_refused<S>([](S& s) { s.lab_episodes = 0; }, "lab_episodes");
+  expect_refused<S>([](S& s) { s.pretrain_episodes = -1; }, "pretrain_episodes");
+  expect_refused<S>([](S& s) { s.critic_layers = 3; }, "critic_layers");
+  expect_refused<S>([](S& s) { s.tau = 0; }, "tau");
+  expect_refused<S>([](S& s) { s.critic_lr = static_cast<float>(kNaN); }, "critic_lr");
+  expect_refused<S>([](S& s) { s.actor_lr = -1e-5f; }, "actor_lr");
+  expect_refused<S>([](S& s) { s.warm_actor_lr = 2; }, "warm_actor_lr");
+  expect_refused<S>([=](S& s) { s.reward_scale = inf; }, "reward_scale");
+  expect_refused<S>([](S& s) { s.anchor = -1; }, "anchor");
+  expect_refused<S>([](S& s) { s.updates_per_step = 1001; }, "updates_per_step");
+  expect_refused<S>([](S& s) { s.shield_horizon = 0; }, "shield_horizon");
+  expect_refused<S>([](S& s) { s.recovery_rate = 0; }, "recovery_rate");
+  expect_refused<S>([=](S& s) { s.shield_alpha = inf; }, "shield_alpha");
+  expect_refused<S>([](S& s) { s.checkpoint.eval_every = 0; }, "eval_every");
+  expect_refused<S>([](S& s) { s.checkpoint.revert_lr = 0; }, "revert_lr");
+}
+
+TEST(HostileCheckpointSettings, RefusesBadValuesNamingTheField) {
+  using S = CheckpointSettings;
+  expect_refused<S>([](S& s) { s.eval_phases = 0; }, "eval_phases");
+  expect_refused<S>([](S& s) { s.eval_phase = kNaN; }, "eval_phase");
+  expect_refused<S>([](S& s) { s.revert = -0.1; }, "revert");
+  expect_refused<S>([](S& s) { s.warm_revert = kNaN; }, "warm_revert");
+  expect_refused<S>([](S& s) { s.revert_lr = 1.5; }, "revert_lr");
+  expect_refused<S>([](S& s) { s.actor_lr_decay = -1; }, "actor_lr_decay");
+  expect_refused<S>([](S& s) { s.selection = static_cast<CheckpointSelection>(7); }, "selection");
+}
+
+TEST(HostileRlmpcTable3Settings, RefusesBadValuesNamingTheField) {
+  using S = RlmpcTable3Settings;
+  expect_refused<S>([](S& s) { s.amplitudes.clear(); }, "amplitudes");
+  expect_refused<S>([](S& s) { s.amplitudes.push_back(kNaN); }, "amplitudes");
+  expect_refused<S>([](S& s) { s.seeds = 0; }, "seeds");
+  expect_refused<S>([](S& s) { s.first_seed = -1; }, "first_seed");
+  EXPECT_THROW((void)rlmpc_cost_spread({}, 0), std::invalid_argument);
+  EXPECT_THROW((void)rlmpc_cost_spread({{1.0}}, 1), std::invalid_argument);
+}
+
+// A learner whose actor is an id (the lab episode that "produced" it), with the checkpoint
+// interface of Ddpg: save/restore copy the id, the learning rates are observable.
+struct FakeLearner {
+  struct Actor {
+    int id = 0;
+  };
+  struct Checkpoint {
+    int id = -1;
+  };
+  struct Settings {
+    float actor_learning_rate = 1e-3f;
+  };
+  Actor current;
+  Settings base;
+  float actor_lr = 1e-3f;
+  float critic_lr = 1e-2f;
+  int restores = 0;
+  [[nodiscard]] const Actor& actor() const { return current; }
+  void save(Checkpoint& c) const { c.id = current.id; }
+  void restore(const Checkpoint& c) {
+    current.id = c.id;
+    ++restores;
+  }
+  [[nodiscard]] const Settings& settings() const { return base; }
+  [[nodiscard]] float critic_learning_rate() const { return critic_lr; }
+  void set_learning_rates(float a, float c) {
+    actor_lr = a;
+    critic_lr = c;
+  }
+};
+
+struct FakeEpisode {
+  double episode_return = 0;
+};
+
+// Runs `costs.size() - 1` lab episodes: episode n makes actor n (cost costs[n]); evaluates
+// after every episode. Returns the ids evaluated in order.
+std::vector<int> fake_run(RlmpcCheckpoint<FakeLearner>& checkpoint, FakeLearner& learner,
+                          const std::vector<double>& costs) {
+  const auto cost = [&](const FakeLearner::Actor& a) { return costs[static_cast<std::size_t>(a.id)]; };
+  std::vector<int> evaluated;
+  std::vector<FakeEpisode> history;
+  checkpoint.start(cost);
+  for (std::size_t n = 1; n < costs.size(); ++n) {
+    learner.current.id = static_cast<int>(n);  // this episode's learning
+    history.push_back({});
+    checkpoint.after_episode(history, cost, [&](long, double, bool, const FakeLearner::Actor& a) { evaluated.push_back(a.id); });
+  }
+  checkpoint.finish(static_cast<long>(history.size()));
+  return evaluated;
+}
+
+TEST(RlmpcCheckpoint, EvaluationSelectionKeepsTheLowestCostActor) {
+  FakeLearner learner;
+  CheckpointSettings s;
+  s.eval_every = 1;
+  const std::vector<double> costs{1.0, 0.9, 1.2, 0.5, 0.7, 0.6};  // lowest: actor 3
+  RlmpcCheckpoint<FakeLearner> checkpoint(s, 0.0, static_cast<long>(costs.size() - 1), learner);
+  const auto evaluated = fake_run(checkpoint, learner, costs);
+  EXPECT_EQ(evaluated, (std::vector<int>{1, 2, 3, 4, 5}));
+  EXPECT_EQ(checkpoint.actor().id, 3);
+  EXPECT_EQ(checkpoint.kept_episode(), 3);
+  EXPECT_EQ(checkpoint.best_cost(), 0.5);
+  EXPECT_EQ(checkpoint.final_cost(), 0.6);
+  EXPECT_EQ(checkpoint.reverts(), 0);  // revert 0: never
+  EXPECT_EQ(learner.restores, 0);
+}
+
+TEST(RlmpcCheckpoint, EvaluatesEveryNEpisodesAndTheLast) {
+  FakeLearner learner;
+  CheckpointSettings s;
+  s.eval_every = 2;
+  const std::vector<double> costs{1.0, 0.1, 0.8, 0.9, 0.95, 0.7};  // actor 1 (cheapest) is never evaluated
+  RlmpcCheckpoint<FakeLearner> checkpoint(s, 0.0, 5, learner);
+  EXPECT_EQ(fake_run(checkpoint, learner, costs), (std::vector<int>{2, 4, 5}));
+  EXPECT_EQ(checkpoint.actor().id, 5);
+  EXPECT_EQ(checkpoint.best_cost(), 0.7);
+}
+
+TEST(RlmpcCheckpoint, RollsBackToTheBestLearnerWhenAnEvaluationCostsMoreThanOnePlusFTimesTheBest) {
+  FakeLearner learner;
+  CheckpointSettings s;
+  s.eval_every = 1;
+  s.revert_lr = 0.5;
+  // best 0.8 (actor 1): (1 + 0.1) x 0.8 = 0.88; 0.85 is tolerated, 0.95 rolls back.
+  const std::vector<double> costs{1.0, 0.8, 0.85, 0.95};
+  RlmpcCheckpoint<FakeLearner> checkpoint(s, 0.1, 3, learner);
+  fake_run(checkpoint, learner, costs);
+  EXPECT_EQ(checkpoint.reverts(), 1);
+  EXPECT_EQ(learner.restores, 1);
+  EXPECT_EQ(learner.current.id, 1);  // the learner continues from the best one
+  EXPECT_EQ(checkpoint.actor().id, 1);
+  EXPECT_FLOAT_EQ(learner.actor_lr, 1e-3f * 0.5f);  // the actor's step scaled by revert_lr
+  EXPECT_FLOAT_EQ(learner.critic_lr, 1e-2f);        // the critic's unchanged
+}
+
+TEST(RlmpcCheckpoint, ReturnSelectionKeepsTheBestTenEpisodeWindowAndLastTheFinalActor) {
+  FakeLearner learner;
+  CheckpointSettings s;
+  s.selection = CheckpointSelection::Return;
+  RlmpcCheckpoint<FakeLearner> checkpoint(s, 0.1, 14, learner);
+  const auto no_cost = [](const FakeLearner::Actor&) -> double { throw std::logic_error("Return never evaluates"); };
+  checkpoint.start(no_cost);
+  std::vector<FakeEpisode> history;
+  const std::vector<double> returns{-5, -5, -5, -5, -5, -5, -5, -5, -5, -5, -1, -9, -9, -9};  // best window ends at 11
+  for (std::size_t n = 0; n < returns.size(); ++n) {
+    learner.current.id = static_cast<int>(n + 1);
+    history.push_back({returns[n]});
+    checkpoint.after_episode(history, no_cost, [](long, double, bool, const FakeLearner::Actor&) {});
+  }
+  checkpoint.finish(14);
+  EXPECT_EQ(checkpoint.kept_episode(), 11);
+  EXPECT_EQ(checkpoint.actor().id, 11);
+  EXPECT_TRUE(std::isnan(checkpoint.best_cost()));
+
+  FakeLearner last_learner;
+  s.selection = CheckpointSelection::Last;
+  RlmpcCheckpoint<FakeLearner> last(s, 0.0, 3, last_learner);
+  fake_run(last, last_learner, {1.0, 0.1, 0.2, 0.3});
+  EXPECT_EQ(last.actor().id, 3);
+  EXPECT_EQ(last.kept_episode(), 3);
+}
+
+// A tiny real run: 1 pre-training + 3 lab episodes on the small learner of the trainer tests,
+// an evaluation after every lab episode; the observer records every evaluation.
+struct RecordingObserver : RlmpcTable3Observer {
+  std::map<long, double> evaluations;  // lab episode -> cost (per run: cleared at on_run_start)
+  std::vector<std::vector<double>> run_costs;
+  std::vector<test::SmallActor> run_actors;
+  void on_run_start(RlmpcArchitecture, std::uint64_t) { evaluations.clear(); }
+  void on_evaluation(long episode, double cost, bool, const test::SmallActor&) { evaluations[episode] = cost; }
+  void on_run(RlmpcArchitecture, std::uint64_t, const RlmpcTrainingRun<test::SmallActor>& run,
+              const std::vector<double>& costs) {
+    run_costs.push_back(costs);
+    run_actors.push_back(run.actor);
+  }
+};
+
+RlmpcExperimentSettings tiny_settings() {
+  RlmpcExperimentSettings s;
+  s.pretrain_episodes = 1;
+  s.lab_episodes = 3;
+  s.checkpoint.eval_every = 1;
+  s.checkpoint.eval_phases = 1;
+  return s;
+}
+
+TEST(RlmpcTrainingRun, DeploysTheActorWithTheLowestEvaluationCost) {
+  const auto nnmpc = test::lqr_network<float, 32>(12.0f);
+  const auto observations = nnmpc_closed_loop_observations(nnmpc);
+  const RlmpcExperimentSettings s = tiny_settings();
+  RecordingObserver observer;
+  const auto run = run_rlmpc_training<test::SmallLearner>(RlmpcArchitecture::RlPlusMpc, nnmpc, observations, s, 3,
+                                                          observer);
+  ASSERT_FALSE(run.fault);
+  ASSERT_EQ(run.lab_returns.size(), 3U);
+  ASSERT_EQ(observer.evaluations.size(), 4U);  // the initial actor and after each lab episode
+  const auto best = std::min_element(observer.evaluations.begin(), observer.evaluations.end(),
+                                     [](const auto& a, const auto& b) { return a.second < b.second; });
+  EXPECT_EQ(run.best_cost, best->second);
+  EXPECT_EQ(run.kept_episode, best->first);
+  EXPECT_EQ(run.final_cost, observer.evaluations.rbegin()->second);
+  // The deployed actor is the one that was scored: evaluated again, the same cost.
+  EXPECT_EQ(rlmpc_selection_cost(RlmpcArchitecture::RlPlusMpc, nnmpc, run.actor, s), run.best_cost);
+}
+
+TEST(RlmpcTable3, AggregateIsTheMeanMinAndMaxOfThePerSeedCosts) {
+  // By hand: seeds {1, 2}, {3, 6}, {2, 1}: amplitude 1 has mean 3, min 1, max 6.
+  const CostSpread hand = rlmpc_cost_spread({{1, 2}, {3, 6}, {2, 1}}, 1);
+  EXPECT_DOUBLE_EQ(hand.mean, 3.0);
+  EXPECT_EQ(hand.min, 1.0);
+  EXPECT_EQ(hand.max, 6.0);
+
+  const auto nnmpc = test::lqr_network<float, 32>(12.0f);
+  const auto observations = nnmpc_closed_loop_observations(nnmpc);
+  RlmpcExperimentSettings s = tiny_settings();
+  s.pretrain_episodes = 0;
+  s.lab_episodes = 1;
+  RlmpcTable3Settings table;
+  table.amplitudes = {0.5, 1.0};
+  table.seeds = 2;
+  RecordingObserver observer;
+  const RlmpcTable3Result t = run_rlmpc_table3<test::SmallLearner>(nnmpc, observations, s, table, {}, observer);
+  ASSERT_EQ(t.runs, 4);
+  ASSERT_EQ(observer.run_costs.size(), 4U);  // Warm Start RL seeds 1, 2, then RL + MPC seeds 1, 2
+  ASSERT_EQ(t.mpc.size(), 2U);
+  ASSERT_EQ(t.nnmpc.size(), 2U);
+  for (const RlmpcArchitecture a : {RlmpcArchitecture::WarmStartRl, RlmpcArchitecture::RlPlusMpc}) {
+    const auto& per_seed = t.rl[RlmpcTable3Result::index(a)];
+    ASSERT_EQ(per_seed.size(), 2U);
+    const std::size_t first_run = a == RlmpcArchitecture::WarmStartRl ? 0 : 2;
+    for (std::size_t i = 0; i < 2; ++i) {
+      const double c0 = per_seed[0][i];
+      const double c1 = per_seed[1][i];
+      EXPECT_EQ(c0, observer.run_costs[first_run][i]);
+      EXPECT_EQ(c1, observer.run_costs[first_run + 1][i]);
+      // The per-seed cost is the deployed actor's J_ac on that amplitude.
+      EXPECT_EQ(c0, evaluate_rl_actor(a, nnmpc, observer.run_actors[first_run], table.amplitudes[i], nullptr));
+      const CostSpread spread = t.spread(a, i);
+      EXPECT_DOUBLE_EQ(spread.mean, (c0 + c1) / 2);
+      EXPECT_EQ(spread.min, std::min(c0, c1));
+      EXPECT_EQ(spread.max, std::max(c0, c1));
+    }
+  }
+  EXPECT_GT(t.mpc[1], t.mpc[0]);  // a larger amplitude costs the MPC more (J_ac is a tracking cost)
+}
+
+}  // namespace experiment_test
+}  // namespace rlmpc
