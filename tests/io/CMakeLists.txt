@@ -1,6 +1,7 @@
 rlmpc_add_test(io_tests
   SOURCES test_plant_io.cpp test_state_estimator.cpp test_simulated_qube.cpp
           test_fixed_rate_loop.cpp test_faults.cpp test_lab_profile.cpp test_loop_hostile.cpp
+          test_generic_loop.cpp
   LABELS io)
 
 # Allocation-freedom of the loop: the counting operator new lives in this executable only.

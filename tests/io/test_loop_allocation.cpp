@@ -1,6 +1,7 @@
 // The loop's hot path allocates nothing: a full run (lab profile with delay, quantization,
 // friction and noise, LQR policy, estimator, J_ac, observer) and a run stopped by a fault,
-// inside ScopedNoAllocation with Eigen's runtime malloc check on.
+// inside ScopedNoAllocation with Eigen's runtime malloc check on; the same for the generic
+// instantiation on the double integrator (SimulatedLtiPlant, MeasuredPositionsShape).
 #include <gtest/gtest.h>
 
 #include "support/allocation_counter.hpp"
@@ -10,6 +11,7 @@
 #include "rlmpc/io/simulated_qube.hpp"
 #include "rlmpc/io/state_estimator.hpp"
 #include "rlmpc/reference/reference_signal.hpp"
+#include "test_double_integrator.hpp"
 #include "test_policies.hpp"
 
 namespace rlmpc {
@@ -60,6 +62,36 @@ TEST(LoopAllocation, EstimatorAndPlantStepAllocateNothing) {
     (void)estimator.update(plant.read());
   }
   EXPECT_EQ(guard.allocations(), 0u);
+}
+
+TEST(LoopAllocation, AGenericRunOnTheDoubleIntegratorAllocatesNothing) {
+  test::CartPlant plant(test::cart_plant_settings());
+  test::CartPd pd;
+  FixedRateLoop<test::CartPd, test::CartShape> loop(test::cart_loop_settings());
+  int observed = 0;
+  LoopResult<double, test::CartShape> result;
+  {
+    const test::ScopedNoAllocation guard;
+    result = loop.run(plant, pd, SquareReference<double>{.amplitude = 0.5, .period = 2.5}, 5.0,
+                      [&](const StepRecord<double, test::CartShape>&) { ++observed; });
+    EXPECT_EQ(guard.allocations(), 0u);
+  }
+  EXPECT_EQ(result.reason, StopReason::Completed);
+  EXPECT_EQ(observed, 250);
+}
+
+TEST(LoopAllocation, AGenericHardLimitStopAllocatesNothing) {
+  test::CartPlant plant(test::cart_plant_settings());
+  test::CartPd push;
+  push.kp = push.kd = 0.0;
+  push.bias = 0.5;
+  auto settings = test::cart_loop_settings();
+  settings.output_limit(0) = 0.2;
+  FixedRateLoop<test::CartPd, test::CartShape> loop(settings);
+  const test::ScopedNoAllocation guard;
+  const auto result = loop.run(plant, push, ConstantReference<double>{}, 2.0);
+  EXPECT_EQ(guard.allocations(), 0u);
+  EXPECT_EQ(result.reason, StopReason::HardConstraint);
 }
 
 }  // namespace

@@ -100,6 +100,11 @@ TEST(HostileFixedRateLoop, EveryBadSettingIsRefusedAtConstruction) {
       {"max_run_steps", [](auto& s) { s.max_run_steps = 0; }},
       {"max_run_steps", [](auto& s) { s.max_run_steps = 1LL << 40; }},
       {"AverageCost", [](auto& s) { s.cost_window_end = 1e300; }},  // 1e302 samples
+      {"AverageCost", [](auto& s) { s.cost_weights.tracking = kHostileNan; }},
+      {"AverageCost", [](auto& s) { s.cost_weights.input = -0.5; }},
+      {"cost_weights.tracked_state", [](auto& s) { s.cost_weights.tracked_state = 4; }},
+      {"cost_weights.tracked_state", [](auto& s) { s.cost_weights.tracked_state = -1; }},
+      {"cost_weights.regulated_state", [](auto& s) { s.cost_weights.regulated_state = 4; }},
       {"DerivativeFilter", [](auto& s) { s.estimator.damping = kHostileInf; }},
       {"DerivativeFilter", [](auto& s) { s.estimator.bandwidth = kHostileInf; }},
       {"DerivativeFilter", [](auto& s) { s.estimator.sample_time = kHostileNan; }},

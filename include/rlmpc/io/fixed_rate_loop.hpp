@@ -2,13 +2,21 @@
 // reference window, asks the policy for u (paper: u_k = f(x_k, W_k), equation (5)), and writes
 // u, over any PlantIo backend and any Policy. It measures each step's compute time (read to
 // write), the start jitter and deadline misses, accumulates J_ac (eval/average_cost.hpp, from
-// the measured angles, which are all the stage cost needs) and enforces the safety rules
-// (docs/io.md, "Safety rules"; hard constraints from the paper's Table "Defined Constraints"):
+// the estimated state, whose measured angles are all the QUBE's stage cost needs) and enforces
+// the safety rules (docs/io.md, "Safety rules"; hard constraints from the paper's Table
+// "Defined Constraints"):
 //
 //   missed / stale / non-finite / jumping measurement, |alpha| >= 0.5 or |theta| >= 2,
 //   a policy status other than Ok or a non-finite u, a write the backend refuses, a backend
 //   watchdog expiry, more than `max_deadline_misses` late steps
 //     -> 0 V written in the same step, amplifier disabled, run() returns the StopReason.
+//
+// The plant-specific half (measurement and command types, estimator, hard limits, glitch
+// bound) is the loop's second template parameter, a plant shape (io/loop_plant_shape.hpp):
+// FixedRateLoop<P> is the QUBE-Servo 2 (QubeShape, the limits above); FixedRateLoop<P,
+// MeasuredPositionsShape<NY, NU>> runs any plant that measures NY positions and takes NU
+// inputs (examples/double_integrator.cpp). The shape's kStates/kInputs must equal the
+// policy's, and the backend's read()/write_voltage() types the shape's, at compile time.
 //
 // A policy that never returns cannot be stopped from inside this (single-threaded) loop: the
 // backend's watchdog does it (the HIL card's watchdog on hardware, SoftwareWatchdog in
@@ -29,6 +37,7 @@
 #include "rlmpc/core/policy.hpp"
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/eval/average_cost.hpp"
+#include "rlmpc/io/loop_plant_shape.hpp"
 #include "rlmpc/io/plant_io.hpp"
 #include "rlmpc/io/state_estimator.hpp"
 #include "rlmpc/reference/horizon_window.hpp"
@@ -36,23 +45,24 @@
 
 namespace rlmpc {
 
-// Defaults: the paper's Ts and hard constraints (alpha_3 = 0.5, beta_3 = 2 rad).
-template <typename Scalar = double>
-struct LoopSettings {
+// Defaults: the paper's Ts; the plant shape's settings (the base: for the QUBE theta_limit,
+// alpha_limit, max_angle_step and estimator, the paper's hard constraints alpha_3 = 0.5,
+// beta_3 = 2 rad) are members of the same struct (settings.theta_limit).
+template <typename Scalar = double, typename Shape = QubeShape<Scalar>>
+struct LoopSettings : Shape::Settings {
   double sample_time = 0.01;     // Ts [s]
   double deadline = 0.01;        // the write must happen within this of the step's start time [s]
   int max_deadline_misses = 0;   // stop at the first late step beyond this many
-  Scalar theta_limit = Scalar(2);     // hard constraint on |theta| [rad]
-  Scalar alpha_limit = Scalar(0.5);   // hard constraint on |alpha| [rad]
-  Scalar max_angle_step = Scalar(0.5);  // a larger change between two samples is a glitch [rad]
-  Scalar voltage_limit = Scalar(15);    // commands are clamped to +-this [V]
+  Scalar voltage_limit = Scalar(15);    // every command component is clamped to +-this [V]
   double cost_window_start = 7.0;  // J_ac window [s], relative to the run's start (paper: 7-14 s)
   double cost_window_end = 14.0;
+  // The stage cost of J_ac (default: the paper's); tracked_state is also the row of the
+  // reference window that follows the reference signal.
+  StageCostWeights<Scalar> cost_weights{};
   int max_recorded_steps = 100000;  // steps whose compute time enters the median (1000 s at Ts)
   // Longest run() accepted, in samples (default 2^31 - 1, 248 days at Ts = 0.01 s): a longer
   // duration is refused with StopReason::InvalidDuration before anything is commanded.
   long long max_run_steps = kMaxRunSteps;
-  DerivativeFilterSettings<Scalar> estimator{};
 
   static constexpr long long kMaxRunSteps = 2147483647LL;     // LoopResult::steps is an int
   static constexpr int kMaxRecordedSteps = 10'000'000;        // 160 MB of timing log
@@ -63,8 +73,10 @@ enum class StopReason : std::uint8_t {
   MissedMeasurement,   // the backend reported a missed read
   StaleMeasurement,    // the timestamp did not advance
   InvalidMeasurement,  // NaN or Inf angle
-  EncoderGlitch,       // an angle jumped by more than max_angle_step in one sample
-  HardConstraint,      // |alpha| >= alpha_limit or |theta| >= theta_limit
+  EncoderGlitch,       // an angle jumped by more than max_angle_step in one sample (any
+                       // shape: a measured value by more than its glitch bound)
+  HardConstraint,      // |alpha| >= alpha_limit or |theta| >= theta_limit (any shape: a
+                       // measured value at or beyond its hard limit)
   PolicyError,         // status other than Ok, or a non-finite u
   ActuatorFault,       // the backend refused the write or reported an amplifier fault
   DeadlineMisses,      // more than max_deadline_misses late steps
@@ -102,8 +114,9 @@ struct LoopTiming {
   int deadline_misses = 0;
 };
 
-template <typename Scalar = double>
-struct LoopResult {
+// The shape's extremes are the base (QUBE: max_abs_theta, max_abs_alpha).
+template <typename Scalar = double, typename Shape = QubeShape<Scalar>>
+struct LoopResult : Shape::Extremes {
   StopReason reason = StopReason::Completed;
   int steps = 0;               // steps whose command was applied
   int stop_step = -1;          // the step at which a safety rule fired, -1 when Completed
@@ -115,19 +128,17 @@ struct LoopResult {
   // Whether the run covered the whole J_ac window (false: average_cost is over the part the
   // run reached, 0 if it stopped or ended before the window).
   bool cost_window_covered = false;
-  Scalar max_abs_theta = Scalar(0);  // largest measured |theta| and |alpha| [rad]
-  Scalar max_abs_alpha = Scalar(0);
 };
 
 // What the observer sees after each applied step.
-template <typename Scalar = double>
+template <typename Scalar = double, typename Shape = QubeShape<Scalar>>
 struct StepRecord {
   int step = 0;
   double time = 0.0;  // scheduled time relative to the run's start, k Ts [s]
-  Measurement<Scalar> measurement{};
-  Eigen::Matrix<Scalar, 4, 1> state = Eigen::Matrix<Scalar, 4, 1>::Zero();  // the estimate
-  Scalar voltage = Scalar(0);
-  Scalar reference = Scalar(0);
+  typename Shape::Measurement measurement{};
+  Eigen::Matrix<Scalar, Shape::kStates, 1> state = Eigen::Matrix<Scalar, Shape::kStates, 1>::Zero();  // the estimate
+  typename Shape::Command voltage = Shape::zero_command();  // the command written (clamped)
+  Scalar reference = Scalar(0);  // the tracked row's reference now
   double compute_time = 0.0;
   double jitter = 0.0;
 };
@@ -137,21 +148,36 @@ struct NoStepObserver {
   void operator()(const Record& /*record*/) const noexcept {}
 };
 
-// The loop for a 4-state, 1-input policy P (the QUBE-Servo 2 shape of PlantIo).
-template <typename P>
-  requires Policy<P> && (P::kStates == 4) && (P::kInputs == 1)
+// The loop for a policy P on a plant of shape `Shape` (default: the QUBE-Servo 2).
+template <typename P, typename Shape = QubeShape<typename P::Scalar>>
+  requires Policy<P> && LoopPlantShape<Shape>
 class FixedRateLoop {
+  static_assert(std::same_as<typename P::Scalar, typename Shape::Scalar>,
+                "FixedRateLoop<P, Shape>: the policy's Scalar must be the plant shape's Scalar");
+  static_assert(P::kStates == Shape::kStates,
+                "FixedRateLoop<P, Shape>: the policy's kStates must equal the plant shape's kStates "
+                "(the estimator's state); the default shape is the QUBE's (4 states, 1 input): pass "
+                "another plant's shape, e.g. FixedRateLoop<P, MeasuredPositionsShape<NY, NU>>");
+  static_assert(P::kInputs == Shape::kInputs,
+                "FixedRateLoop<P, Shape>: the policy's kInputs must equal the plant shape's kInputs "
+                "(the backend's command); the default shape is the QUBE's (4 states, 1 input)");
+
  public:
   using Scalar = typename P::Scalar;
   using State = typename P::State;
   using Window = typename P::ReferenceWindow;
-  using Result = LoopResult<Scalar>;
-  using Record = StepRecord<Scalar>;
+  using Settings = LoopSettings<Scalar, Shape>;
+  using Result = LoopResult<Scalar, Shape>;
+  using Record = StepRecord<Scalar, Shape>;
+  using Measurement = typename Shape::Measurement;
+  using Command = typename Shape::Command;
+  using Estimator = typename Shape::Estimator;
 
   // Throws std::invalid_argument on invalid settings (validated() below: every time and limit
-  // finite and in range) or an invalid estimator setting (DerivativeFilter).
-  explicit FixedRateLoop(const LoopSettings<Scalar>& settings = {})
-      : settings_(settings), estimator_(validated(settings).estimator) {
+  // finite and in range, the shape's own rules) or an invalid estimator setting
+  // (DerivativeFilter).
+  explicit FixedRateLoop(const Settings& settings = {})
+      : settings_(settings), estimator_(validated(settings)) {
     compute_times_.resize(static_cast<std::size_t>(settings.max_recorded_steps));
     jitters_.resize(static_cast<std::size_t>(settings.max_recorded_steps));
   }
@@ -162,16 +188,22 @@ class FixedRateLoop {
   // is NaN, infinite, negative or longer than settings().max_run_steps samples runs nothing:
   // StopReason::InvalidDuration (0 V written and the amplifier disabled, as every stop).
   template <typename Plant, typename Signal, typename Observer = NoStepObserver>
-    requires PlantIo<Plant> && std::same_as<typename Plant::Scalar, Scalar> &&
-             ReferenceSignal<Signal, Scalar>
+    requires ReferenceSignal<Signal, Scalar>
   Result run(Plant& plant, P& policy, const Signal& reference, double duration,
              Observer&& observer = {}) {
-    const LoopSettings<Scalar>& s = settings_;
+    static_assert(PlantIoWith<Plant, Measurement, Command>,
+                  "FixedRateLoop::run: the backend is not a PlantIo of the loop's plant shape: its read() "
+                  "must return Shape::Measurement and write_voltage() take Shape::Command (for the "
+                  "default QubeShape: Measurement<Scalar> and Scalar, i.e. PlantIo<Plant>)");
+    static_assert(std::same_as<typename Plant::Scalar, Scalar>,
+                  "FixedRateLoop::run: the backend's Scalar must be the policy's");
+    const Settings& s = settings_;
     Result result;
     recorded_ = 0;
     policy.reset();
     AverageCost<Scalar> cost(static_cast<Scalar>(s.cost_window_start),
-                             static_cast<Scalar>(s.cost_window_end), static_cast<Scalar>(s.sample_time));
+                             static_cast<Scalar>(s.cost_window_end), static_cast<Scalar>(s.sample_time),
+                             s.cost_weights);
     const double t0 = plant.now();
     const double samples = duration / s.sample_time;
     // Compared as double before any conversion: a NaN or out-of-range cast is undefined.
@@ -183,35 +215,36 @@ class FixedRateLoop {
       return stop(plant, result, StopReason::AmplifierError, 0, t0);
     }
     double last_timestamp = -std::numeric_limits<double>::infinity();
-    Scalar last_theta = Scalar(0);
-    Scalar last_alpha = Scalar(0);
+    Measurement last{};
+    const int tracked = s.cost_weights.tracked_state;
     for (int k = 0; k < steps; ++k) {
       const double scheduled = t0 + k * s.sample_time;
       plant.sleep_until(scheduled);
       const double start = plant.now();
-      const Measurement<Scalar> m = plant.read();
+      const Measurement m = plant.read();
 
-      StopReason reason = check(m, k == 0, last_timestamp, last_theta, last_alpha);
+      StopReason reason = check(m, k == 0, last_timestamp, last);
       if (reason != StopReason::Completed) return stop(plant, result, reason, k, t0);
       last_timestamp = m.timestamp;
-      last_theta = m.theta;
-      last_alpha = m.alpha;
+      last = m;
       if (k == 0) estimator_.reset(m);
       const State& x = estimator_.update(m);
-      result.max_abs_theta = std::max(result.max_abs_theta, std::abs(m.theta));
-      result.max_abs_alpha = std::max(result.max_abs_alpha, std::abs(m.alpha));
-      if (std::abs(m.theta) >= s.theta_limit || std::abs(m.alpha) >= s.alpha_limit) {
-        return stop(plant, result, StopReason::HardConstraint, k, t0);
-      }
+      Shape::record_extremes(m, result);
+      if (Shape::beyond_limits(m, s)) return stop(plant, result, StopReason::HardConstraint, k, t0);
 
       const double t = k * s.sample_time;
-      fill_horizon_window(reference, static_cast<Scalar>(t), static_cast<Scalar>(s.sample_time), window_);
-      const PolicyAction<Scalar, 1> action = policy.act(x, window_);
+      (void)fill_horizon_window(reference, static_cast<Scalar>(t), static_cast<Scalar>(s.sample_time), window_,
+                                tracked);  // tracked_state was checked at construction
+      const PolicyAction<Scalar, P::kInputs> action = policy.act(x, window_);
       result.policy_status = action.status;
-      if (action.status != PolicyStatus::Ok || !std::isfinite(static_cast<double>(action.u(0)))) {
+      bool finite = true;
+      for (int i = 0; i < P::kInputs; ++i) finite = finite && std::isfinite(static_cast<double>(action.u(i)));
+      if (action.status != PolicyStatus::Ok || !finite) {
         return stop(plant, result, StopReason::PolicyError, k, t0);
       }
-      const Scalar u = std::clamp(action.u(0), -s.voltage_limit, s.voltage_limit);
+      Eigen::Matrix<Scalar, P::kInputs, 1> u_vector;
+      for (int i = 0; i < P::kInputs; ++i) u_vector(i) = std::clamp(action.u(i), -s.voltage_limit, s.voltage_limit);
+      const Command u = Shape::command(u_vector);
       const IoStatus written = plant.write_voltage(u);
       const double end = plant.now();
       record(end - start, start - scheduled, result.timing);
@@ -222,29 +255,31 @@ class FixedRateLoop {
       if (end - scheduled > s.deadline && ++result.timing.deadline_misses > s.max_deadline_misses) {
         return stop(plant, result, StopReason::DeadlineMisses, k, t0);
       }
-      const Eigen::Matrix<Scalar, 1, 1> u_vector(u);
-      cost.add(static_cast<Scalar>(t), x, u_vector, window_(0, 0));
+      cost.add(static_cast<Scalar>(t), x, u_vector, window_(tracked, 0));
       result.average_cost = cost.value();
       result.cost_samples = cost.samples();
       result.cost_window_covered = cost.covered();
-      observer(Record{k, t, m, x, u, window_(0, 0), end - start, start - scheduled});
+      observer(Record{k, t, m, x, u, window_(tracked, 0), end - start, start - scheduled});
       ++result.steps;
     }
     return stop(plant, result, StopReason::Completed, -1, t0);
   }
 
-  [[nodiscard]] const LoopSettings<Scalar>& settings() const noexcept { return settings_; }
-  [[nodiscard]] const StateEstimator<Scalar>& estimator() const noexcept { return estimator_; }
+  [[nodiscard]] const Settings& settings() const noexcept { return settings_; }
+  // For the QUBE a StateEstimator<Scalar> (QubeShape::Estimator derives from it).
+  [[nodiscard]] const Estimator& estimator() const noexcept { return estimator_; }
 
  private:
   // Every rule names its setting. Ranges: 0 < sample_time <= 1 s; 0 < deadline <= sample_time;
-  // max_deadline_misses >= 0; theta_limit, max_angle_step, voltage_limit finite and > 0;
-  // 0 < alpha_limit <= pi (alpha is wrapped to (-pi, pi]); 0 <= cost_window_start <
-  // cost_window_end, both finite; 1 <= max_recorded_steps <= kMaxRecordedSteps;
-  // 1 <= max_run_steps <= kMaxRunSteps.
-  static const LoopSettings<Scalar>& validated(const LoopSettings<Scalar>& s) {
-    const auto require = [](bool ok, const char* what) {
-      if (!ok) throw std::invalid_argument(detail::message("FixedRateLoop: ", what));
+  // max_deadline_misses >= 0; the shape's own rules (QubeShape: theta_limit, max_angle_step
+  // finite and > 0, 0 < alpha_limit <= pi as alpha is wrapped to (-pi, pi]); voltage_limit
+  // finite and > 0; 0 <= cost_window_start < cost_window_end, both finite; 0 <=
+  // cost_weights.tracked_state, regulated_state < kStates (the weights themselves: AverageCost);
+  // 1 <= max_recorded_steps <= kMaxRecordedSteps; 1 <= max_run_steps <= kMaxRunSteps.
+  // Returns the shape's settings, from which the estimator is built.
+  static const typename Shape::Settings& validated(const Settings& s) {
+    const auto require = [](bool ok, const auto&... what) {
+      if (!ok) throw std::invalid_argument(detail::message("FixedRateLoop: ", what...));
     };
     const auto finite_positive = [](auto v) {
       return v > decltype(v)(0) && std::isfinite(static_cast<double>(v));
@@ -253,40 +288,37 @@ class FixedRateLoop {
     require(finite_positive(s.deadline) && s.deadline <= s.sample_time,
             "deadline must lie in (0, sample_time]");
     require(s.max_deadline_misses >= 0, "max_deadline_misses must be >= 0");
-    require(finite_positive(s.theta_limit), "theta_limit must be finite and > 0");
-    require(finite_positive(s.alpha_limit) && static_cast<double>(s.alpha_limit) <= 3.141592653589793,
-            "alpha_limit must lie in (0, pi] rad");
-    require(finite_positive(s.max_angle_step), "max_angle_step must be finite and > 0");
+    Shape::validate(s, require);
     require(finite_positive(s.voltage_limit), "voltage_limit must be finite and > 0");
     require(std::isfinite(s.cost_window_start) && std::isfinite(s.cost_window_end) &&
                 s.cost_window_start >= 0 && s.cost_window_end > s.cost_window_start,
             "the cost window must be finite with 0 <= cost_window_start < cost_window_end");
-    require(s.max_recorded_steps >= 1 && s.max_recorded_steps <= LoopSettings<Scalar>::kMaxRecordedSteps,
+    require(s.cost_weights.tracked_state >= 0 && s.cost_weights.tracked_state < P::kStates,
+            "cost_weights.tracked_state must index the state (0 <= it < kStates)");
+    require(s.cost_weights.regulated_state >= 0 && s.cost_weights.regulated_state < P::kStates,
+            "cost_weights.regulated_state must index the state (0 <= it < kStates)");
+    require(s.max_recorded_steps >= 1 && s.max_recorded_steps <= Settings::kMaxRecordedSteps,
             "max_recorded_steps must lie in [1, 1e7]");
-    require(s.max_run_steps >= 1 && s.max_run_steps <= LoopSettings<Scalar>::kMaxRunSteps,
+    require(s.max_run_steps >= 1 && s.max_run_steps <= Settings::kMaxRunSteps,
             "max_run_steps must lie in [1, 2^31 - 1]");
-    // The J_ac accumulator's own checks (a window of fewer than 2^31 samples), at set-up.
+    // The J_ac accumulator's own checks (a window of fewer than 2^31 samples, the weights), at
+    // set-up.
     (void)AverageCost<Scalar>(static_cast<Scalar>(s.cost_window_start), static_cast<Scalar>(s.cost_window_end),
-                              static_cast<Scalar>(s.sample_time));
+                              static_cast<Scalar>(s.sample_time), s.cost_weights);
     return s;
   }
 
-  [[nodiscard]] StopReason check(const Measurement<Scalar>& m, bool first, double last_timestamp,
-                                 Scalar last_theta, Scalar last_alpha) const noexcept {
+  [[nodiscard]] StopReason check(const Measurement& m, bool first, double last_timestamp,
+                                 const Measurement& last) const noexcept {
     switch (m.status) {
       case MeasurementStatus::Ok: break;
       case MeasurementStatus::Missed: return StopReason::MissedMeasurement;
       case MeasurementStatus::AmplifierFault: return StopReason::ActuatorFault;
       case MeasurementStatus::WatchdogExpired: return StopReason::Watchdog;
     }
-    if (!std::isfinite(static_cast<double>(m.theta)) || !std::isfinite(static_cast<double>(m.alpha))) {
-      return StopReason::InvalidMeasurement;
-    }
+    if (!Shape::finite(m)) return StopReason::InvalidMeasurement;
     if (!(m.timestamp > last_timestamp)) return StopReason::StaleMeasurement;
-    if (!first && (std::abs(m.theta - last_theta) > settings_.max_angle_step ||
-                   std::abs(m.alpha - last_alpha) > settings_.max_angle_step)) {
-      return StopReason::EncoderGlitch;
-    }
+    if (!first && Shape::jumped(m, last, settings_)) return StopReason::EncoderGlitch;
     return StopReason::Completed;
   }
 
@@ -310,7 +342,7 @@ class FixedRateLoop {
   // 0 V and amplifier off, in this order, then the statistics.
   template <typename Plant>
   Result stop(Plant& plant, Result& result, StopReason reason, int step, double t0) noexcept {
-    (void)plant.write_voltage(Scalar(0));
+    (void)plant.write_voltage(Shape::zero_command());
     (void)plant.disable_amplifier();
     result.reason = reason;
     result.stop_step = reason == StopReason::Completed ? -1 : step;
@@ -320,8 +352,8 @@ class FixedRateLoop {
     return result;
   }
 
-  LoopSettings<Scalar> settings_;
-  StateEstimator<Scalar> estimator_;
+  Settings settings_;
+  Estimator estimator_;
   Window window_ = Window::Zero();
   std::vector<double> compute_times_;
   std::vector<double> jitters_;

@@ -71,15 +71,23 @@ struct Measurement {
 //   sleep_until(t)                                 block until now() >= t (a simulated backend
 //                                                  advances its simulated time instead)
 // All of them are called on the hot path: they must not allocate or throw.
-template <typename P>
-concept PlantIo = requires(P& plant, typename P::Scalar voltage, double t) {
+//
+// PlantIoWith<P, M, C> is the same interface for another plant's shape: read() returns M and
+// write_voltage takes C (io/loop_plant_shape.hpp: e.g. OutputMeasurement<Scalar, NY> and the
+// NU inputs); PlantIo<P> is the QUBE's, M = Measurement<Scalar> and C = Scalar.
+template <typename P, typename M, typename C>
+concept PlantIoWith = requires(P& plant, C command, double t) {
   typename P::Scalar;
-  { plant.read() } -> std::same_as<Measurement<typename P::Scalar>>;
-  { plant.write_voltage(voltage) } -> std::same_as<IoStatus>;
+  { plant.read() } -> std::same_as<M>;
+  { plant.write_voltage(command) } -> std::same_as<IoStatus>;
   { plant.enable_amplifier() } -> std::same_as<IoStatus>;
   { plant.disable_amplifier() } -> std::same_as<IoStatus>;
   { plant.now() } -> std::same_as<double>;
   plant.sleep_until(t);
 };
+
+template <typename P>
+concept PlantIo = requires { typename P::Scalar; } &&
+                  PlantIoWith<P, Measurement<typename P::Scalar>, typename P::Scalar>;
 
 }  // namespace rlmpc
