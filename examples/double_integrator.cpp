@@ -2,14 +2,21 @@
 // pendulum. A cart on a rail (position p, velocity v, input a = acceleration):
 //   p' = v,  v' = a,   |a| <= 2 m/s^2 (hard),  |v| <= 1 m/s (soft, one slack)
 // tracks a square wave of position with the same templates the QUBE uses: the continuous model,
-// its exact ZOH discretization, the condensed MPC, DRMPC and the closed-loop evaluator.
-// docs/new-plant.md walks through this file.
+// its exact ZOH discretization, the condensed MPC, DRMPC and the closed-loop evaluator; then
+// the same MPC runs through the fixed-rate loop that runs the QUBE (io/fixed_rate_loop.hpp),
+// on a simulated cart that measures only p (the loop estimates v, enforces |p| < 2 m and
+// writes 0 at any stop). docs/new-plant.md walks through this file; docs/io.md, "Another
+// plant through FixedRateLoop", through the loop part.
 //
-//   ./double_integrator           5 s, prints J_ac and the constraint figures of MPC and DRMPC
+//   ./double_integrator           5 s, prints J_ac and the constraint figures of MPC and DRMPC,
+//                                 and of MPC through FixedRateLoop
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
 #include <rlmpc/eval/closed_loop.hpp>
+#include <rlmpc/io/fixed_rate_loop.hpp>
+#include <rlmpc/io/simulated_lti_plant.hpp>
 #include <rlmpc/model/lti_model.hpp>
 #include <rlmpc/model/zoh_discretization.hpp>
 #include <rlmpc/mpc/drmpc.hpp>
@@ -73,6 +80,41 @@ void run(const char* name, Policy& policy, const rlmpc::DiscreteLtiModel<2, 1, d
               name, result.average_cost, result.max_abs_input, max_speed, result.failed_steps);
 }
 
+// 4. The fixed-rate loop: the plant behind PlantIo (position measured, SimulatedClock), the
+// loop's plant shape for it, its hard limit and glitch bound, the same J_ac window and weights.
+int run_through_loop(Controller& mpc) {
+  using Cart = rlmpc::SimulatedLtiPlant<kStates, kInputs, /*NY=*/1, double>;
+  using Shape = Cart::Shape;  // MeasuredPositionsShape<1, 1>: x = [p, filtered dp/dt]
+  Cart::Settings cart;
+  cart.model.A << 0, 1,
+                  0, 0;
+  cart.model.B << 0, 1;
+  Cart plant(cart);
+
+  rlmpc::LoopSettings<double, Shape> settings;
+  settings.sample_time = settings.deadline = settings.estimator.sample_time = kSampleTime;
+  settings.output_limit(0) = 2.0;     // |p| >= 2 m stops the run (hard)
+  settings.max_output_step(0) = 0.2;  // a jump of more than 0.2 m in one sample is a glitch
+  settings.voltage_limit = 2.0;       // the command is clamped to |a| <= 2 m/s^2
+  settings.cost_window_start = 0.0;
+  settings.cost_window_end = 5.0;
+  settings.cost_weights = {10.0, 0.0, 0.1, /*tracked_state=*/0, /*regulated_state=*/1};
+  rlmpc::FixedRateLoop<Controller, Shape> loop(settings);
+
+  double max_speed = 0.0;
+  double max_input = 0.0;
+  const rlmpc::SquareReference<double> reference{.amplitude = 0.5, .period = 2.5};
+  const auto result = loop.run(plant, mpc, reference, 5.0, [&](const auto& record) {
+    max_speed = std::max(max_speed, std::abs(plant.true_state()(1)));
+    max_input = std::max(max_input, std::abs(record.voltage));
+  });
+  std::printf("%-6s J_ac = %.5f   max |a| = %.3f m/s^2 (bound 2)   max |v| = %.3f m/s (soft bound 1)"
+              "   stop: %s after %d steps, max |p| = %.3f m (hard limit 2)\n",
+              "loop", result.average_cost, max_input, max_speed, rlmpc::to_string(result.reason), result.steps,
+              result.max_abs_output(0));
+  return result.reason == rlmpc::StopReason::Completed ? 0 : rlmpc_examples::kRunFailed;
+}
+
 int compare() {
   const auto plant = cart_model();
   std::printf("double integrator (cart), Ts = %.2f s, N = %d, square wave of amplitude 0.5 m\n",
@@ -81,7 +123,8 @@ int compare() {
   Downsampled drmpc(plant, cart_settings());
   run("MPC", mpc, plant);
   run("DRMPC", drmpc, plant);
-  return 0;
+  std::printf("MPC through FixedRateLoop (p measured, v estimated by the loop's derivative filter):\n");
+  return run_through_loop(mpc);
 }
 
 }  // namespace
