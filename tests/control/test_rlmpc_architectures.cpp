@@ -7,9 +7,11 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 
 #include "control/rlmpc_fixture.hpp"
 #include "rlmpc/core/policy.hpp"
+#include "rlmpc/control/recovery_shield.hpp"
 #include "rlmpc/control/rl_plus_mpc.hpp"
 #include "rlmpc/control/warm_start_rl.hpp"
 #include "rlmpc/reference/horizon_window.hpp"
@@ -25,6 +27,22 @@ using Plus = RlPlusMpc<Net, Net>;
 static_assert(Policy<Warm>);
 static_assert(Policy<Plus>);
 static_assert(Policy<WarmStartRl<DdpgActor<float, 10>>>);
+// The nested names have one definition (control/rl_policy_types.hpp) and the types they had.
+static_assert(std::is_same_v<Warm::State, Eigen::Matrix<double, 4, 1>> &&
+              std::is_same_v<Plus::State, Warm::State> &&
+              std::is_same_v<RecoveryShield<Net>::State, Warm::State>);
+static_assert(std::is_same_v<Warm::ReferenceWindow, Eigen::Matrix<double, 4, 51>> &&
+              std::is_same_v<Plus::ReferenceWindow, Warm::ReferenceWindow>);
+static_assert(std::is_same_v<Warm::Points, Eigen::Matrix<double, 6, 1>> &&
+              std::is_same_v<RecoveryShield<Net>::Points, Warm::Points> &&
+              std::is_same_v<Plus::Observation, Eigen::Matrix<double, 10, 1>>);
+static_assert(std::is_same_v<Warm::Action, PolicyAction<double, 1>> &&
+              std::is_same_v<Plus::Action, Warm::Action> &&
+              std::is_same_v<Plus::Input, Eigen::Matrix<double, 1, 1>>);
+static_assert(std::is_same_v<Warm::Obs, RlmpcObservation<double, 50, 10, 4>> &&
+              std::is_same_v<Warm::Scalar, double> &&
+              std::is_same_v<WarmStartRl<DdpgActor<float, 10>>::Scalar, float>);
+static_assert(Warm::kStates == 4 && Warm::kInputs == 1 && Warm::kHorizon == 50 && Plus::kHorizon == 50);
 
 Net random_net(std::uint64_t seed, double bound, double last_scale = 0.3) {
   Net n;

@@ -9,6 +9,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "control/rlmpc_trainer_fixture.hpp"
@@ -19,6 +20,15 @@ namespace {
 
 using test::CorruptiblePlant;
 using test::SmallTrainer;
+
+// The trainer's nested names come from control/rl_policy_types.hpp with the types they had.
+static_assert(std::is_same_v<SmallTrainer::Scalar, float> &&
+              std::is_same_v<SmallTrainer::State, Eigen::Matrix<float, 4, 1>> &&
+              std::is_same_v<SmallTrainer::Points, Eigen::Matrix<float, 6, 1>> &&
+              std::is_same_v<SmallTrainer::Observation, Eigen::Matrix<float, 10, 1>> &&
+              std::is_same_v<SmallTrainer::Input, Eigen::Matrix<float, 1, 1>> &&
+              std::is_same_v<SmallTrainer::Obs, RlmpcObservation<float, 50, 10, 4>> &&
+              std::is_same_v<SmallTrainer::Settings, RlmpcTrainerSettings<float>>);
 
 struct RunResult {
   std::vector<float> returns;

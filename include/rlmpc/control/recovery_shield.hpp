@@ -28,6 +28,7 @@
 #include <Eigen/Core>
 
 #include "rlmpc/control/input_range.hpp"
+#include "rlmpc/control/rl_policy_types.hpp"
 #include "rlmpc/control/rlmpc_observation.hpp"
 #include "rlmpc/model/qube_servo2.hpp"
 #include "rlmpc/model/rk4.hpp"
@@ -94,12 +95,15 @@ void validate(const RecoveryShieldSettings<Scalar>& s, Scalar hard_alpha, Scalar
 // trainer's).
 template <typename Fallback, int N = 50, int Factor = 10>
   requires MlpNetwork<Fallback>
-class RecoveryShield {
+class RecoveryShield : public RlPolicyTypes<Fallback, N, Factor> {
  public:
-  using Scalar = typename Fallback::ScalarType;
-  using Obs = RlmpcObservation<Scalar, N, Factor, 4>;
-  using State = typename Obs::State;
-  using Points = typename Obs::Points;
+  // Scalar, Obs, State, Points (and the rest of the shared names) are RlPolicyTypes<Fallback,
+  // N, Factor>'s (control/rl_policy_types.hpp).
+  using Types = RlPolicyTypes<Fallback, N, Factor>;
+  using typename Types::Obs;
+  using typename Types::Points;
+  using typename Types::Scalar;
+  using typename Types::State;
   using Settings = RecoveryShieldSettings<Scalar>;
 
   RecoveryShield() = default;

@@ -15,8 +15,9 @@
 #include <Eigen/Core>
 
 #include "rlmpc/control/input_range.hpp"
-#include "rlmpc/core/policy.hpp"
+#include "rlmpc/control/rl_policy_types.hpp"
 #include "rlmpc/control/rlmpc_observation.hpp"
+#include "rlmpc/core/policy.hpp"
 #include "rlmpc/nn/mlp.hpp"
 
 namespace rlmpc {
@@ -26,23 +27,20 @@ namespace rlmpc {
 // rlmpc::Mlp and owned by the policy (copies; a few KiB each).
 template <typename Network, typename Actor, int N = 50, int Factor = 10>
   requires MlpNetwork<Network> && MlpNetwork<Actor>
-class RlPlusMpc {
+class RlPlusMpc : public RlObservationPolicy<RlPlusMpc<Network, Actor, N, Factor>, Actor, N, Factor> {
  public:
-  using Scalar = typename Actor::ScalarType;
-  using Obs = RlmpcObservation<Scalar, N, Factor, 4>;
-  static constexpr int kStates = 4;
-  static constexpr int kInputs = 1;
-  static constexpr int kHorizon = N;
+  // The nested names are RlPolicyTypes<Actor, N, Factor>'s (control/rl_policy_types.hpp); act()
+  // and act_from_points() are RlObservationPolicy's, forwarding to act_from_observation.
+  using Types = RlPolicyTypes<Actor, N, Factor>;
+  using typename Types::Action;
+  using typename Types::Input;
+  using typename Types::Obs;
+  using typename Types::Observation;
+  using typename Types::Scalar;
   static_assert(std::is_same_v<typename Network::ScalarType, Scalar>, "RlPlusMpc: one Scalar for both networks");
   static_assert(Network::kInputs == Obs::kSize && Network::kOutputs == 1 && Actor::kInputs == Obs::kSize &&
                     Actor::kOutputs == 1,
                 "RlPlusMpc: both networks map [x (4); C points] to one voltage");
-  using State = Eigen::Matrix<Scalar, kStates, 1>;
-  using ReferenceWindow = Eigen::Matrix<Scalar, kStates, N + 1>;
-  using Points = typename Obs::Points;
-  using Observation = typename Obs::Vector;
-  using Action = PolicyAction<Scalar, kInputs>;
-  using Input = Eigen::Matrix<Scalar, 1, 1>;
 
   static constexpr double kDefaultSaturation = 15.0;  // the QUBE-Servo 2 amplifier [V]
 
@@ -57,16 +55,6 @@ class RlPlusMpc {
     validate_input_range(input_range, "RlPlusMpc");
   }
 
-  [[nodiscard]] Action act(const State& x, const ReferenceWindow& window) noexcept {
-    Observation s;
-    Obs::from_window(x, window, s);
-    return act_from_observation(s);
-  }
-  [[nodiscard]] Action act_from_points(const State& x, const Points& points) noexcept {
-    Observation s;
-    Obs::from_points(x, points, s);
-    return act_from_observation(s);
-  }
   // u = sat(nnmpc(s) + actor(s)). InvalidInput (u = 0) on NaN/Inf or an observation outside
   // the NNMPC network's validity range.
   [[nodiscard]] Action act_from_observation(const Observation& s) const noexcept {

@@ -44,6 +44,7 @@
 
 #include "rlmpc/control/recovery_shield.hpp"
 #include "rlmpc/control/reward.hpp"
+#include "rlmpc/control/rl_policy_types.hpp"
 #include "rlmpc/control/rlmpc_observation.hpp"
 #include "rlmpc/control/safety_supervisor.hpp"
 #include "rlmpc/eval/average_cost.hpp"
@@ -150,15 +151,18 @@ struct TrainerStep {
 // the downsampling factor of the observation (paper: 50, 10).
 template <typename Learner, typename Network, int N = 50, int Factor = 10>
   requires MlpNetwork<Network>
-class RlmpcTrainer {
+class RlmpcTrainer : public RlPolicyTypes<Network, N, Factor> {
  public:
-  using Scalar = typename Network::ScalarType;
-  using Obs = RlmpcObservation<Scalar, N, Factor, 4>;
-  using Observation = typename Obs::Vector;
-  using State = typename Obs::State;
-  using Points = typename Obs::Points;
+  // Scalar, Obs, Observation, State, Points, Input (and the rest of the shared names) are
+  // RlPolicyTypes<Network, N, Factor>'s (control/rl_policy_types.hpp).
+  using Types = RlPolicyTypes<Network, N, Factor>;
+  using typename Types::Input;
+  using typename Types::Obs;
+  using typename Types::Observation;
+  using typename Types::Points;
+  using typename Types::Scalar;
+  using typename Types::State;
   using Settings = RlmpcTrainerSettings<Scalar>;
-  using Input = Eigen::Matrix<Scalar, 1, 1>;
   static_assert(Learner::kStateDim == Obs::kSize && Learner::kActionDim == 1,
                 "RlmpcTrainer: the learner's state is the RLMPC observation, its action one voltage");
 

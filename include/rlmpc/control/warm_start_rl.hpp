@@ -19,8 +19,9 @@
 #include <Eigen/Core>
 
 #include "rlmpc/control/input_range.hpp"
-#include "rlmpc/core/policy.hpp"
+#include "rlmpc/control/rl_policy_types.hpp"
 #include "rlmpc/control/rlmpc_observation.hpp"
+#include "rlmpc/core/policy.hpp"
 #include "rlmpc/nn/mlp.hpp"
 
 namespace rlmpc {
@@ -106,20 +107,18 @@ template <typename Net>
 // the trainer copies the learner's actor in with set_actor() after (or during) training.
 template <typename Actor, int N = 50, int Factor = 10>
   requires MlpNetwork<Actor>
-class WarmStartRl {
+class WarmStartRl : public RlObservationPolicy<WarmStartRl<Actor, N, Factor>, Actor, N, Factor> {
  public:
-  using Scalar = typename Actor::ScalarType;
-  using Obs = RlmpcObservation<Scalar, N, Factor, 4>;
-  static constexpr int kStates = 4;
-  static constexpr int kInputs = 1;
-  static constexpr int kHorizon = N;
+  // The nested names (Scalar, Obs, kStates, kInputs, kHorizon, State, ReferenceWindow, Points,
+  // Observation, Action, Input) are RlPolicyTypes<Actor, N, Factor>'s (control/rl_policy_types.hpp);
+  // act() and act_from_points() are RlObservationPolicy's, forwarding to act_from_observation.
+  using Types = RlPolicyTypes<Actor, N, Factor>;
+  using typename Types::Action;
+  using typename Types::Obs;
+  using typename Types::Observation;
+  using typename Types::Scalar;
   static_assert(Actor::kInputs == Obs::kSize && Actor::kOutputs == 1,
                 "WarmStartRl: the actor maps [x (4); C points] to one voltage");
-  using State = Eigen::Matrix<Scalar, kStates, 1>;
-  using ReferenceWindow = Eigen::Matrix<Scalar, kStates, N + 1>;
-  using Points = typename Obs::Points;
-  using Observation = typename Obs::Vector;
-  using Action = PolicyAction<Scalar, kInputs>;
 
   // input_range: the validity range in the actor's normalised units (control/input_range.hpp;
   // the actor carries the NNMPC's input normalisation). Throws std::invalid_argument unless
@@ -129,18 +128,8 @@ class WarmStartRl {
     validate_input_range(input_range, "WarmStartRl");
   }
 
-  // u = mu([x; C]) with C the downsampled x1 row of the window. InvalidInput (u = 0) on NaN/Inf
-  // or an observation outside the validity range.
-  [[nodiscard]] Action act(const State& x, const ReferenceWindow& window) noexcept {
-    Observation s;
-    Obs::from_window(x, window, s);
-    return act_from_observation(s);
-  }
-  [[nodiscard]] Action act_from_points(const State& x, const Points& points) noexcept {
-    Observation s;
-    Obs::from_points(x, points, s);
-    return act_from_observation(s);
-  }
+  // u = mu([x; C]) with C the downsampled x1 row of the window (act, act_from_points: the
+  // base). InvalidInput (u = 0) on NaN/Inf or an observation outside the validity range.
   [[nodiscard]] Action act_from_observation(const Observation& s) const noexcept {
     Action a;
     if (!s.allFinite() || !within_input_range(actor_, s, input_range_)) {
