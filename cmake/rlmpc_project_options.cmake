@@ -8,7 +8,7 @@ include_guard(GLOBAL)
 #   Release: they check results, not speed, and -O2 compiles about 20 % faster than -O3 here
 #   (docs/architecture.md "Build time").
 #   Every target calls the common QUBE instantiations (include/rlmpc/instantiate_templates.hpp)
-#   from one static library per flag set instead of compiling them itself, unless its
+#   from one static library (rlmpc_instances) instead of compiling them itself, unless its
 #   RLMPC_OWN_INSTANTIATIONS property is set (the allocation proofs: their instantiations must
 #   be compiled with their own EIGEN_RUNTIME_NO_MALLOC checks).
 function(rlmpc_project_target target)
@@ -32,15 +32,13 @@ function(rlmpc_project_target target)
   if(ARG_INSTANCES)
     return()
   endif()
+  # One library for every target: compiled like the examples (-O3 in Release), so the tests
+  # check the very code the examples and benchmarks run, and the build compiles it once
+  # (it took 47 s of CPU per flag set; docs/architecture.md "Build time").
   set(instances rlmpc_instances)
-  set(flags)
-  if(ARG_OPTIMIZED)
-    set(instances rlmpc_instances_optimized)
-    set(flags OPTIMIZED)
-  endif()
   if(NOT TARGET ${instances})
     add_library(${instances} STATIC ${PROJECT_SOURCE_DIR}/cmake/rlmpc_instances.cpp)
-    rlmpc_project_target(${instances} ${flags} INSTANCES)
+    rlmpc_project_target(${instances} OPTIMIZED INSTANCES)
   endif()
   set(shared "$<NOT:$<BOOL:$<TARGET_PROPERTY:${target},RLMPC_OWN_INSTANTIATIONS>>>")
   target_compile_definitions(${target} PRIVATE $<${shared}:RLMPC_EXTERN_TEMPLATES>)

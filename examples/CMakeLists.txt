@@ -1,5 +1,6 @@
 # Every example is one readable file (plus cli.hpp, their command lines: CLI11 with strict
-# numbers, ranges, checked paths and one error-to-exit-code wrapper), built with the project's
+# numbers, ranges, checked paths and one error-to-exit-code wrapper; train_rlmpc keeps its ~45
+# flags in train_rlmpc_flags.hpp and its printing in train_rlmpc_report.hpp), built with the project's
 # optimisation flags (-O3, and -march=native when RLMPC_NATIVE) because their timing and cost
 # figures are quoted in docs/. CLI11 (header-only, Debian libcli11-dev, tools/install-deps.sh) is
 # the examples' dependency only: the library target rlmpc never links it.
