@@ -6,6 +6,7 @@ target_link_libraries(qp_test_support PUBLIC Eigen3::Eigen)
 rlmpc_add_test(qp_tests
   SOURCES test_active_set_solver.cpp test_warm_start_degenerate.cpp test_random_qps.cpp
           test_maros_meszaros.cpp test_bounds_only.cpp test_qp_hostile.cpp
+          test_cold_solves.cpp
   LABELS qp)
 # Replaces the global operator new: one translation unit of its own, plus the support code
 # compiled with the same allocation checks (not the library: one definition of Eigen's

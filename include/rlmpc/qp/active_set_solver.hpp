@@ -117,6 +117,8 @@ class ActiveSetSolver {
     up_.setZero(items);
     threshold_lo_.setZero(items);
     threshold_up_.setZero(items);
+    verify_lo_.setZero(items);
+    verify_up_.setZero(items);
     below_.setZero(items);
     above_.setZero(items);
     y_.setZero(items);
@@ -187,7 +189,8 @@ class ActiveSetSolver {
                                                                        : QpStatus::InvalidInput;
       return result;
     }
-    if (!constraints_ready_ || !inputs_valid(f, lb, ub, lbA, ubA)) {
+    if (!constraints_ready_ || settings_.max_iterations < 0 || settings_.verification_rounds < 0 ||
+        !inputs_valid(f, lb, ub, lbA, ubA)) {
       result.status = QpStatus::InvalidInput;
       return result;
     }
@@ -203,22 +206,46 @@ class ActiveSetSolver {
       return result;
     }
 
+    const int cap = iteration_cap();
     int iterations = build_working_set(bounds);
     QpStatus status = QpStatus::Optimal;
     bool multipliers_exact = true;  // u solves the working set's equations from scratch
+    bool polished = false;
+    int rounds = 0;  // verification re-entries
     Violation violation;
     for (;;) {
       update_constraint_values();
-      violation = most_violated(bounds);
+      violation = most_violated(threshold_lo_, threshold_up_);
       if (violation.item < 0) {
         // Optimal up to the drift of the incremental dual steps: re-solve the working set's
         // equations once from the factor (O(q^2)) and re-check before declaring optimality.
-        if (multipliers_exact || q_ == 0) break;
-        iterations += restore_dual_feasibility();
-        multipliers_exact = true;
-        continue;
+        if (!multipliers_exact && q_ > 0) {
+          iterations += restore_dual_feasibility();
+          multipliers_exact = true;
+          continue;
+        }
+        // Refine, then verify against the data (docs/qp.md "Verification").
+        x_ = y_.head(n_);
+        if (q_ > 0) polish(f);
+        polished = true;
+        violation = verify();
+        if (violation.item < 0) break;
+        if (rounds >= settings_.verification_rounds || iterations >= cap) {
+          // Still violated after the re-entries: Optimal only within the feasibility tolerance.
+          violation = most_violated(threshold_lo_, threshold_up_);
+          if (violation.item >= 0) status = QpStatus::NumericalFailure;
+          break;
+        }
+        ++rounds;
+        polished = false;
+        // Back to the multipliers of the factor (the refinement changed u); if that drops
+        // members the iterate moved: scan again.
+        const int dropped = restore_dual_feasibility();
+        iterations += dropped;
+        if (dropped > 0) continue;
+        // y_(p) holds p's value at the refined z (from the data): the entering slack.
       }
-      if (iterations >= settings_.max_iterations) {
+      if (iterations >= cap) {
         status = QpStatus::IterationLimit;
         break;
       }
@@ -226,17 +253,48 @@ class ActiveSetSolver {
       if (!add_constraint(violation, bounds, iterations)) {
         status = QpStatus::Infeasible;
         update_constraint_values();
-        violation = most_violated(bounds);
+        violation = most_violated(threshold_lo_, threshold_up_);
         break;
       }
     }
-    x_ = y_.head(n_);
-    if (status == QpStatus::Optimal && q_ > 0) polish(f);
+    if (!polished) x_ = y_.head(n_);
     finish(f, violation, status, iterations, result);
     // Breakdown inside the iteration (an overflowing dual step, a NaN from inf - inf): never
     // report it as a solution. O(NV), once per solve.
     if (!x_.allFinite() || !std::isfinite(result.objective)) result.status = QpStatus::NumericalFailure;
     return result;
+  }
+
+  // The cap on working-set changes in force: QpSettings::max_iterations, or for 0 (automatic)
+  // kIterationsPerItem (NV + NC).
+  [[nodiscard]] int iteration_cap() const noexcept {
+    return settings_.max_iterations > 0 ? settings_.max_iterations
+                                        : Settings::kIterationsPerItem * (n_ + m_);
+  }
+  // The most working-set changes one solve can make (QpResult::iterations <= this): the cap
+  // plus at most NV removals of one addition plus NV of the final multiplier re-solve. Each
+  // change costs at most O(NV^2 + (NV + NC) NV) flops, so this bounds the solve (docs/qp.md
+  // "Worst case").
+  [[nodiscard]] int max_changes() const noexcept { return iteration_cap() + 2 * n_; }
+  // Upper bound of the floating-point operations of one solve (multiply-adds count 2), from the
+  // sizes and the settings, q <= NV members throughout (docs/qp.md "Worst case"):
+  //   per change   5 NV^2 (d1 and r: NV^2 each; a removal's Givens rotations 3 NV^2)
+  //                + 2 (NV + NC) NV + 8 (NV + NC) (constraint values from G, the scan),
+  //   fixed        2 (NV + NC) NV + 12 (NV + NC) (z0 and A z0, the input checks) + NV (NV^2 + 2 NV)
+  //                (rebuilding a warm start of up to NV members),
+  //   per verification round (verification_rounds + 1 at most)
+  //                12 NV^2 + 2 NC NV + 8 (NV + NC) (refinement, z and A z, the scan, u).
+  // The time of a solve is at most this over the machine's sustained rate for this code; at the
+  // FMA peak it is a floor of that bound.
+  [[nodiscard]] double max_solve_flops() const noexcept {
+    const double nv = n_;
+    const double nc = m_;
+    const double items = nv + nc;
+    const double change = 5 * nv * nv + 2 * items * nv + 8 * items;
+    const double fixed = 2 * items * nv + 12 * items + nv * (nv * nv + 2 * nv);
+    const double round = 12 * nv * nv + 2 * nc * nv + 8 * items;
+    return fixed + static_cast<double>(max_changes()) * change +
+           static_cast<double>(std::max(settings_.verification_rounds, 0) + 1) * round;
   }
 
   // z* of the last solve (the last dual iterate's primal point if it was not Optimal).
@@ -584,9 +642,9 @@ class ActiveSetSolver {
   }
 
   // The most violated item outside the working set (largest scaled violation among those above
-  // their threshold; the first such item, its lower side first, on ties). Vectorized over all
-  // items; the working set's members are masked afterwards in O(q).
-  Violation most_violated(const Bounds& /*bounds*/) {
+  // their threshold; the first such item, its lower side first, on ties) at the values y_.
+  // Vectorized over all items; the working set's members are masked afterwards in O(q).
+  Violation most_violated(const ItemVector& threshold_lo, const ItemVector& threshold_up) {
     Violation v;
     // -inf / +inf bounds give -inf here, never a violation.
     below_ = (lo_ - y_).cwiseProduct(inv_norm_);
@@ -597,8 +655,8 @@ class ActiveSetSolver {
     }
     v.max = std::max(Scalar(0), std::max(below_.maxCoeff(), above_.maxCoeff()));
     if (!(v.max > Scalar(0))) return v;
-    below_ = (below_.array() > threshold_lo_.array()).select(below_, Scalar(0));
-    above_ = (above_.array() > threshold_up_.array()).select(above_, Scalar(0));
+    below_ = (below_.array() > threshold_lo.array()).select(below_, Scalar(0));
+    above_ = (above_.array() > threshold_up.array()).select(above_, Scalar(0));
     const Scalar best = std::max(below_.maxCoeff(), above_.maxCoeff());
     if (!(best > Scalar(0))) return v;
     const int items = n_ + m_;
@@ -615,6 +673,20 @@ class ActiveSetSolver {
       }
     }
     return v;
+  }
+
+  // y_ = [z; A z] at the refined z from the data (O(NC NV)) and the most violated item outside
+  // the working set against the verification thresholds, never looser than the feasibility
+  // ones. The working set's members hold by construction (refined equations).
+  Violation verify() {
+    y_.head(n_) = x_;
+    if constexpr (NC != 0) {
+      if (m_ > 0) y_.tail(m_).noalias() = A_ * x_;
+    }
+    const Scalar tol = std::min(settings_.verification_tolerance, settings_.feasibility_tolerance);
+    verify_lo_ = tol * (Scalar(1) + lo_.array().abs() * inv_norm_.array());
+    verify_up_ = tol * (Scalar(1) + up_.array().abs() * inv_norm_.array());
+    return most_violated(verify_lo_, verify_up_);
   }
 
   // One GI addition of the violated item p: dual steps that drop blocking members (partial
@@ -705,6 +777,8 @@ class ActiveSetSolver {
   ItemVector up_;        // upper bounds of all items (this solve)
   ItemVector threshold_lo_;  // scaled violation thresholds tol (1 + |lo| / ||a||)
   ItemVector threshold_up_;
+  ItemVector verify_lo_;     // verification thresholds (verify)
+  ItemVector verify_up_;
   ItemVector below_;     // most_violated scratch: scaled violations of the lower / upper sides
   ItemVector above_;
   ItemVector y_;         // N' z at the current iterate

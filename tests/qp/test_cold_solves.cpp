@@ -1,0 +1,145 @@
+// Issue 17 items 3-5: cold solves finish with the default (automatic) cap, the number of
+// working-set changes never exceeds the documented bound, and float solves are verified against
+// their data (no "optimal" point that violates a constraint left out of the working set).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "qp_solve_helpers.hpp"
+#include "qp_test_support.hpp"
+#include "rlmpc/qp/active_set_solver.hpp"
+
+namespace rlmpc::test {
+namespace {
+
+using DynamicSolver = ActiveSetSolver<Eigen::Dynamic, Eigen::Dynamic>;
+
+// Dense 50-variable problems with 25-40 strictly active constraints (bounds and rows), m = 25,
+// 50, 100 rows, cond(H) 1e2 to 1e8, from an empty working set with the default settings.
+TEST(ColdSolve, DenseFiftyVariableProblemsReachOptimalWithDefaults) {
+  constexpr int n = 50;
+  int max_iterations = 0;
+  for (int m : {25, 50, 100}) {
+    for (double condition : {1e2, 1e4, 1e6, 1e8}) {
+      for (int seed = 0; seed < 8; ++seed) {
+        std::mt19937 rng(static_cast<unsigned>(1000 * seed + m + static_cast<int>(std::log10(condition))));
+        std::uniform_int_distribution<int> total_active(25, 40);
+        const int total = total_active(rng);
+        RandomQpOptions o;
+        o.condition = condition;
+        o.active_rows = std::min(m, total / 2 + static_cast<int>(rng() % static_cast<unsigned>(total / 2)));
+        o.active_bounds = std::min(total - o.active_rows, n - o.active_rows);
+        const KnownQp k = random_known_qp(rng, n, m, o);
+        DynamicSolver solver(n, m);
+        load(solver, k.qp);
+        EXPECT_EQ(solver.iteration_cap(), QpSettings<double>::kIterationsPerItem * (n + m));
+        const Solved s = solve(solver, k.qp);
+        ASSERT_EQ(s.result.status, QpStatus::Optimal) << "m " << m << " cond " << condition << " seed " << seed;
+        EXPECT_EQ(s.result.active_bounds + s.result.active_constraints, o.active_bounds + o.active_rows);
+        EXPECT_LE(kkt_residuals(k.qp, s.z, s.yb, s.yc).max(), kKktTolerance)
+            << "m " << m << " cond " << condition << " seed " << seed;
+        EXPECT_LE(s.result.iterations, solver.max_changes());
+        max_iterations = std::max(max_iterations, s.result.iterations);
+      }
+    }
+  }
+  // The problems are hard cold starts (hundreds of changes), far more than the old fixed 200.
+  EXPECT_GT(max_iterations, 200);
+  RecordProperty("max_cold_iterations", max_iterations);
+}
+
+// Whatever the cap, a solve stops after at most max_changes() = cap + 2 NV working-set changes,
+// with IterationLimit (never Optimal unless it is) and resumes from where it stopped.
+TEST(ColdSolve, ChangesNeverExceedTheBoundForAnyCap) {
+  std::mt19937 rng(4242);
+  for (int trial = 0; trial < 40; ++trial) {
+    const int n = 20 + trial % 21;
+    const int m = 10 + (trial * 7) % 31;
+    RandomQpOptions o;
+    o.condition = 1e4;
+    o.active_bounds = n / 4;
+    o.active_rows = std::min(m, n / 3);
+    const KnownQp k = random_known_qp(rng, n, m, o);
+    DynamicSolver solver(n, m);
+    load(solver, k.qp);
+    const int cap = 1 + trial % 13;
+    solver.settings().max_iterations = cap;
+    EXPECT_EQ(solver.iteration_cap(), cap);
+    EXPECT_EQ(solver.max_changes(), cap + 2 * n);
+    const Solved s = solve(solver, k.qp);
+    EXPECT_LE(s.result.iterations, solver.max_changes()) << "trial " << trial;
+    if (s.result.status == QpStatus::IterationLimit) {
+      EXPECT_FALSE(s.result.primal_feasible);
+      EXPECT_GE(s.result.iterations, cap);
+    } else {
+      EXPECT_EQ(s.result.status, QpStatus::Optimal) << "trial " << trial;
+    }
+  }
+}
+
+TEST(HostileQpSettings, NegativeIterationCapIsInvalidInput) {
+  std::mt19937 rng(5);
+  const KnownQp k = random_known_qp(rng, 6, 4, RandomQpOptions{});
+  DynamicSolver solver(6, 4);
+  load(solver, k.qp);
+  solver.settings().max_iterations = -1;
+  EXPECT_EQ(solve(solver, k.qp).result.status, QpStatus::InvalidInput);
+  solver.settings().max_iterations = 0;
+  solver.settings().verification_rounds = -1;
+  EXPECT_EQ(solve(solver, k.qp).result.status, QpStatus::InvalidInput);
+  solver.settings().verification_rounds = 8;
+  EXPECT_EQ(solve(solver, k.qp).result.status, QpStatus::Optimal);
+}
+
+// Float: the iteration reads constraint values from the Gram matrix (z = z0 + H^{-1} N_W u,
+// cancelling large terms); without the final verification against the data, float solves at
+// cond(H) 1e3 returned Optimal with rows violated by up to 0.4. Every Optimal float solve must
+// satisfy the KKT conditions of its own (float-rounded) data to 1e-4 (about 1e3 float
+// epsilons, the cond(H) of these problems), and nearly all must be Optimal.
+TEST(FloatVerification, OptimalFloatSolvesSatisfyKktOfTheirData) {
+  using FloatSolver = ActiveSetSolver<Eigen::Dynamic, Eigen::Dynamic, float>;
+  int optimal = 0;
+  int solves = 0;
+  double worst = 0.0;
+  for (double condition : {1e2, 1e3}) {
+    for (int seed = 0; seed < 120; ++seed) {
+      std::mt19937 rng(static_cast<unsigned>(77 * seed + static_cast<int>(condition)));
+      const int n = 20 + seed % 31;
+      const int m = 10 + (seed * 7) % 41;
+      RandomQpOptions o;
+      o.condition = condition;
+      o.active_rows = std::min(m, n / 3);
+      o.active_bounds = n / 3;
+      const KnownQp k = random_known_qp(rng, n, m, o);
+      // The float problem, and the same numbers in double for the checker.
+      QpData d = k.qp;
+      d.H = d.H.cast<float>().cast<double>();
+      d.H = 0.5 * (d.H + d.H.transpose());
+      d.f = d.f.cast<float>().cast<double>();
+      d.A = d.A.cast<float>().cast<double>();
+      for (VectorX* v : {&d.lb, &d.ub, &d.lbA, &d.ubA}) *v = v->cast<float>().cast<double>();
+      FloatSolver solver(n, m);
+      ASSERT_EQ(solver.set_hessian(d.H.cast<float>()), QpStatus::Optimal);
+      ASSERT_EQ(solver.set_constraints(d.A.cast<float>()), QpStatus::Optimal);
+      const auto r = solver.solve(d.f.cast<float>(), d.lb.cast<float>(), d.ub.cast<float>(),
+                                  d.lbA.cast<float>(), d.ubA.cast<float>());
+      ++solves;
+      if (r.status != QpStatus::Optimal) continue;
+      ++optimal;
+      const double residual =
+          kkt_residuals(d, solver.solution().cast<double>(), solver.bound_multipliers().cast<double>(),
+                        solver.constraint_multipliers().cast<double>())
+              .max();
+      EXPECT_LE(residual, 1e-4) << "cond " << condition << " seed " << seed;
+      worst = std::max(worst, residual);
+    }
+  }
+  EXPECT_GE(optimal, solves * 9 / 10);
+  RecordProperty("worst_float_kkt", std::to_string(worst));
+}
+
+}  // namespace
+}  // namespace rlmpc::test
