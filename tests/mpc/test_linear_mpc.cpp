@@ -3,6 +3,7 @@
 // soft constraint's slack; NaN/Inf rejection; warm start vs cold start.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -238,6 +239,117 @@ TEST(Mpc, ResetForgetsTheWarmStart) {
   const auto again = mpc->step(x, w);
   EXPECT_EQ(first.iterations, again.iterations);
   EXPECT_EQ(first.u(0), again.u(0));
+}
+
+// Issue 17 item 4: the first step after construction or reset() (a cold solve, no warm start)
+// from constrained starts reaches Optimal with the default (automatic) cap and satisfies KKT.
+// Starts: near and beyond the soft bound |x1| <= 2, large velocities, reference jumps.
+TEST(MpcColdStart, ConstrainedFirstStepsAreOptimalWithDefaults) {
+  const auto model = test::qube_discrete_model();
+  auto mpc = std::make_unique<PaperMpc>(model, qube_paper_mpc_settings<double>());
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> theta(-2.2, 2.2);
+  std::uniform_real_distribution<double> velocity(-12.0, 12.0);
+  std::uniform_real_distribution<double> level(-1.95, 1.95);
+  int solver_steps = 0;
+  int with_rows = 0;
+  int max_iterations = 0;
+  for (int trial = 0; trial < 120; ++trial) {
+    const Eigen::Vector4d x(theta(rng), 0.2 * theta(rng), velocity(rng), 2.0 * velocity(rng));
+    PaperMpc::ReferenceWindow w = PaperMpc::ReferenceWindow::Zero();
+    w.row(0).setConstant(level(rng));
+    if (trial % 2 == 1) w.row(0).tail(kN / 2).setConstant(-w(0, 0));  // a jump in the window
+    mpc->reset();
+    const auto step = mpc->step(x, w);
+    ASSERT_EQ(step.status, MpcStatus::Optimal) << "trial " << trial;
+    const Kkt kkt = kkt_residuals(*mpc, x, w);
+    EXPECT_LT(kkt.stationarity, 1e-9) << "trial " << trial;
+    EXPECT_LT(kkt.primal, 1e-8) << "trial " << trial;
+    EXPECT_EQ(kkt.dual, 0.0) << "trial " << trial;
+    EXPECT_LT(kkt.complementarity, 1e-8) << "trial " << trial;
+    EXPECT_LE(step.iterations, mpc->solver().max_changes());
+    solver_steps += !step.unconstrained;
+    with_rows += step.active_constraints > 0;
+    max_iterations = std::max(max_iterations, step.iterations);
+  }
+  // The starts really are constrained: most need the solver, many with state rows active.
+  EXPECT_GT(solver_steps, 90);
+  EXPECT_GT(with_rows, 30);
+  EXPECT_EQ(mpc->solver().iteration_cap(),
+            QpSettings<double>::kIterationsPerItem * (PaperMpc::kVariables + PaperMpc::kRows));
+  RecordProperty("max_cold_iterations", max_iterations);
+}
+
+// The feasible plan a capped step returns, computed here independently: inputs clipped to
+// their bounds, the least slack meeting every soft row; its cost 1/2 z'Hz + f'z.
+double feasible_plan_cost(const PaperMpc& mpc, const Eigen::Vector4d& x, const PaperMpc::ReferenceWindow& w,
+                          PaperMpc::Vector z) {
+  using Problem = PaperMpc::Problem;
+  Problem problem = mpc.problem();
+  Problem::Vector f;
+  Problem::RowVector lbA;
+  Problem::RowVector ubA;
+  problem.linear_term(x, w, f);
+  problem.row_bounds(x, lbA, ubA);
+  const auto& s = mpc.settings();
+  for (int i = 0; i < kN; ++i) z(i) = std::clamp(z(i), s.input_lower(0), s.input_upper(0));
+  z(kN) = 0.0;
+  const Problem::RowVector az = problem.constraint_matrix() * z;
+  double eps = 0.0;
+  for (int r = 0; r < PaperMpc::kRows; ++r) eps = std::max({eps, az(r) - ubA(r), lbA(r) - az(r)});
+  z(kN) = eps;
+  return 0.5 * z.dot(problem.hessian() * z) + f.dot(z);
+}
+
+// Issue 17 item 3: a step that hits the cap returns IterationLimit with the cheaper of the
+// clipped last iterate and the shifted previous plan, both feasible; never a wait beyond the
+// bound max_changes().
+TEST(MpcIterationLimit, CappedStepReturnsTheCheaperFeasiblePlan) {
+  const auto model = test::qube_discrete_model();
+  auto settings = qube_paper_mpc_settings<double>();
+  settings.max_iterations = 1;
+  auto mpc = std::make_unique<PaperMpc>(model, settings);
+  EXPECT_EQ(mpc->solver().iteration_cap(), 1);
+  PaperMpc::ReferenceWindow w = PaperMpc::ReferenceWindow::Zero();
+  w.row(0).setConstant(1.9);
+  Eigen::Vector4d x(-1.5, 0.1, 9.0, -5.0);
+  PaperMpc::Vector previous = PaperMpc::Vector::Zero();
+  bool have_previous = false;
+  int capped = 0;
+  int shifted = 0;
+  for (int k = 0; k < 40; ++k) {
+    const auto step = mpc->step(x, w);
+    ASSERT_TRUE(step.status == MpcStatus::Optimal || step.status == MpcStatus::IterationLimit) << k;
+    EXPECT_LE(step.iterations, mpc->solver().max_changes());
+    EXPECT_LE(std::abs(step.u(0)), 12.0);
+    if (step.status == MpcStatus::IterationLimit) {
+      ++capped;
+      const auto& z = mpc->solution();
+      EXPECT_EQ(step.u(0), z(0));
+      // Feasible: inputs within bounds, the slack meets every soft row.
+      EXPECT_LE(z.head<kN>().cwiseAbs().maxCoeff(), 12.0);
+      EXPECT_GE(z(kN), 0.0);
+      const double from_iterate = feasible_plan_cost(*mpc, x, w, mpc->solver().solution());
+      double best = from_iterate;
+      if (have_previous) {
+        PaperMpc::Vector moved = previous;
+        moved.head<kN - 1>() = previous.segment<kN - 1>(1);
+        best = std::min(best, feasible_plan_cost(*mpc, x, w, moved));
+      }
+      EXPECT_NEAR(step.objective, best, 1e-9 * (1 + std::abs(best))) << "step " << k;
+      EXPECT_NEAR(feasible_plan_cost(*mpc, x, w, z), step.objective, 1e-9 * (1 + std::abs(best)));
+      shifted += step.shifted_plan;
+      if (!have_previous) {
+        EXPECT_FALSE(step.shifted_plan);
+      }
+    }
+    previous = mpc->solution();
+    have_previous = true;
+    x = model.next(x, step.u);
+  }
+  EXPECT_GT(capped, 5);
+  EXPECT_GT(shifted, 0);  // both candidates were taken at some step
+  EXPECT_LT(shifted, capped);
 }
 
 }  // namespace

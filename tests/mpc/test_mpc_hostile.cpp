@@ -187,6 +187,21 @@ TEST(HostileMpc, NonStabilisableModelIsRefusedAtConstruction) {
   EXPECT_TRUE(is_stabilizable(test::qube_discrete_model()));
 }
 
+// A negative QP cap is refused at construction, naming the setting; 0 is the automatic cap.
+TEST(HostileMpc, NegativeIterationCapIsRefusedAtConstruction) {
+  auto s = qube_paper_mpc_settings<double>();
+  s.max_iterations = -1;
+  try {
+    PaperMpc mpc(test::qube_discrete_model(), s);
+    FAIL() << "a negative max_iterations was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("max_iterations"), std::string::npos) << e.what();
+  }
+  s.max_iterations = 0;
+  const auto mpc = std::make_unique<PaperMpc>(test::qube_discrete_model(), s);
+  EXPECT_EQ(mpc->solver().iteration_cap(), 10 * (PaperMpc::kVariables + PaperMpc::kRows));
+}
+
 // CondensedQp::referenced_state(c) outside [0, referenced_states()) reads nothing: -1.
 TEST(HostileMpc, ReferencedStateIndexOutOfRangeIsMinusOne) {
   auto p = hostile_pair();

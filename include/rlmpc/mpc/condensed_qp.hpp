@@ -287,7 +287,7 @@ class CondensedQp {
       require(std::isfinite(s.slack_quadratic_weight) && s.slack_quadratic_weight > 0,
               "slack quadratic weight rho_2 must be finite and > 0");
     }
-    require(s.max_iterations >= 1, "max_iterations must be >= 1");
+    require(s.max_iterations >= 0, "max_iterations must be >= 0 (0: automatic)");
     require(s.state_limit.allFinite() && (s.state_limit.array() > Scalar(0)).all() &&
                 s.reference_limit.allFinite() && (s.reference_limit.array() > Scalar(0)).all(),
             "plausibility limits state_limit and reference_limit must be finite (<= 0: derived)");

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <complex>
 #include <cstdint>
 #include <cstdio>
@@ -33,8 +34,10 @@ namespace rlmpc {
 
 enum class MpcStatus : std::uint8_t {
   Optimal,         // the QP was solved; u(0) is its first move
-  IterationLimit,  // the QP hit the iteration cap; u(0) is the last iterate clipped to the
-                   // input bounds (the dual active-set iterate is not primal feasible)
+  IterationLimit,  // the QP hit the iteration cap: u(0) of the best feasible plan at hand,
+                   // the solver's last iterate clipped to the input bounds or the previous
+                   // plan shifted by one step, each with the least slack that makes it
+                   // feasible, whichever costs less (MpcStep::shifted_plan says which)
   InvalidInput,    // NaN/Inf or an implausible entry (beyond MpcSettings::state_limit /
                    // reference_limit) in the state or the reference window
   SolverFailure,   // the QP reported infeasible, not positive definite, or a numerical
@@ -74,6 +77,8 @@ struct MpcStep {
   Scalar objective = Scalar(0);  // 1/2 z'Hz + f'z (the cost J up to a constant); 0 on the
                                  // fast path, which does not form f
   bool unconstrained = false;    // fast path: the unconstrained plan was feasible, no QP solve
+  bool shifted_plan = false;     // IterationLimit: u is from the previous plan shifted (else
+                                 // from the clipped last iterate)
 };
 
 template <int NX, int NU, int N, typename ScalarType = double, int NS = 1>
@@ -229,7 +234,12 @@ class Mpc {
       default: out.status = MpcStatus::SolverFailure; break;
     }
     if (out.status == MpcStatus::Optimal || out.status == MpcStatus::IterationLimit) {
-      solution_ = solver_.solution();
+      if (out.status == MpcStatus::Optimal) {
+        solution_ = solver_.solution();
+      } else {
+        out.shifted_plan = feasible_fallback();
+        out.objective = fallback_objective_;
+      }
       bound_multipliers_ = solver_.bound_multipliers();
       row_multipliers_ = solver_.constraint_multipliers();
       const auto bounds = solver_.bound_states();
@@ -242,11 +252,61 @@ class Mpc {
                   .cwiseMax(problem_.settings().input_lower)
                   .cwiseMin(problem_.settings().input_upper);
       if constexpr (Problem::kSlacks > 0) out.slack = solution_(Problem::kInputVariables);
-      has_solution_ = out.status == MpcStatus::Optimal;
+      // A capped step's working set is dual feasible: the next step warm-starts from it.
+      has_solution_ = true;
     } else {
       has_solution_ = false;
     }
     return out;
+  }
+
+  // IterationLimit: solution_ = the cheaper of two feasible plans, (a) the solver's last
+  // iterate with U clipped to the input bounds and (b) the previous plan (if any) shifted by
+  // one step (u(N-1) repeated), each with the least slack eps that satisfies every soft row.
+  // Returns true if (b) was taken. O(NC NV + NV^2) per candidate, allocation-free.
+  bool feasible_fallback() noexcept {
+    candidate_ = solver_.solution();
+    Scalar best = make_feasible(candidate_);
+    bool shifted = false;
+    if (has_solution_) {
+      Vector& previous = fallback_;
+      for (int i = 0; i + 1 < N; ++i) {
+        previous.template segment<NU>(i * NU) = solution_.template segment<NU>((i + 1) * NU);
+      }
+      previous.template segment<NU>((N - 1) * NU) = solution_.template segment<NU>((N - 1) * NU);
+      const Scalar cost = make_feasible(previous);
+      if (cost < best) {
+        best = cost;
+        shifted = true;
+        candidate_ = previous;
+      }
+    }
+    solution_ = candidate_;
+    fallback_objective_ = best;
+    return shifted;
+  }
+
+  // Clips z's inputs to their bounds, sets its slack to the least that meets every soft row
+  // (rows are a'U - eps <= ub or a'U + eps >= lb, A's slack column is -1 / +1) and returns
+  // 1/2 z'Hz + f'z (+inf if not finite).
+  Scalar make_feasible(Vector& z) const noexcept {
+    for (int i = 0; i < N; ++i) {
+      z.template segment<NU>(i * NU) = z.template segment<NU>(i * NU)
+                                           .cwiseMax(problem_.settings().input_lower)
+                                           .cwiseMin(problem_.settings().input_upper);
+    }
+    if constexpr (Problem::kSlacks > 0) {
+      constexpr int kU = Problem::kInputVariables;
+      Scalar eps = Scalar(0);
+      for (int r = 0; r < kRows; ++r) {
+        const Scalar value =
+            problem_.constraint_matrix().row(r).template head<kU>().dot(z.template head<kU>());
+        eps = std::max(eps, std::max(value - upper_rows_(r), lower_rows_(r) - value));
+      }
+      z(kU) = eps;
+    }
+    const Scalar cost = Scalar(0.5) * z.dot(problem_.hessian() * z) + f_.dot(z);
+    return std::isfinite(cost) ? cost : std::numeric_limits<Scalar>::infinity();
   }
 
   // The previous step's working set, one step later: the constraint on u(i + 1) (or on
@@ -286,6 +346,9 @@ class Mpc {
   RowVector lower_rows_ = RowVector::Zero();
   RowVector upper_rows_ = RowVector::Zero();
   Vector solution_ = Vector::Zero();
+  Vector candidate_ = Vector::Zero();  // IterationLimit fallback scratch
+  Vector fallback_ = Vector::Zero();
+  Scalar fallback_objective_ = Scalar(0);
   Vector bound_multipliers_ = Vector::Zero();
   RowVector row_multipliers_ = RowVector::Zero();
   typename Problem::Prediction plan_ = Problem::Prediction::Zero();

@@ -57,7 +57,9 @@ struct MpcSettings {
   Scalar slack_linear_weight = Scalar(1e3);    // rho_1
   Scalar slack_quadratic_weight = Scalar(1e2);  // rho_2
 
-  int max_iterations = 100;  // QP iteration cap per control step
+  // QP cap on working-set changes per control step; 0: the solver's automatic cap,
+  // QpSettings::kIterationsPerItem (NV + NC) (1510 for the paper's MPC; docs/qp.md "Worst case").
+  int max_iterations = 0;
   bool warm_start = true;    // start each solve from the previous, shifted working set
 
   // Validity range of a step's inputs (docs/mpc.md, "Plausibility"): a step whose state has
