@@ -37,13 +37,33 @@ constexpr int kSteps = rlmpc_bench::kScenarioSteps;
 using PaperMpc = rlmpc::Mpc<4, 1, kN>;
 using PaperDrmpc = rlmpc::Drmpc<4, 1, kN, 10>;
 
+// The worst case by construction (docs/qp.md "Worst case") next to what was measured: the
+// solver's cap on working-set changes (cap), the most changes one solve can make (bound_changes
+// = cap + 2 NV), its FLOP bound (bound_MFLOP, ActiveSetSolver::max_solve_flops) and that at this
+// process's FMA peak (bound_us_at_peak); bound_us_at_measured_change = bound_changes x the
+// measured time per working-set change (per_change_us), the bound at the rate this run saw.
+// Compare with max_us and iter_max.
+template <typename MpcT>
+void worst_case_counters(benchmark::State& state, const MpcT& mpc, double peak_gflops) {
+  const auto& solver = mpc.solver();
+  state.counters["cap"] = solver.iteration_cap();
+  state.counters["bound_changes"] = solver.max_changes();
+  state.counters["bound_MFLOP"] = solver.max_solve_flops() * 1e-6;
+  state.counters["bound_us_at_peak"] = solver.max_solve_flops() / (peak_gflops * 1e3);
+  const auto per_change = state.counters.find("per_change_us");
+  if (per_change != state.counters.end()) {
+    state.counters["bound_us_at_measured_change"] = solver.max_changes() * per_change->second.value;
+  }
+}
+
 // cold: reset() before every step, so every state of the closed loop is solved as a first step
 // after construction or reset (no warm start): the distribution of cold first steps.
 template <typename Controller>
-void replay(benchmark::State& state, Scenario s, bool cold = false) {
+void replay(benchmark::State& state, Scenario s, bool cold = false, int cap = 0) {
   const double peak = rlmpc_bench::peak_gflops<double>();
-  auto controller = std::make_unique<Controller>(rlmpc_bench::paper_model<double>(),
-                                                 rlmpc::qube_paper_mpc_settings<double>());
+  auto settings = rlmpc::qube_paper_mpc_settings<double>();
+  settings.max_iterations = cap;  // 0: the solver's automatic cap
+  auto controller = std::make_unique<Controller>(rlmpc_bench::paper_model<double>(), settings);
   const auto states = rlmpc_bench::record_scenario(*controller, s);
   std::vector<rlmpc_bench::StepSample> samples;
   samples.reserve(static_cast<std::size_t>(kSteps) * 64);
@@ -53,6 +73,7 @@ void replay(benchmark::State& state, Scenario s, bool cold = false) {
   long at_input_bound = 0;
   int max_rows = 0;
   long steps = 0;
+  long capped = 0;
   double flops = 0.0;
   typename Controller::ReferenceWindow w;
   for (auto _ : state) {
@@ -70,6 +91,7 @@ void replay(benchmark::State& state, Scenario s, bool cold = false) {
       with_rows += step.rows > 0;
       max_rows = std::max(max_rows, step.rows);
       at_input_bound += std::abs(step.u0) >= 12.0 - 1e-9;
+      capped += step.capped;
       ++steps;
     }
     state.SetIterationTime(pass * 1e-6);
@@ -79,10 +101,12 @@ void replay(benchmark::State& state, Scenario s, bool cold = false) {
   if (floors) {
     rlmpc_bench::flop_counters(state, flops / static_cast<double>(state.iterations()), peak);
   }
+  if constexpr (rlmpc_bench::IsMpc<Controller>::value) worst_case_counters(state, *controller, peak);
   state.counters["iter_mean"] = static_cast<double>(iterations) / static_cast<double>(steps);
   state.counters["iter_max"] = max_iterations;
   state.counters["rows_share"] = static_cast<double>(with_rows) / static_cast<double>(steps);
   state.counters["rows_max"] = max_rows;
+  state.counters["capped_share"] = static_cast<double>(capped) / static_cast<double>(steps);
   state.counters["ubound_share"] = static_cast<double>(at_input_bound) / static_cast<double>(steps);
   state.SetItemsProcessed(steps);
 }
@@ -98,6 +122,9 @@ void BM_DrmpcKickedSine(benchmark::State& s) { replay<PaperDrmpc>(s, Scenario::K
 void BM_MpcSineColdSteps(benchmark::State& s) { replay<PaperMpc>(s, Scenario::Sine, true); }
 void BM_MpcSquareColdSteps(benchmark::State& s) { replay<PaperMpc>(s, Scenario::Square, true); }
 void BM_MpcKickedSineColdSteps(benchmark::State& s) { replay<PaperMpc>(s, Scenario::KickedSine, true); }
+// Cold S4 steps with the cap at 8 changes: the capped steps return IterationLimit with a feasible
+// plan (capped_share) and the step time stays within the bound of a cap of 8.
+void BM_MpcKickedSineColdStepsCap8(benchmark::State& s) { replay<PaperMpc>(s, Scenario::KickedSine, true, 8); }
 BENCHMARK(BM_MpcSine)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcSine14)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcSquare)->UseManualTime()->Unit(benchmark::kMillisecond);
@@ -105,6 +132,7 @@ BENCHMARK(BM_MpcKickedSine)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcSineColdSteps)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcSquareColdSteps)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcKickedSineColdSteps)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcKickedSineColdStepsCap8)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DrmpcSine)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DrmpcSine14)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DrmpcSquare)->UseManualTime()->Unit(benchmark::kMillisecond);
@@ -142,6 +170,7 @@ void BM_MpcColdSolveAtSquareJump(benchmark::State& state) {
   rlmpc_bench::step_counters(state, std::move(samples), peak, true);
   rlmpc_bench::flop_counters(state, last.flops, peak);
   state.counters["qp_iterations"] = last.iterations;  // not "iterations": JSON has that key
+  worst_case_counters(state, *mpc, peak);
   state.counters["active_rows"] = last.rows;
 }
 BENCHMARK(BM_MpcColdSolveAtSquareJump)->UseManualTime()->Unit(benchmark::kMicrosecond);

@@ -113,6 +113,7 @@ struct StepSample {
   int rows = 0;         // active soft state rows at the solution
   double u0 = 0.0;      // the input applied
   bool solver = false;  // called the QP solver (not the unconstrained fast path)
+  bool capped = false;  // the solver hit its cap (MpcStatus::IterationLimit)
 };
 
 template <typename Controller>
@@ -133,6 +134,7 @@ StepSample timed_step(Controller& c, const typename Controller::State& x,
     const int q = step.active_bounds + step.active_constraints;
     s.flops = s.solver ? mpc_solver_step_flops<Controller>(r, step.iterations, q) : mpc_fast_path_flops<Controller>(r);
     s.change_flops = step.iterations * mpc_working_set_change_flops<Controller>(q);
+    s.capped = step.status == rlmpc::MpcStatus::IterationLimit;
   }
   return s;
 }
