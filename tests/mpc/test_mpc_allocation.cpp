@@ -57,6 +57,24 @@ std::size_t run_scenarios(Controller& controller, StepFn step) {
   return count;
 }
 
+// A cap of 2 changes: the capped steps (IterationLimit) build their feasible fallback plan
+// (clipped iterate vs shifted previous plan) without allocating either.
+TEST(MpcAllocation, CappedStepsAllocateNothing) {
+  const auto model = test::qube_discrete_model();
+  auto settings = qube_paper_mpc_settings<double>();
+  settings.max_iterations = 2;
+  auto mpc = std::make_unique<PaperMpc>(model, settings);
+  int capped = 0;
+  EXPECT_EQ(run_scenarios(*mpc,
+                          [&capped](auto& c, const auto& x, const auto& w) {
+                            const auto s = c.step(x, w);
+                            capped += s.status == MpcStatus::IterationLimit;
+                            return s;
+                          }),
+            0u);
+  EXPECT_GT(capped, 0);
+}
+
 TEST(MpcAllocation, StepAndActAllocateNothing) {
   const auto model = test::qube_discrete_model();
   auto mpc = std::make_unique<PaperMpc>(model, qube_paper_mpc_settings<double>());
