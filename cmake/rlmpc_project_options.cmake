@@ -15,17 +15,30 @@ function(rlmpc_project_target target)
   cmake_parse_arguments(ARG "OPTIMIZED;INSTANCES" "" "" ${ARGN})
   target_link_libraries(${target} PRIVATE rlmpc::rlmpc)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror)
+  set(gcc12 OFF)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    set(gcc12 ON)
+  endif()
   if(RLMPC_NATIVE)
     target_compile_options(${target} PRIVATE -march=native)
     # GCC 12 reports false (maybe-)uninitialized warnings inside its own avx512fintrin.h
     # (_mm512_undefined_pd, GCC bug 105593, fixed in GCC 13) whenever Eigen uses AVX-512.
     # The sanitizer preset builds without -march=native and so keeps both warnings as errors.
-    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    if(gcc12)
       target_compile_options(${target} PRIVATE -Wno-uninitialized -Wno-maybe-uninitialized)
     endif()
   endif()
   if(ARG_OPTIMIZED)
     target_compile_options(${target} PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O3>)
+    # GCC 12 at -O3 without -march=native (RLMPC_NATIVE=OFF, e.g. -march=x86-64-v2 for a portable
+    # build) reports the same false maybe-uninitialized warnings on fixed-size Eigen temporaries
+    # and a false "iteration 4611686018427387903 invokes undefined behavior" in Eigen's
+    # matrix-vector product with a Dynamic column count (found by the portable build of
+    # docs/reproducibility.md); the sanitizer and -O2 builds keep both warnings as errors.
+    if(gcc12 AND NOT RLMPC_NATIVE)
+      target_compile_options(${target} PRIVATE
+        "$<$<NOT:$<CONFIG:Debug>>:-Wno-uninitialized;-Wno-maybe-uninitialized;-Wno-aggressive-loop-optimizations>")
+    endif()
   else()
     target_compile_options(${target} PRIVATE $<$<CONFIG:Release>:-O2>)
   endif()
