@@ -22,12 +22,6 @@ namespace train_rlmpc {
 
 using Run = rlmpc::RlmpcTrainingRun<Net>;
 
-inline double mean_return(const std::vector<rlmpc::EpisodeSummary<float>>& h, std::size_t from, std::size_t to) {
-  double m = 0;
-  for (std::size_t i = from; i < to; ++i) m += h[i].episode_return / (to - from);
-  return m;
-}
-
 struct Report : rlmpc::RlmpcTable3Observer {
   const Options& o;
   const Net& nnmpc;
@@ -45,7 +39,7 @@ struct Report : rlmpc::RlmpcTable3Observer {
     if (episode_lines) {
       const double eta = n == 0 ? 0.0 : r.phase_seconds / n * (r.total - static_cast<long>(n));
       std::printf("%s episode %4ld/%ld  return %9.2f  mean10 %9.2f  steps %3d%s  soft %ld shield %ld hard %ld  loss %.3g  ETA %.0f s\n",
-                  r.phase, e.index + 1, r.total, e.episode_return, mean_return(r.history, n - std::min<std::size_t>(10, n), n),
+                  r.phase, e.index + 1, r.total, e.episode_return, rlmpc::mean_episode_return(r.history, n - std::min<std::size_t>(10, n), n),
                   e.steps, e.predicted_violation ? " (shield)" : (e.soft_violation ? " (soft violation)" : ""),
                   c.soft_violations, c.predicted_violations, c.hard_violations, static_cast<double>(e.critic_loss), eta);
       std::fflush(stdout);
@@ -91,8 +85,8 @@ struct Report : rlmpc::RlmpcTable3Observer {
                 "first-10 mean return %.1f, last-10 %.1f, selection J best %.4f final %.4f, J_ac sin(t) %.4f\n",
                 rlmpc::to_string(a), static_cast<int>(seed), run.seconds, run.kept_episode, run.reverts,
                 run.lab_counters.soft_violations, run.lab_counters.predicted_violations, run.lab_counters.hard_violations,
-                mean_return(h, 0, std::min<std::size_t>(10, h.size())),
-                mean_return(h, h.size() - std::min<std::size_t>(10, h.size()), h.size()), run.best_cost, run.final_cost,
+                rlmpc::mean_episode_return(h, 0, std::min<std::size_t>(10, h.size())),
+                rlmpc::mean_episode_return(h, h.size() - std::min<std::size_t>(10, h.size()), h.size()), run.best_cost, run.final_cost,
                 costs[static_cast<std::size_t>(one) < costs.size() ? static_cast<std::size_t>(one) : 0]);
     std::fflush(stdout);
   }

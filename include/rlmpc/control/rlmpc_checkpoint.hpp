@@ -73,6 +73,15 @@ inline void validate(const CheckpointSettings& s) {
   if (!(s.actor_lr_decay >= 0) || !std::isfinite(s.actor_lr_decay)) fail("actor_lr_decay must be finite and >= 0");
 }
 
+// Mean training return of the episodes [from, to) of `history` (0 for an empty range): the
+// Return selection's 10-episode window, and what progress reports print.
+template <typename Summary>
+[[nodiscard]] double mean_episode_return(const std::vector<Summary>& history, std::size_t from, std::size_t to) {
+  double mean = 0;
+  for (std::size_t i = from; i < to; ++i) mean += history[i].episode_return / static_cast<double>(to - from);
+  return mean;
+}
+
 template <typename Learner>
 class RlmpcCheckpoint {
  public:
@@ -108,8 +117,7 @@ class RlmpcCheckpoint {
     const std::size_t n = history.size();
     bool reverted = false;
     if (settings_.selection == CheckpointSelection::Return && n >= 10) {
-      double mean10 = 0;
-      for (std::size_t i = n - 10; i < n; ++i) mean10 += history[i].episode_return / 10.0;
+      const double mean10 = mean_episode_return(history, n - 10, n);
       if (mean10 > best_score_) {
         best_score_ = mean10;
         actor_ = learner_->actor();
