@@ -2,8 +2,8 @@
 // controller saturating smoothly at 12 V, u = 12 tanh(-K (x - [c0, 0, 0, 0]) / 12), written as a
 // 10-H-1 ReLU/tanh Mlp (two ReLU units carry +v and -v, v = -K x + K_0 c0). K is the discrete LQR
 // gain of the nominal QUBE (ZOH, Ts = 0.01 s, Q = diag(5, 5, 0, 0), R = 0.5) from a Riccati
-// iteration, independent of the library's MPC (both from control/lqr_network.hpp, tested on its
-// own). It stabilises the plant, so the supervisor really reaches Training, without depending
+// iteration, independent of the library's MPC (tests/support/qube_lqr_gain.hpp and
+// control/lqr_network.hpp, tested on its own). It stabilises the plant, so the supervisor really reaches Training, without depending
 // on the shipped NNMPC weights.
 #pragma once
 
@@ -15,14 +15,9 @@
 #include "rlmpc/mpc/qube_paper_settings.hpp"
 #include "rlmpc/nn/mlp.hpp"
 #include "rlmpc/rl/ddpg.hpp"
+#include "support/qube_lqr_gain.hpp"
 
 namespace rlmpc::test {
-
-inline Eigen::Matrix<double, 1, 4> qube_lqr_gain() {
-  const auto paper = qube_paper_mpc_settings<double>();  // the weights of the header comment
-  return discrete_lqr_gain(discretize_zoh(QubeServo2<double>().linearized(), kQubePaperSampleTime),
-                           paper.state_weight, paper.input_weight);
-}
 
 // The LQR-as-network of the header comment; `Hidden` >= 2 (unused units stay dead).
 template <typename Scalar, int Hidden = 32>

@@ -1,43 +1,18 @@
 // Policies for the io tests: a discrete LQR (a stabilizing state feedback independent of the
-// MPC module, from a Riccati iteration on the ZOH-discretized linear model) and policies that
-// misbehave on purpose.
+// MPC module, tests/support/qube_lqr_gain.hpp) and policies that misbehave on purpose.
 #pragma once
 
 #include <chrono>
 #include <thread>
 
 #include <Eigen/Core>
-#include <Eigen/LU>
 
 #include "rlmpc/core/policy.hpp"
-#include "rlmpc/model/qube_servo2.hpp"
-#include "rlmpc/model/zoh_discretization.hpp"
+#include "support/qube_lqr_gain.hpp"
 
 namespace rlmpc::test {
 
 inline constexpr double kTs = 0.01;  // the paper's sample time [s], shared by the io tests
-
-// K of u = -K x for x(k+1) = A x + B u minimising sum x'Qx + u'Ru, by iterating the Riccati
-// difference equation to its fixed point. Q = diag(5, 5, 0, 0), R = 0.5 (the paper's weights).
-inline Eigen::Matrix<double, 1, 4> qube_lqr_gain(const QubeServo2Parameters<double>& p = {},
-                                                  double ts = 0.01) {
-  const auto d = discretize_zoh(QubeServo2<double>(p).linearized(), ts);
-  Eigen::Matrix4d q = Eigen::Matrix4d::Zero();
-  q(0, 0) = 5;
-  q(1, 1) = 5;
-  const double r = 0.5;
-  Eigen::Matrix4d s = q;
-  Eigen::Matrix<double, 1, 4> k = Eigen::Matrix<double, 1, 4>::Zero();
-  for (int i = 0; i < 20000; ++i) {
-    const double denominator = r + (d.B.transpose() * s * d.B)(0, 0);
-    k = (d.B.transpose() * s * d.A) / denominator;
-    const Eigen::Matrix4d next = q + d.A.transpose() * s * (d.A - d.B * k);
-    const double change = (next - s).cwiseAbs().maxCoeff();
-    s = next;
-    if (change < 1e-12 * s.cwiseAbs().maxCoeff()) break;
-  }
-  return k;
-}
 
 // u = -K (x - w_0): regulation about the window's first column.
 template <typename ScalarT = double, int N = 50>
