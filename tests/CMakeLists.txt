@@ -55,6 +55,20 @@ foreach(module model qp mpc reference nn rl control io eval)
   endif()
 endforeach()
 
+# The allocation proofs of every module (docs/architecture.md, "Build time"): one executable,
+# compiled as one translation unit with Eigen's allocation checks and the counting global
+# operator new of tests/support/allocation_counter.hpp (which must not reach the other tests).
+# They instantiate the same QUBE controllers and networks (Mpc<4, 1, 50>, the DRMPC, the
+# 10-128-1 networks, the DDPG learners): seven executables compiled each of them again.
+# qp_test_support.cpp is compiled here again, with the same checks (one definition of Eigen's
+# allocation functions per executable).
+rlmpc_add_test(allocation_tests
+  SOURCES qp/test_qp_allocation.cpp qp/qp_test_support.cpp mpc/test_mpc_allocation.cpp
+          nn/test_allocation.cpp rl/test_ddpg_allocation.cpp control/test_nnmpc_allocation.cpp
+          control/test_rlmpc_allocation.cpp io/test_loop_allocation.cpp
+  LABELS allocation)
+rlmpc_count_allocations(allocation_tests)
+
 add_subdirectory(architecture)
 
 # The consumers build with their own flags, never this build's: a sanitizer build skips them

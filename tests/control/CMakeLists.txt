@@ -9,13 +9,3 @@ rlmpc_add_test(rlmpc_tests
   SOURCES test_rlmpc_supervisor.cpp test_recovery_shield.cpp test_rlmpc_architectures.cpp
           test_lqr_network.cpp test_rlmpc_trainer.cpp test_rlmpc_experiment.cpp
   LABELS control)
-
-# allocation_counter.hpp replaces the global operator new: their own executables.
-rlmpc_add_test(nnmpc_allocation_tests
-  SOURCES test_nnmpc_allocation.cpp
-  LABELS control)
-rlmpc_count_allocations(nnmpc_allocation_tests)
-rlmpc_add_test(rlmpc_allocation_tests
-  SOURCES test_rlmpc_allocation.cpp
-  LABELS control)
-rlmpc_count_allocations(rlmpc_allocation_tests)

@@ -4,8 +4,4 @@ rlmpc_add_test(io_tests
           test_generic_loop.cpp
   LABELS io)
 
-# Allocation-freedom of the loop: the counting operator new lives in this executable only.
-rlmpc_add_test(io_allocation_tests SOURCES test_loop_allocation.cpp LABELS io)
-rlmpc_count_allocations(io_allocation_tests)
-
 # The lab profile against the paper's MPC (its own executable: the MPC is slow to compile).

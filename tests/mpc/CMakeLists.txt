@@ -4,7 +4,3 @@ rlmpc_add_test(mpc_tests
   SOURCES test_condensed_qp.cpp test_linear_mpc.cpp test_mpc_float.cpp test_drmpc.cpp
           test_mpc_hostile.cpp
   LABELS mpc)
-
-# Allocation-freedom of Mpc/Drmpc steps: the counting operator new lives in this executable only.
-rlmpc_add_test(mpc_allocation_tests SOURCES test_mpc_allocation.cpp LABELS mpc)
-rlmpc_count_allocations(mpc_allocation_tests)

@@ -26,7 +26,3 @@ rlmpc_add_test(nn_header_export_tests
   LABELS nn)
 target_include_directories(nn_header_export_tests PRIVATE ${RLMPC_NN_EXPORT_DIR})
 
-# allocation_counter.hpp replaces the global operator new: its own executable.
-rlmpc_add_test(nn_allocation_tests SOURCES test_allocation.cpp LABELS nn)
-rlmpc_count_allocations(nn_allocation_tests)
-

@@ -8,11 +8,4 @@ rlmpc_add_test(qp_tests
           test_maros_meszaros.cpp test_bounds_only.cpp test_qp_hostile.cpp
           test_cold_solves.cpp
   LABELS qp)
-# Replaces the global operator new: one translation unit of its own, plus the support code
-# compiled with the same allocation checks (not the library: one definition of Eigen's
-# allocation functions per executable).
-rlmpc_add_test(qp_allocation_tests
-  SOURCES test_qp_allocation.cpp qp_test_support.cpp
-  LABELS qp)
-rlmpc_count_allocations(qp_allocation_tests)
 target_link_libraries(qp_tests PRIVATE qp_test_support)
