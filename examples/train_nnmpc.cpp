@@ -97,11 +97,12 @@ int train(const Options& options) {
     settings.dagger_rounds = 1;
     settings.dagger_rollouts = 40;
   }
-  if (options.smoke) {
-    settings.random_samples = 2000;
-    settings.expert_rollouts = 4;
+  if (options.smoke) {  // ~700 DRMPC labels: under the sanitizers seconds, not minutes
+    settings.random_samples = 500;
+    settings.expert_rollouts = 1;
     settings.dagger_rounds = 1;
-    settings.dagger_rollouts = 2;
+    settings.dagger_rollouts = 1;
+    settings.dataset.rollout_steps = 100;
   }
   auto generator = std::make_unique<Generator>(*drmpc, settings.dataset);
 
