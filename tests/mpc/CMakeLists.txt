@@ -2,7 +2,7 @@
 # paper's Mpc<4, 1, 50> and Drmpc instantiations.
 rlmpc_add_test(mpc_tests
   SOURCES test_condensed_qp.cpp test_linear_mpc.cpp test_mpc_float.cpp test_drmpc.cpp
-          test_mpc_hostile.cpp
+          test_mpc_hostile.cpp test_rate_terms.cpp test_offset_free.cpp
   LABELS mpc)
 
 # Allocation-freedom of Mpc/Drmpc steps: the counting operator new lives in this executable only.

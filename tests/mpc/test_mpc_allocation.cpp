@@ -1,5 +1,5 @@
-// Proves that Mpc::step/act, Drmpc::step/act/act_from_points and a closed-loop run allocate
-// nothing: a counting global operator new (tests/support/allocation_counter.hpp) plus
+// Proves that Mpc::step/act (also with input-rate terms, capped or not), OffsetFreeMpc::step/act,
+// Drmpc::step/act/act_from_points and a closed-loop run allocate nothing: a counting global operator new (tests/support/allocation_counter.hpp) plus
 // EIGEN_RUNTIME_NO_MALLOC, live in every build type (rlmpc_count_allocations in
 // tests/CMakeLists.txt).
 #include "support/allocation_counter.hpp"
@@ -13,6 +13,7 @@
 #include "rlmpc/eval/plant.hpp"
 #include "rlmpc/mpc/drmpc.hpp"
 #include "rlmpc/mpc/linear_mpc.hpp"
+#include "rlmpc/mpc/offset_free_mpc.hpp"
 #include "rlmpc/mpc/qube_paper_settings.hpp"
 #include "rlmpc/reference/horizon_window.hpp"
 #include "rlmpc/reference/reference_signal.hpp"
@@ -128,6 +129,93 @@ TEST(MpcAllocation, ClosedLoopRunAllocatesNothing) {
   const auto b = sim.run(nonlinear, *mpc, SineReference<double>{}, Eigen::Vector4d::Zero());
   EXPECT_EQ(guard.allocations(), 0u);
   EXPECT_EQ(a.failed_steps + b.failed_steps, 0);
+}
+
+// A double integrator with input-rate weight and bounds (rows active), alone and inside the
+// offset-free MPC (shifted bounds, the estimator, the target) under a constant input
+// disturbance; with a cap of 1 change the IterationLimit fallback projects onto the rate rows.
+using RateDiMpc = Mpc<2, 1, 8, double, 0, true>;
+using RateDiOffsetFree = OffsetFreeMpc<2, 1, 8, 1, double, 0, true>;
+
+DiscreteLtiModel<2, 1, double> rate_double_integrator() {
+  DiscreteLtiModel<2, 1, double> m;
+  m.A << 1, 0.1, 0, 1;
+  m.B << 0.005, 0.1;
+  m.sample_time = 0.1;
+  return m;
+}
+
+MpcSettings<2, 1, double, 0> rate_di_settings(int max_iterations) {
+  MpcSettings<2, 1, double, 0> s;
+  s.state_weight.diagonal() << 1, 0.1;
+  s.terminal_weight.diagonal() << 100, 50;
+  s.alignment = CostAlignment::MatlabToolbox;
+  s.input_weight << 0.01;
+  s.input_rate_weight << 0.5;
+  s.input_lower << -1;
+  s.input_upper << 1;
+  s.input_rate_lower << -0.15;
+  s.input_rate_upper << 0.15;
+  s.max_iterations = max_iterations;
+  return s;
+}
+
+template <typename Controller>
+std::size_t run_rate_loop(Controller& controller, int& rate_active, int& capped, int& ok) {
+  const auto m = rate_double_integrator();
+  typename Controller::ReferenceWindow w;
+  Eigen::Vector2d x = Eigen::Vector2d::Zero();
+  test::ScopedNoAllocation guard;
+  for (int k = 0; k < 300; ++k) {
+    w.setZero();
+    for (int i = 0; i < w.cols(); ++i) w(0, i) = ((k + i) / 80) % 2 == 0 ? 0.5 : -0.5;
+    double u = 0;
+    if (k % 2 == 0) {
+      const auto s = controller.step(x, w);
+      rate_active += s.active_constraints > 0;
+      capped += s.status == MpcStatus::IterationLimit;
+      u = s.u(0);
+    } else {
+      const auto a = controller.act(x, w);
+      ok += a.status == PolicyStatus::Ok;
+      u = a.u(0);
+    }
+    x = m.A * x + m.B * (u + 0.3);
+  }
+  return guard.allocations();
+}
+
+TEST(MpcAllocation, RateTermStepsAllocateNothing) {
+  for (int cap : {0, 1}) {
+    auto mpc = std::make_unique<RateDiMpc>(rate_double_integrator(), rate_di_settings(cap));
+    int rate_active = 0;
+    int capped = 0;
+    int ok = 0;
+    EXPECT_EQ(run_rate_loop(*mpc, rate_active, capped, ok), 0u);
+    EXPECT_GT(rate_active, 0);
+    EXPECT_GT(ok, 0);
+    if (cap == 1) {
+      EXPECT_GT(capped, 0);
+    }
+  }
+}
+
+TEST(MpcAllocation, OffsetFreeStepsAllocateNothing) {
+  for (int cap : {0, 1}) {
+    OffsetFreeSettings<2, 1, 1, double> of;
+    of.tracked_states = {0};
+    auto mpc = std::make_unique<RateDiOffsetFree>(input_disturbance_model(rate_double_integrator()),
+                                                  rate_di_settings(cap), of);
+    int rate_active = 0;
+    int capped = 0;
+    int ok = 0;
+    EXPECT_EQ(run_rate_loop(*mpc, rate_active, capped, ok), 0u);
+    EXPECT_GT(rate_active, 0);
+    EXPECT_GT(ok, 0);
+    if (cap == 1) {
+      EXPECT_GT(capped, 0);
+    }
+  }
 }
 
 }  // namespace

@@ -18,6 +18,14 @@
 // the QP's solution (strict convexity) and no solver call is needed: the MPC's fast path.
 // Reference columns are stored component-major (block c = the N steps of referenced component
 // c), so a component whose reference is identically zero in a window is skipped.
+//
+// Input-rate terms (mpc_settings.hpp), du(i) = u(i) - u(i-1) with u(-1) = u_prev: the weight S
+// adds 2 D' (I_N (x) S) D to H_UU (D the block bidiagonal difference operator) and -2 S u_prev
+// to f's first block; the plan gains a column map for u_prev. With S = 0 none of this is formed,
+// so the QP is the one without rate terms, bit for bit. With RateBounds, N NU two-sided rows
+// follow the soft rows (row kSoftRows + i NU + j: du_j(i) in [du_min_j, du_max_j]; for i = 0 the
+// bounds are offset by u_prev). An input reference U_ref (cost (u(i) - u_ref(i))' R (...), used
+// by the offset-free MPC) adds -2 R u_ref(i) to block i of f and a map to the plan.
 #pragma once
 
 #include <algorithm>
@@ -34,7 +42,7 @@
 
 namespace rlmpc {
 
-template <int NX, int NU, int N, typename Scalar = double, int NS = 1>
+template <int NX, int NU, int N, typename Scalar = double, int NS = 1, bool RateBounds = false>
 class CondensedQp {
   static_assert(NX >= 1 && NU >= 1 && N >= 1, "CondensedQp: sizes must be positive");
   static_assert(NS >= 0, "CondensedQp: NS must be >= 0");
@@ -43,7 +51,9 @@ class CondensedQp {
   static constexpr int kSlacks = NS > 0 ? 1 : 0;
   static constexpr int kInputVariables = N * NU;
   static constexpr int kVariables = kInputVariables + kSlacks;
-  static constexpr int kRows = 2 * N * NS;  // rows 2 (i-1) NS + 2 s + {0: upper, 1: lower}
+  static constexpr int kSoftRows = 2 * N * NS;  // rows 2 (i-1) NS + 2 s + {0: upper, 1: lower}
+  static constexpr int kRateRows = RateBounds ? N * NU : 0;  // rows kSoftRows + i NU + j
+  static constexpr int kRows = kSoftRows + kRateRows;
   static constexpr int kPredictions = kInputVariables + N * NS;  // [U*; X_c*]
   static constexpr Scalar kInf = std::numeric_limits<Scalar>::infinity();
 
@@ -57,6 +67,8 @@ class CondensedQp {
   using ConstraintMatrix = Eigen::Matrix<Scalar, kRows, kVariables>;
   using InputVector = Eigen::Matrix<Scalar, kInputVariables, 1>;
   using Prediction = Eigen::Matrix<Scalar, kPredictions, 1>;
+  using Input = Eigen::Matrix<Scalar, NU, 1>;
+  using SoftBounds = Eigen::Matrix<Scalar, NS, 1>;
   using DynamicMatrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
   using DynamicVector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
 
@@ -143,26 +155,74 @@ class CondensedQp {
       }
     }
   }
-  // Whether the unconstrained plan satisfies every input and state bound.
+  // Whether the unconstrained plan satisfies every input and state bound (and, with
+  // RateBounds, every rate bound from u_prev).
   [[nodiscard]] bool plan_feasible(const Prediction& p) const {
+    return plan_feasible(p, settings_.input_lower, settings_.input_upper, settings_.state_lower,
+                         settings_.state_upper, Input::Zero());
+  }
+  // The same against given (shifted) input and soft state bounds.
+  [[nodiscard]] bool plan_feasible(const Prediction& p, const Input& input_lower,
+                                   const Input& input_upper, const SoftBounds& state_lower,
+                                   const SoftBounds& state_upper, const Input& u_prev) const {
     // +-inf bounds compare as satisfied, NaN as violated.
     const Eigen::Map<const Eigen::Matrix<Scalar, NU, N>> u(p.data());
     for (int j = 0; j < NU; ++j) {
-      if (!(u.row(j).array() >= settings_.input_lower(j)).all() ||
-          !(u.row(j).array() <= settings_.input_upper(j)).all()) {
+      if (!(u.row(j).array() >= input_lower(j)).all() ||
+          !(u.row(j).array() <= input_upper(j)).all()) {
         return false;
       }
     }
     if constexpr (NS > 0) {
       const Eigen::Map<const Eigen::Matrix<Scalar, NS, N>> x(p.data() + kInputVariables);
       for (int s = 0; s < NS; ++s) {
-        if (!(x.row(s).array() >= settings_.state_lower(s)).all() ||
-            !(x.row(s).array() <= settings_.state_upper(s)).all()) {
+        if (!(x.row(s).array() >= state_lower(s)).all() ||
+            !(x.row(s).array() <= state_upper(s)).all()) {
           return false;
         }
       }
     }
+    if constexpr (RateBounds) {
+      for (int i = 0; i < N; ++i) {
+        const Input du = u.col(i) - (i == 0 ? u_prev : Input(u.col(i - 1)));
+        if (!(du.array() >= settings_.input_rate_lower.array()).all() ||
+            !(du.array() <= settings_.input_rate_upper.array()).all()) {
+          return false;
+        }
+      }
+    } else {
+      (void)u_prev;
+    }
     return true;
+  }
+
+  // Whether the rate weight S is nonzero (else no rate term is formed anywhere).
+  [[nodiscard]] bool has_rate_weight() const { return has_rate_weight_; }
+  // The u_prev parts: f_U(0..NU-1) += -2 S u_prev and p += M_u u_prev. Allocation-free.
+  void add_rate_terms(const Input& u_prev, Vector& f) const {
+    if (has_rate_weight_) {
+      f.template head<NU>().noalias() -= Scalar(2) * (settings_.input_rate_weight * u_prev);
+    }
+  }
+  void add_rate_plan(const Input& u_prev, Prediction& p) const {
+    if (has_rate_weight_) p.noalias() += plan_input_ * u_prev;
+  }
+  // The input-reference parts: f_U block i += -2 R u_ref(i) and p += M_uref U_ref.
+  void add_input_reference_terms(const InputVector& u_ref, Vector& f) const {
+    for (int i = 0; i < N; ++i) {
+      f.template segment<NU>(i * NU).noalias() -=
+          Scalar(2) * (settings_.input_weight * u_ref.template segment<NU>(i * NU));
+    }
+  }
+  void add_input_reference_plan(const InputVector& u_ref, Prediction& p) const {
+    p.noalias() += plan_input_reference_ * u_ref;
+  }
+  // M_u (kPredictions x NU) and M_uref (kPredictions x N NU).
+  [[nodiscard]] const Eigen::Matrix<Scalar, kPredictions, NU>& unconstrained_rate_map() const {
+    return plan_input_;
+  }
+  [[nodiscard]] const DynamicMatrix& unconstrained_input_reference_map() const {
+    return plan_input_reference_;
   }
   // f from x0 and the gathered reference.
   void linear_term_gathered(const State& x0, Vector& f) const {
@@ -182,22 +242,44 @@ class CondensedQp {
     linear_term_gathered(x0, f);
   }
 
-  // lbA, ubA of the soft state rows for the state x0. Allocation-free.
+  // lbA, ubA of the soft state rows (and rate rows, with u_prev = 0) for the state x0.
+  // Allocation-free.
   void row_bounds(const State& x0, RowVector& lower, RowVector& upper) {
-    if constexpr (kRows > 0) {
+    row_bounds(x0, settings_.state_lower, settings_.state_upper, Input::Zero(), lower, upper);
+  }
+  // The same with given (shifted) soft state bounds and the last applied input u_prev.
+  void row_bounds(const State& x0, const SoftBounds& state_lower, const SoftBounds& state_upper,
+                  const Input& u_prev, RowVector& lower, RowVector& upper) {
+    if constexpr (kSoftRows > 0) {
       constrained_offset_.noalias() = constrained_phi_ * x0;
       for (int i = 0; i < N; ++i) {
         for (int s = 0; s < NS; ++s) {
           const int r = 2 * (i * NS + s);
           const Scalar offset = constrained_offset_(i * NS + s);
           lower(r) = -kInf;
-          upper(r) = settings_.state_upper(s) - offset;
-          lower(r + 1) = settings_.state_lower(s) - offset;
+          upper(r) = state_upper(s) - offset;
+          lower(r + 1) = state_lower(s) - offset;
           upper(r + 1) = kInf;
         }
       }
     } else {
       (void)x0;
+      (void)state_lower;
+      (void)state_upper;
+    }
+    if constexpr (kRateRows > 0) {
+      for (int i = 0; i < N; ++i) {
+        for (int j = 0; j < NU; ++j) {
+          const int r = kSoftRows + i * NU + j;
+          const Scalar base = i == 0 ? u_prev(j) : Scalar(0);
+          lower(r) = base + settings_.input_rate_lower(j);
+          upper(r) = base + settings_.input_rate_upper(j);
+        }
+      }
+    } else {
+      (void)u_prev;
+    }
+    if constexpr (kRows == 0) {
       (void)lower;
       (void)upper;
     }
@@ -215,7 +297,8 @@ class CondensedQp {
   // The MPC cost J of equation (2) (with the alignment's x(i) terms, the terminal weight and
   // the slack penalty) evaluated directly by simulation: an independent check of the
   // condensing, 1/2 z'Hz + f'z = J(z) - J(0). Set-up/test helper.
-  [[nodiscard]] Scalar cost(const State& x0, const Vector& z, const ReferenceWindow& window) const {
+  [[nodiscard]] Scalar cost(const State& x0, const Vector& z, const ReferenceWindow& window,
+                            const Input& u_prev = Input::Zero()) const {
     Eigen::Matrix<Scalar, NX, N + 1> x;
     predict(x0, z, x);
     Scalar j = 0;
@@ -230,6 +313,8 @@ class CondensedQp {
     for (int i = 0; i < N; ++i) {
       const auto u = z.template segment<NU>(i * NU);
       j += u.dot(settings_.input_weight * u);
+      const Input du = u - (i == 0 ? u_prev : Input(z.template segment<NU>((i - 1) * NU)));
+      j += du.dot(settings_.input_rate_weight * du);
     }
     if constexpr (kSlacks > 0) {
       const Scalar eps = z(kInputVariables);
@@ -287,6 +372,19 @@ class CondensedQp {
       require(std::isfinite(s.slack_quadratic_weight) && s.slack_quadratic_weight > 0,
               "slack quadratic weight rho_2 must be finite and > 0");
     }
+    require(s.input_rate_weight.allFinite() && symmetric(s.input_rate_weight) &&
+                positive_semidefinite(s.input_rate_weight),
+            "input rate weight S (input_rate_weight) must be finite, symmetric positive "
+            "semidefinite");
+    for (int i = 0; i < NU; ++i) {
+      require(!std::isnan(s.input_rate_lower(i)) && !std::isnan(s.input_rate_upper(i)) &&
+                  s.input_rate_lower(i) <= Scalar(0) && s.input_rate_upper(i) >= Scalar(0),
+              "input rate bounds must satisfy input_rate_lower <= 0 <= input_rate_upper "
+              "(not NaN)");
+      require(RateBounds || (s.input_rate_lower(i) == -kInf && s.input_rate_upper(i) == kInf),
+              "finite input rate bounds (input_rate_lower/input_rate_upper) need the rate rows "
+              "of an Mpc<NX, NU, N, Scalar, NS, true> (RateBounds)");
+    }
     require(s.max_iterations >= 0, "max_iterations must be >= 0 (0: automatic)");
     require(s.state_limit.allFinite() && (s.state_limit.array() > Scalar(0)).all() &&
                 s.reference_limit.allFinite() && (s.reference_limit.array() > Scalar(0)).all(),
@@ -340,6 +438,18 @@ class CondensedQp {
     for (int i = 0; i < N; ++i) {
       huu.template block<NU, NU>(i * NU, i * NU) += Scalar(2) * settings_.input_weight;
     }
+    has_rate_weight_ = (settings_.input_rate_weight.array() != Scalar(0)).any();
+    if (has_rate_weight_) {
+      // 2 D' (I (x) S) D: S on the diagonal blocks (2 S but for the last), -S beside them.
+      const Eigen::Matrix<Scalar, NU, NU> rate = Scalar(2) * settings_.input_rate_weight;
+      for (int i = 0; i < N; ++i) {
+        huu.template block<NU, NU>(i * NU, i * NU) += i + 1 < N ? Scalar(2) * rate : rate;
+        if (i + 1 < N) {
+          huu.template block<NU, NU>(i * NU, (i + 1) * NU) -= rate;
+          huu.template block<NU, NU>((i + 1) * NU, i * NU) -= rate;
+        }
+      }
+    }
     huu = (Scalar(0.5) * (huu + huu.transpose())).eval();  // exactly symmetric
     hessian_.template topLeftCorner<kInputVariables, kInputVariables>() = huu;
     if constexpr (kSlacks > 0) {
@@ -362,16 +472,31 @@ class CondensedQp {
     }
     const DynamicMatrix kx = -llt.solve(DynamicMatrix(state_gain_));
     const DynamicMatrix kr = -llt.solve(reference_gain_);
+    // u_prev enters f_U as -2 S u_prev (first block), U_ref as -2 Rbar U_ref.
+    DynamicMatrix rate_gain = DynamicMatrix::Zero(kInputVariables, NU);
+    rate_gain.topRows(NU) = Scalar(-2) * settings_.input_rate_weight;
+    DynamicMatrix input_reference_gain = DynamicMatrix::Zero(kInputVariables, kInputVariables);
+    for (int i = 0; i < N; ++i) {
+      input_reference_gain.block(i * NU, i * NU, NU, NU) = Scalar(-2) * settings_.input_weight;
+    }
+    const DynamicMatrix ku = -llt.solve(rate_gain);
+    const DynamicMatrix kur = -llt.solve(input_reference_gain);
     plan_state_.setZero();
     plan_reference_.setZero(kPredictions, N * referenced_count_);
+    plan_input_.setZero();
+    plan_input_reference_.setZero(kPredictions, kInputVariables);
     plan_state_.template topRows<kInputVariables>() = kx;
     plan_reference_.topRows(kInputVariables) = kr;
+    plan_input_.template topRows<kInputVariables>() = ku;
+    plan_input_reference_.topRows(kInputVariables) = kur;
     for (int i = 0; i < N; ++i) {
       for (int s = 0; s < NS; ++s) {
         const int row = i * NX + settings_.constrained_states[s];
         const int out = kInputVariables + i * NS + s;
         plan_state_.row(out) = phi_.row(row) + gamma_.row(row) * kx;
         plan_reference_.row(out) = gamma_.row(row) * kr;
+        plan_input_.row(out) = gamma_.row(row) * ku;
+        plan_input_reference_.row(out) = gamma_.row(row) * kur;
       }
     }
 
@@ -387,7 +512,7 @@ class CondensedQp {
     }
 
     constraints_.setZero();
-    if constexpr (kRows > 0) {
+    if constexpr (kSoftRows > 0) {
       for (int i = 0; i < N; ++i) {
         for (int s = 0; s < NS; ++s) {
           const int c = settings_.constrained_states[s];
@@ -397,6 +522,15 @@ class CondensedQp {
           constraints_(r, kInputVariables) = Scalar(-1);
           constraints_(r + 1, kInputVariables) = Scalar(1);
           constrained_phi_.row(i * NS + s) = phi_.row(i * NX + c);
+        }
+      }
+    }
+    if constexpr (kRateRows > 0) {
+      for (int i = 0; i < N; ++i) {
+        for (int j = 0; j < NU; ++j) {
+          const int r = kSoftRows + i * NU + j;
+          constraints_(r, i * NU + j) = Scalar(1);
+          if (i > 0) constraints_(r, (i - 1) * NU + j) = Scalar(-1);
         }
       }
     }
@@ -412,6 +546,9 @@ class CondensedQp {
   DynamicMatrix reference_gain_;
   DynamicMatrix plan_reference_;
   Eigen::Matrix<Scalar, kPredictions, NX> plan_state_;
+  Eigen::Matrix<Scalar, kPredictions, NU> plan_input_;  // M_u: the plan's u_prev map
+  DynamicMatrix plan_input_reference_;                  // M_uref
+  bool has_rate_weight_ = false;
   DynamicVector reference_;  // gathered referenced components, scratch
   std::array<bool, NX> nonzero_{};
   Eigen::Matrix<Scalar, N * NS, NX> constrained_phi_;

@@ -81,11 +81,14 @@ struct MpcStep {
                                  // from the clipped last iterate)
 };
 
-template <int NX, int NU, int N, typename ScalarType = double, int NS = 1>
+// RateBounds: the QP carries the N NU rows of the input-rate bounds (mpc_settings.hpp); a
+// compile-time choice so that the default Mpc's QP, solver sizes and results stay exactly those
+// without rate terms (docs/mpc.md, "Input-rate terms").
+template <int NX, int NU, int N, typename ScalarType = double, int NS = 1, bool RateBounds = false>
 class Mpc {
  public:
   using Scalar = ScalarType;
-  using Problem = CondensedQp<NX, NU, N, Scalar, NS>;
+  using Problem = CondensedQp<NX, NU, N, Scalar, NS, RateBounds>;
   using Solver = ActiveSetSolver<Problem::kVariables, Problem::kRows, Scalar>;
   using Model = DiscreteLtiModel<NX, NU, Scalar>;
   using Settings = MpcSettings<NX, NU, Scalar, NS>;
@@ -96,6 +99,8 @@ class Mpc {
   using Vector = typename Problem::Vector;
   using RowVector = typename Problem::RowVector;
   using Step = MpcStep<Scalar, NU>;
+  using InputSequence = typename Problem::InputVector;  // [u(0); ...; u(N-1)]
+  using SoftBounds = typename Problem::SoftBounds;
   static constexpr int kStates = NX;
   static constexpr int kInputs = NU;
   static constexpr int kHorizon = N;
@@ -119,6 +124,22 @@ class Mpc {
   // caller checks its own reference against settings().reference_limit.
   Step step_with_reference_terms(const State& x, const typename Problem::Prediction& plan_reference,
                                  const typename Problem::InputVector& f_reference) noexcept;
+
+  // The step of the offset-free MPC (mpc/offset_free_mpc.hpp), in deviation variables
+  // x~ = x - x_shift, u~ = u - u_shift: the MPC for the state x~ and the window, with the input
+  // bounds shifted to [u_min - u_shift, u_max - u_shift], the soft bounds of component c to
+  // [x_min - x_shift(c), x_max - x_shift(c)], and, if `input_reference` is given, the input
+  // cost (u~(i) - u_ref(i))' R (...) instead of u~(i)' R u~(i). Returns u~(0); last_input() is
+  // in the same deviation variables (the caller sets it). All inputs must be finite, x~ and the
+  // window plausible. Never allocates or throws.
+  Step step_deviation(const State& x, const ReferenceWindow& window, const Input& u_shift,
+                      const State& x_shift, const InputSequence* input_reference) noexcept;
+
+  // u(-1) of the rate terms: the u of the last Ok step, 0 after any other step or reset() (what
+  // the loop applies then). A caller that applies something else (a supervisor's recovery, RL +
+  // MPC's residual) sets it before the next step.
+  [[nodiscard]] const Input& last_input() const noexcept { return last_input_; }
+  void set_last_input(const Input& u) noexcept { last_input_ = u; }
 
   // The Policy entry point: step() reduced to u and a PolicyStatus.
   PolicyAction<Scalar, NU> act(const State& x, const ReferenceWindow& window) noexcept {
@@ -145,6 +166,7 @@ class Mpc {
     bound_multipliers_.setZero();
     row_multipliers_.setZero();
     last_state_.setZero();
+    last_input_.setZero();
     bound_set_.fill(ConstraintState::Inactive);
     row_set_.fill(ConstraintState::Inactive);
     solver_.reset_working_set();
@@ -171,7 +193,34 @@ class Mpc {
     Step out;
     out.status = MpcStatus::InvalidInput;
     has_solution_ = false;
+    last_input_.setZero();
     return out;
+  }
+
+  // The bounds in force: the settings' (step) or shifted ones (step_deviation).
+  void use_settings_bounds() noexcept {
+    if (!shifted_) return;
+    input_lower_ = problem_.settings().input_lower;
+    input_upper_ = problem_.settings().input_upper;
+    state_lower_ = problem_.settings().state_lower;
+    state_upper_ = problem_.settings().state_upper;
+    variable_lower_ = problem_.lower_bounds();
+    variable_upper_ = problem_.upper_bounds();
+    shifted_ = false;
+  }
+  void use_shifted_bounds(const Input& u_shift, const State& x_shift) noexcept {
+    input_lower_ = problem_.settings().input_lower - u_shift;
+    input_upper_ = problem_.settings().input_upper - u_shift;
+    for (int s = 0; s < NS; ++s) {
+      const Scalar shift = x_shift(problem_.settings().constrained_states[static_cast<std::size_t>(s)]);
+      state_lower_(s) = problem_.settings().state_lower(s) - shift;
+      state_upper_(s) = problem_.settings().state_upper(s) - shift;
+    }
+    for (int i = 0; i < N; ++i) {
+      variable_lower_.template segment<NU>(i * NU) = input_lower_;
+      variable_upper_.template segment<NU>(i * NU) = input_upper_;
+    }
+    shifted_ = true;
   }
 
   // With plan_ = [U*; X_c*] formed: the fast path if it is feasible, else f, the row bounds and
@@ -182,13 +231,17 @@ class Mpc {
     last_state_ = x;
     // A plan that meets finite bounds everywhere is finite; only with an infinite bound does
     // the fast path need its own finiteness check (so the paper's design pays nothing for it).
-    const bool feasible = problem_.plan_feasible(plan_) && (bounds_finite_ || plan_finite());
+    const bool feasible =
+        problem_.plan_feasible(plan_, input_lower_, input_upper_, state_lower_, state_upper_,
+                               last_input_) &&
+        (bounds_finite_ || plan_finite());
     if (!feasible && !plan_finite()) {
       // Plausible but overflowing data (limits configured near the floating-point range): a
       // numerical breakdown, never a solution.
       out.status = MpcStatus::SolverFailure;
       out.qp_status = QpStatus::NumericalFailure;
       has_solution_ = false;
+      last_input_.setZero();
       return out;
     }
     if (feasible) {
@@ -211,17 +264,19 @@ class Mpc {
       out.unconstrained = true;
       out.active_bounds = Problem::kSlacks;
       has_solution_ = true;
+      last_input_ = out.u;
       return out;
     }
     form_linear_term(x, f_);
-    problem_.row_bounds(x, lower_rows_, upper_rows_);
+    problem_.add_rate_terms(last_input_, f_);
+    problem_.row_bounds(x, state_lower_, state_upper_, last_input_, lower_rows_, upper_rows_);
     if (problem_.settings().warm_start && has_solution_) {
       shift_working_set();
     } else {
       solver_.reset_working_set();
     }
-    const QpResult<Scalar> r = solver_.solve(f_, problem_.lower_bounds(), problem_.upper_bounds(),
-                                             lower_rows_, upper_rows_);
+    const QpResult<Scalar> r =
+        solver_.solve(f_, variable_lower_, variable_upper_, lower_rows_, upper_rows_);
     out.qp_status = r.status;
     out.iterations = r.iterations;
     out.active_bounds = r.active_bounds;
@@ -248,14 +303,18 @@ class Mpc {
         const auto rows = solver_.constraint_states();
         std::copy(rows.begin(), rows.end(), row_set_.begin());
       }
-      out.u = solution_.template head<NU>()
-                  .cwiseMax(problem_.settings().input_lower)
-                  .cwiseMin(problem_.settings().input_upper);
+      out.u = solution_.template head<NU>().cwiseMax(input_lower_).cwiseMin(input_upper_);
       if constexpr (Problem::kSlacks > 0) out.slack = solution_(Problem::kInputVariables);
       // A capped step's working set is dual feasible: the next step warm-starts from it.
       has_solution_ = true;
     } else {
       has_solution_ = false;
+    }
+    // u(-1) of the next step: what the loop applies (u only on Ok, else 0 V).
+    if (out.status == MpcStatus::Optimal) {
+      last_input_ = out.u;
+    } else {
+      last_input_.setZero();
     }
     return out;
   }
@@ -286,19 +345,26 @@ class Mpc {
     return shifted;
   }
 
-  // Clips z's inputs to their bounds, sets its slack to the least that meets every soft row
-  // (rows are a'U - eps <= ub or a'U + eps >= lb, A's slack column is -1 / +1) and returns
-  // 1/2 z'Hz + f'z (+inf if not finite).
+  // Clips z's inputs to their bounds (with RateBounds: step by step also into
+  // [u(i-1) + du_min, u(i-1) + du_max]; +inf if that interval and the box do not meet), sets its
+  // slack to the least that meets every soft row (rows are a'U - eps <= ub or a'U + eps >= lb,
+  // A's slack column is -1 / +1) and returns 1/2 z'Hz + f'z (+inf if not finite).
   Scalar make_feasible(Vector& z) const noexcept {
     for (int i = 0; i < N; ++i) {
-      z.template segment<NU>(i * NU) = z.template segment<NU>(i * NU)
-                                           .cwiseMax(problem_.settings().input_lower)
-                                           .cwiseMin(problem_.settings().input_upper);
+      Input lo = input_lower_;
+      Input hi = input_upper_;
+      if constexpr (RateBounds) {
+        const Input previous = i == 0 ? last_input_ : Input(z.template segment<NU>((i - 1) * NU));
+        lo = lo.cwiseMax(previous + problem_.settings().input_rate_lower);
+        hi = hi.cwiseMin(previous + problem_.settings().input_rate_upper);
+        if (!(lo.array() <= hi.array()).all()) return std::numeric_limits<Scalar>::infinity();
+      }
+      z.template segment<NU>(i * NU) = z.template segment<NU>(i * NU).cwiseMax(lo).cwiseMin(hi);
     }
     if constexpr (Problem::kSlacks > 0) {
       constexpr int kU = Problem::kInputVariables;
       Scalar eps = Scalar(0);
-      for (int r = 0; r < kRows; ++r) {
+      for (int r = 0; r < Problem::kSoftRows; ++r) {
         const Scalar value =
             problem_.constraint_matrix().row(r).template head<kU>().dot(z.template head<kU>());
         eps = std::max(eps, std::max(value - upper_rows_(r), lower_rows_(r) - value));
@@ -319,10 +385,16 @@ class Mpc {
     if constexpr (Problem::kSlacks > 0) {
       bound_guess_[Problem::kInputVariables] = bound_set_[Problem::kInputVariables];
     }
-    if constexpr (kRows > 0) {
+    if constexpr (Problem::kSoftRows > 0) {
+      constexpr int kSoft = Problem::kSoftRows;
       constexpr int kBlock = 2 * NS;  // rows of one prediction step
-      for (int r = 0; r + kBlock < kRows; ++r) row_guess_[r] = row_set_[r + kBlock];
-      for (int r = kRows - kBlock; r < kRows; ++r) row_guess_[r] = ConstraintState::Inactive;
+      for (int r = 0; r + kBlock < kSoft; ++r) row_guess_[r] = row_set_[r + kBlock];
+      for (int r = kSoft - kBlock; r < kSoft; ++r) row_guess_[r] = ConstraintState::Inactive;
+    }
+    if constexpr (Problem::kRateRows > 0) {
+      constexpr int kSoft = Problem::kSoftRows;
+      for (int r = kSoft; r + NU < kRows; ++r) row_guess_[r] = row_set_[r + NU];
+      for (int r = kRows - NU; r < kRows; ++r) row_guess_[r] = ConstraintState::Inactive;
     }
     solver_.set_working_set(std::span<const ConstraintState>(bound_guess_),
                             std::span<const ConstraintState>(row_guess_));
@@ -355,6 +427,15 @@ class Mpc {
   std::array<ConstraintState, kBounds> bound_set_{};
   std::array<ConstraintState, kRows> row_set_{};
   State last_state_ = State::Zero();
+  Input last_input_ = Input::Zero();  // u(-1) of the rate terms
+  // The bounds in force (settings' or shifted, see use_settings_bounds / use_shifted_bounds).
+  bool shifted_ = true;
+  Input input_lower_ = Input::Zero();
+  Input input_upper_ = Input::Zero();
+  SoftBounds state_lower_ = SoftBounds::Zero();
+  SoftBounds state_upper_ = SoftBounds::Zero();
+  Vector variable_lower_ = Vector::Zero();
+  Vector variable_upper_ = Vector::Zero();
   std::array<ConstraintState, kBounds> bound_guess_{};
   std::array<ConstraintState, kRows> row_guess_{};
   bool has_solution_ = false;
@@ -365,8 +446,8 @@ class Mpc {
 // rlmpc/instantiate_templates.hpp, instead of in every file that uses the common QUBE size
 // (docs/architecture.md, "Build time"). The private helpers they call stay in the class: they
 // are instantiated only where these are.
-template <int NX, int NU, int N, typename ScalarType, int NS>
-Mpc<NX, NU, N, ScalarType, NS>::Mpc(const Model& model, const Settings& settings)
+template <int NX, int NU, int N, typename ScalarType, int NS, bool RateBounds>
+Mpc<NX, NU, N, ScalarType, NS, RateBounds>::Mpc(const Model& model, const Settings& settings)
     : problem_(model, settings) {
   if (settings.require_stabilizable) {
     if (const auto mode = uncontrollable_unstable_mode(model)) {
@@ -390,29 +471,55 @@ Mpc<NX, NU, N, ScalarType, NS>::Mpc(const Model& model, const Settings& settings
     }
   }
   solver_.settings().max_iterations = settings.max_iterations;
+  use_settings_bounds();
   reset();
 }
 
-template <int NX, int NU, int N, typename ScalarType, int NS>
-auto Mpc<NX, NU, N, ScalarType, NS>::step(const State& x, const ReferenceWindow& window) noexcept
+template <int NX, int NU, int N, typename ScalarType, int NS, bool RateBounds>
+auto Mpc<NX, NU, N, ScalarType, NS, RateBounds>::step(const State& x, const ReferenceWindow& window) noexcept
     -> Step {
   if (!plausible_state(x) || !plausible_window(window)) return invalid();
+  if ((RateBounds || problem_.has_rate_weight()) && !last_input_.allFinite()) return invalid();
+  use_settings_bounds();
   problem_.gather_reference(window);
   problem_.unconstrained_plan(x, plan_);
+  problem_.add_rate_plan(last_input_, plan_);
   return finish_step(x, [this](const State& state, Vector& f) {
     problem_.linear_term_gathered(state, f);
   });
 }
 
-template <int NX, int NU, int N, typename ScalarType, int NS>
-auto Mpc<NX, NU, N, ScalarType, NS>::step_with_reference_terms(
+template <int NX, int NU, int N, typename ScalarType, int NS, bool RateBounds>
+auto Mpc<NX, NU, N, ScalarType, NS, RateBounds>::step_deviation(
+    const State& x, const ReferenceWindow& window, const Input& u_shift, const State& x_shift,
+    const InputSequence* input_reference) noexcept -> Step {
+  if (!plausible_state(x) || !plausible_window(window) || !u_shift.allFinite() ||
+      !x_shift.allFinite() || !last_input_.allFinite() ||
+      (input_reference != nullptr && !input_reference->allFinite())) {
+    return invalid();
+  }
+  use_shifted_bounds(u_shift, x_shift);
+  problem_.gather_reference(window);
+  problem_.unconstrained_plan(x, plan_);
+  problem_.add_rate_plan(last_input_, plan_);
+  if (input_reference != nullptr) problem_.add_input_reference_plan(*input_reference, plan_);
+  return finish_step(x, [this, input_reference](const State& state, Vector& f) {
+    problem_.linear_term_gathered(state, f);
+    if (input_reference != nullptr) problem_.add_input_reference_terms(*input_reference, f);
+  });
+}
+
+template <int NX, int NU, int N, typename ScalarType, int NS, bool RateBounds>
+auto Mpc<NX, NU, N, ScalarType, NS, RateBounds>::step_with_reference_terms(
     const State& x, const typename Problem::Prediction& plan_reference,
     const typename Problem::InputVector& f_reference) noexcept -> Step {
   if (!plausible_state(x) || !plan_reference.allFinite() || !f_reference.allFinite()) {
     return invalid();
   }
+  use_settings_bounds();
   plan_.noalias() = problem_.unconstrained_state_map() * x;
   plan_ += plan_reference;
+  problem_.add_rate_plan(last_input_, plan_);
   return finish_step(x, [this, &f_reference](const State& state, Vector& f) {
     f.template head<Problem::kInputVariables>().noalias() =
         problem_.state_gain() * state;

@@ -57,6 +57,18 @@ struct MpcSettings {
   Scalar slack_linear_weight = Scalar(1e3);    // rho_1
   Scalar slack_quadratic_weight = Scalar(1e2);  // rho_2
 
+  // Input-rate terms (docs/mpc.md, "Input-rate terms"), du(i) = u(i) - u(i-1), i = 0..N-1,
+  // with u(-1) the last applied input (Mpc::last_input(): the Mpc remembers the u of its last
+  // Ok step, 0 V otherwise; a caller that applies something else says so with
+  // Mpc::set_last_input). The weight adds sum_i du(i)' S du(i) to the cost (S symmetric PSD;
+  // the default 0 leaves the QP exactly as without it). The hard bounds
+  //   input_rate_lower <= du(i) <= input_rate_upper   (lower <= 0 <= upper; +-inf: none)
+  // become N NU general rows of the QP; they exist only in an Mpc<..., RateBounds = true>
+  // (a compile-time size): the default Mpc has no such rows and refuses finite rate bounds.
+  InputMatrix input_rate_weight = InputMatrix::Zero();  // S
+  Input input_rate_lower = Input::Constant(-kInf);
+  Input input_rate_upper = Input::Constant(kInf);
+
   // QP cap on working-set changes per control step; 0: the solver's automatic cap,
   // QpSettings::kIterationsPerItem (NV + NC) (1510 for the paper's MPC; docs/qp.md "Worst case").
   int max_iterations = 0;

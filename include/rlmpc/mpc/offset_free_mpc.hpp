@@ -1,0 +1,226 @@
+// Offset-free MPC (Muske and Badgwell 2002; Pannocchia and Rawlings 2003): the condensed MPC
+// (mpc/linear_mpc.hpp) on the nominal model, a constant-disturbance model
+// (mpc/disturbance_model.hpp) whose state [x; d] a steady-state Kalman filter
+// (mpc/steady_state_kalman.hpp) estimates from the measured state, and the MPC's target shifted
+// by the estimated disturbance (mpc/target_calculation.hpp). A step:
+//   1. predict [x^; d^](k|k-1) with the input applied at k-1, correct with the measurement y;
+//   2. the disturbance part of the target, (x_d, u_d) = T_d d^ (the equilibrium that holds the
+//      tracked components at 0 under d^; by linearity target(r, d^) = target(r, 0) + (x_d, u_d));
+//   3. the MPC in the deviation variables x~ = x^ - x_d, u~ = u - u_d, whose dynamics are the
+//      nominal x~+ = A x~ + B u~ (d constant): the same window and weights as the nominal MPC,
+//      bounds shifted by (x_d, u_d), and, when a set point needs a steady input
+//      (T_r's input part nonzero: a plant without an integrator), the input cost taken around
+//      u_ref(i) = T_ru r(i) (r(i): the tracked rows of window column i);
+//   4. u = u~(0) + u_d.
+// At a steady state with zero innovation the tracked measured components equal the set point
+// (docs/mpc.md, "Offset-free tracking"). Without mismatch (d^ = 0) it is the nominal MPC on the
+// estimate. Satisfies the Policy concept (core/policy.hpp). step/act are noexcept and
+// allocation-free; a NaN/Inf or implausible measurement or window gives u = 0 and InvalidInput
+// (the estimate is propagated open loop with the 0 V the loop applies), a non-finite estimate
+// gives SolverFailure and restarts the estimator at the next valid measurement.
+#pragma once
+
+#include <array>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include "rlmpc/core/policy.hpp"
+#include "rlmpc/detail/message.hpp"
+#include "rlmpc/mpc/disturbance_model.hpp"
+#include "rlmpc/mpc/linear_mpc.hpp"
+#include "rlmpc/mpc/mpc_settings.hpp"
+#include "rlmpc/mpc/steady_state_kalman.hpp"
+#include "rlmpc/mpc/target_calculation.hpp"
+
+namespace rlmpc {
+
+// Estimator and target settings of the offset-free MPC.
+template <int NX, int NU, int ND, typename Scalar = double>
+struct OffsetFreeSettings {
+  // The measured components that must reach their reference without offset (one per input):
+  // their window rows are the set points of the target calculation.
+  std::array<int, NU> tracked_states{};
+  // Kalman covariances: W = blkdiag(state_noise, disturbance_noise), V = measurement_noise.
+  // disturbance_noise / measurement_noise sets how fast d^ follows a change (larger: faster,
+  // noisier); disturbance_noise must be > 0 for the Riccati iteration to converge.
+  Eigen::Matrix<Scalar, NX, NX> state_noise = Eigen::Matrix<Scalar, NX, NX>::Identity() * Scalar(1e-6);
+  Eigen::Matrix<Scalar, ND, ND> disturbance_noise = Eigen::Matrix<Scalar, ND, ND>::Identity() * Scalar(1e-4);
+  Eigen::Matrix<Scalar, NX, NX> measurement_noise = Eigen::Matrix<Scalar, NX, NX>::Identity() * Scalar(1e-4);
+  int riccati_max_iterations = 100000;
+  Scalar riccati_tolerance = Scalar(1e-12);
+};
+
+template <int NX, int NU, int N, int ND, typename ScalarType = double, int NS = 1,
+          bool RateBounds = false>
+class OffsetFreeMpc {
+ public:
+  using Scalar = ScalarType;
+  using Controller = Mpc<NX, NU, N, Scalar, NS, RateBounds>;
+  using Disturbances = DisturbanceModel<NX, NU, ND, Scalar>;
+  using Estimator = SteadyStateKalman<NX + ND, NU, NX, Scalar>;
+  using Target = TargetCalculation<NX, NU, ND, Scalar>;
+  using Settings = OffsetFreeSettings<NX, NU, ND, Scalar>;
+  using State = Eigen::Matrix<Scalar, NX, 1>;
+  using Input = Eigen::Matrix<Scalar, NU, 1>;
+  using Disturbance = Eigen::Matrix<Scalar, ND, 1>;
+  using AugmentedState = Eigen::Matrix<Scalar, NX + ND, 1>;
+  using ReferenceWindow = Eigen::Matrix<Scalar, NX, N + 1>;
+  using Step = MpcStep<Scalar, NU>;
+  static constexpr int kStates = NX;
+  static constexpr int kInputs = NU;
+  static constexpr int kHorizon = N;
+  static constexpr int kDisturbances = ND;
+
+  // Throws std::invalid_argument (an undetectable disturbance model, bad covariances, a
+  // singular target problem, bad MPC settings) or std::runtime_error (the Kalman Riccati
+  // iteration does not converge, the solver rejects H). Large: create it on the heap.
+  OffsetFreeMpc(const Disturbances& disturbances, const MpcSettings<NX, NU, Scalar, NS>& mpc_settings,
+                const Settings& settings)
+      : disturbances_(checked(disturbances)),
+        estimator_(disturbances_.augmented().A, disturbances_.augmented().B,
+                   disturbances_.output_matrix(), process_noise(settings), settings.measurement_noise,
+                   settings.riccati_max_iterations, settings.riccati_tolerance),
+        target_(disturbances_, settings.tracked_states),
+        mpc_(disturbances_.model, mpc_settings) {
+    // T_r's input rows: zero for a plant that holds any set point with u = 0 (an integrator in
+    // each tracked channel); entries at rounding level of an exact zero are taken as zero so
+    // such plants skip the input reference.
+    reference_input_map_ = target_.reference_map().template bottomRows<NU>();
+    const Scalar scale = target_.reference_map().cwiseAbs().maxCoeff();
+    reference_input_map_ =
+        (reference_input_map_.array().abs() <= Scalar(64) * std::numeric_limits<Scalar>::epsilon() * scale)
+            .select(Scalar(0), reference_input_map_);
+    uses_input_reference_ = (reference_input_map_.array() != Scalar(0)).any();
+    reset();
+  }
+
+  // One control step for the measured state y and the reference window. Never allocates or
+  // throws; u is absolute (u~(0) + u_d).
+  Step step(const State& y, const ReferenceWindow& window) noexcept {
+    if (started_) estimator_.predict(posterior_, last_input_, prior_);
+    if (!mpc_.plausible_state(y) || !mpc_.plausible_window(window)) {
+      posterior_ = prior_;  // no correction: propagated open loop with the 0 V applied
+      last_input_.setZero();
+      Step out;
+      out.status = MpcStatus::InvalidInput;
+      return out;
+    }
+    if (!started_) {
+      prior_.template head<NX>() = y;
+      prior_.template tail<ND>().setZero();
+      started_ = true;
+    }
+    estimator_.correct(prior_, y, posterior_);
+    if (!posterior_.allFinite()) {
+      started_ = false;
+      last_input_.setZero();
+      Step out;
+      out.status = MpcStatus::SolverFailure;
+      out.qp_status = QpStatus::NumericalFailure;
+      return out;
+    }
+    target_.disturbance_target(posterior_.template tail<ND>(), x_shift_, u_shift_);
+    if (uses_input_reference_) {
+      for (int i = 0; i < N; ++i) {
+        for (int k = 0; k < NU; ++k) {
+          tracked_reference_(k) = window(target_.tracked_states()[static_cast<std::size_t>(k)], i);
+        }
+        input_reference_.template segment<NU>(i * NU).noalias() = reference_input_map_ * tracked_reference_;
+      }
+    }
+    deviation_ = posterior_.template head<NX>() - x_shift_;
+    mpc_.set_last_input(last_input_ - u_shift_);
+    Step out = mpc_.step_deviation(deviation_, window, u_shift_, x_shift_,
+                                   uses_input_reference_ ? &input_reference_ : nullptr);
+    if (out.status == MpcStatus::Optimal || out.status == MpcStatus::IterationLimit) {
+      out.u = (out.u + u_shift_)
+                  .cwiseMax(mpc_.settings().input_lower)
+                  .cwiseMin(mpc_.settings().input_upper);
+    } else {
+      out.u.setZero();
+    }
+    if (out.status == MpcStatus::Optimal) {
+      last_input_ = out.u;
+    } else {
+      last_input_.setZero();
+    }
+    return out;
+  }
+
+  // The Policy entry point.
+  PolicyAction<Scalar, NU> act(const State& y, const ReferenceWindow& window) noexcept {
+    const Step s = step(y, window);
+    return {s.u, to_policy_status(s.status)};
+  }
+
+  // Forgets the estimate (the next step starts it at [y; 0]), the last input and the warm start.
+  void reset() noexcept {
+    started_ = false;
+    prior_.setZero();
+    posterior_.setZero();
+    last_input_.setZero();
+    x_shift_.setZero();
+    u_shift_.setZero();
+    input_reference_.setZero();
+    mpc_.reset();
+  }
+
+  // The input the plant received at the last step (default: the u of the last Ok step, else
+  // 0 V): the estimator's prediction and the rate terms use it. A caller that applies
+  // something else says so before the next step.
+  void set_last_input(const Input& u) noexcept { last_input_ = u; }
+  [[nodiscard]] const Input& last_input() const noexcept { return last_input_; }
+
+  // x^(k|k), d^(k|k) and the disturbance part of the target of the last step.
+  [[nodiscard]] State state_estimate() const { return posterior_.template head<NX>(); }
+  [[nodiscard]] Disturbance disturbance_estimate() const { return posterior_.template tail<ND>(); }
+  [[nodiscard]] const State& state_shift() const { return x_shift_; }
+  [[nodiscard]] const Input& input_shift() const { return u_shift_; }
+  [[nodiscard]] bool uses_input_reference() const { return uses_input_reference_; }
+
+  [[nodiscard]] const Disturbances& disturbance_model() const { return disturbances_; }
+  [[nodiscard]] const Estimator& estimator() const { return estimator_; }
+  [[nodiscard]] const Target& target() const { return target_; }
+  [[nodiscard]] const Controller& mpc() const { return mpc_; }
+
+ private:
+  static const Disturbances& checked(const Disturbances& d) {
+    d.require_detectable();
+    return d;
+  }
+  static Eigen::Matrix<Scalar, NX + ND, NX + ND> process_noise(const Settings& s) {
+    if (!s.disturbance_noise.allFinite() ||
+        !(s.disturbance_noise == s.disturbance_noise.transpose()) ||
+        Eigen::LLT<Eigen::Matrix<Scalar, ND, ND>>(s.disturbance_noise).info() != Eigen::Success) {
+      throw std::invalid_argument(
+          "OffsetFreeSettings: disturbance_noise must be finite, symmetric positive definite (a "
+          "disturbance state without noise is never re-estimated)");
+    }
+    Eigen::Matrix<Scalar, NX + ND, NX + ND> w = Eigen::Matrix<Scalar, NX + ND, NX + ND>::Zero();
+    w.template topLeftCorner<NX, NX>() = s.state_noise;
+    w.template bottomRightCorner<ND, ND>() = s.disturbance_noise;
+    return w;
+  }
+
+  Disturbances disturbances_;
+  Estimator estimator_;
+  Target target_;
+  Controller mpc_;
+  Eigen::Matrix<Scalar, NU, NU> reference_input_map_ = Eigen::Matrix<Scalar, NU, NU>::Zero();
+  bool uses_input_reference_ = false;
+  bool started_ = false;
+  AugmentedState prior_ = AugmentedState::Zero();
+  AugmentedState posterior_ = AugmentedState::Zero();
+  Input last_input_ = Input::Zero();
+  State x_shift_ = State::Zero();
+  Input u_shift_ = Input::Zero();
+  State deviation_ = State::Zero();
+  Input tracked_reference_ = Input::Zero();
+  typename Controller::InputSequence input_reference_ = Controller::InputSequence::Zero();
+};
+
+}  // namespace rlmpc
