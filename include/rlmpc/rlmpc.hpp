@@ -22,10 +22,14 @@
 
 // mpc: condensed linear MPC
 #include "rlmpc/mpc/condensed_qp.hpp"
+#include "rlmpc/mpc/disturbance_model.hpp"
 #include "rlmpc/mpc/drmpc.hpp"
 #include "rlmpc/mpc/linear_mpc.hpp"
 #include "rlmpc/mpc/mpc_settings.hpp"
+#include "rlmpc/mpc/offset_free_mpc.hpp"
 #include "rlmpc/mpc/qube_paper_settings.hpp"
+#include "rlmpc/mpc/steady_state_kalman.hpp"
+#include "rlmpc/mpc/target_calculation.hpp"
 
 // reference: reference signals, horizon windows, downsampler / extrapolator (DRMPC)
 #include "rlmpc/reference/downsampler.hpp"
