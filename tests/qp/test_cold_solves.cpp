@@ -141,5 +141,50 @@ TEST(FloatVerification, OptimalFloatSolvesSatisfyKktOfTheirData) {
   RecordProperty("worst_float_kkt", std::to_string(worst));
 }
 
+// The cap reached while the verification is re-entering violated constraints is IterationLimit
+// (a dual feasible, resumable iterate that says it is not primal feasible), as anywhere else the
+// cap is reached; it was NumericalFailure (measured before the fix: seed 11 below, caps 144-146,
+// where the verification re-enters a row violated by 0.11). The float problems of
+// FloatVerification.OptimalFloatSolvesSatisfyKktOfTheirData at cond(H) 1e3, solved cold with
+// every cap from 1 to 200 (or the uncapped solve's changes).
+TEST(FloatVerification, CapReachedDuringVerificationIsIterationLimit) {
+  using FloatSolver = ActiveSetSolver<Eigen::Dynamic, Eigen::Dynamic, float>;
+  int capped = 0;
+  for (int seed = 8; seed < 16; ++seed) {
+    std::mt19937 rng(static_cast<unsigned>(77 * seed + 1000));
+    const int n = 20 + seed % 31;
+    const int m = 10 + (seed * 7) % 41;
+    RandomQpOptions o;
+    o.condition = 1e3;
+    o.active_rows = std::min(m, n / 3);
+    o.active_bounds = n / 3;
+    const KnownQp k = random_known_qp(rng, n, m, o);
+    FloatSolver solver(n, m);
+    ASSERT_EQ(solver.set_hessian(k.qp.H.cast<float>()), QpStatus::Optimal);
+    ASSERT_EQ(solver.set_constraints(k.qp.A.cast<float>()), QpStatus::Optimal);
+    const auto solve_float = [&] {
+      return solver.solve(k.qp.f.cast<float>(), k.qp.lb.cast<float>(), k.qp.ub.cast<float>(),
+                          k.qp.lbA.cast<float>(), k.qp.ubA.cast<float>());
+    };
+    const int changes = std::min(solve_float().iterations, 200);
+    for (int cap = 1; cap <= changes; ++cap) {
+      solver.reset_working_set();
+      solver.settings().max_iterations = cap;
+      const auto r = solve_float();
+      ASSERT_NE(r.status, QpStatus::NumericalFailure) << "seed " << seed << " cap " << cap;
+      if (r.status != QpStatus::IterationLimit) {
+        EXPECT_EQ(r.status, QpStatus::Optimal) << "seed " << seed << " cap " << cap;
+        continue;
+      }
+      ++capped;
+      EXPECT_FALSE(r.primal_feasible) << "seed " << seed << " cap " << cap;
+      EXPECT_GT(r.max_violation, 0.0f) << "seed " << seed << " cap " << cap;
+      EXPECT_GE(r.iterations, cap) << "seed " << seed << " cap " << cap;
+    }
+    solver.settings().max_iterations = 0;
+  }
+  EXPECT_GT(capped, 0);
+}
+
 }  // namespace
 }  // namespace rlmpc::test

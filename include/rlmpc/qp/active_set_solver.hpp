@@ -232,8 +232,13 @@ class ActiveSetSolver {
         if (violation.item < 0) break;
         if (rounds >= settings_.verification_rounds || iterations >= cap) {
           // Still violated after the re-entries: Optimal only within the feasibility tolerance.
+          // The cap, not the rounds, stopped the re-entries: IterationLimit (a dual feasible
+          // iterate, resumable), as anywhere else the cap is reached.
           violation = most_violated(threshold_lo_, threshold_up_);
-          if (violation.item >= 0) status = QpStatus::NumericalFailure;
+          if (violation.item >= 0) {
+            status = rounds < settings_.verification_rounds ? QpStatus::IterationLimit
+                                                            : QpStatus::NumericalFailure;
+          }
           break;
         }
         ++rounds;
