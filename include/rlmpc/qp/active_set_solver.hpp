@@ -30,6 +30,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <span>
 #include <stdexcept>
@@ -109,16 +110,15 @@ class ActiveSetSolver {
     L_.setZero(n_, n_);
     J0_.setZero(n_, n_);
     A_.setZero(m_, n_);
+    At_.setZero(n_, m_);
     G_.setZero(items, items);
     R_.setZero(n_, n_);
     inv_norm_.setOnes(items);
     g_.setZero(items);
     lo_.setZero(items);
     up_.setZero(items);
-    threshold_lo_.setZero(items);
-    threshold_up_.setZero(items);
-    verify_lo_.setZero(items);
-    verify_up_.setZero(items);
+    scale_lo_.setZero(items);
+    scale_up_.setZero(items);
     below_.setZero(items);
     above_.setZero(items);
     y_.setZero(items);
@@ -162,6 +162,7 @@ class ActiveSetSolver {
     }
     if constexpr (NC != 0) {
       A_ = A;
+      At_ = A.transpose();
       for (int i = 0; i < m_; ++i) {
         const Scalar norm = A_.row(i).norm();
         inv_norm_(n_ + i) = norm > Scalar(0) ? Scalar(1) / norm : Scalar(1);
@@ -215,7 +216,7 @@ class ActiveSetSolver {
     Violation violation;
     for (;;) {
       update_constraint_values();
-      violation = most_violated(threshold_lo_, threshold_up_);
+      violation = most_violated(settings_.feasibility_tolerance);
       if (violation.item < 0) {
         // Optimal up to the drift of the incremental dual steps: re-solve the working set's
         // equations once from the factor (O(q^2)) and re-check before declaring optimality.
@@ -234,7 +235,7 @@ class ActiveSetSolver {
           // Still violated after the re-entries: Optimal only within the feasibility tolerance.
           // The cap, not the rounds, stopped the re-entries: IterationLimit (a dual feasible
           // iterate, resumable), as anywhere else the cap is reached.
-          violation = most_violated(threshold_lo_, threshold_up_);
+          violation = most_violated(settings_.feasibility_tolerance);
           if (violation.item >= 0) {
             status = rounds < settings_.verification_rounds ? QpStatus::IterationLimit
                                                             : QpStatus::NumericalFailure;
@@ -258,7 +259,7 @@ class ActiveSetSolver {
       if (!add_constraint(violation, bounds, iterations)) {
         status = QpStatus::Infeasible;
         update_constraint_values();
-        violation = most_violated(threshold_lo_, threshold_up_);
+        violation = most_violated(settings_.feasibility_tolerance);
         break;
       }
     }
@@ -342,6 +343,7 @@ class ActiveSetSolver {
   using Square = detail::QpMatrixStorage<Scalar, NV, NV>;
   using Gram = detail::QpMatrixStorage<Scalar, kItems, kItems>;
   using Rows = detail::QpMatrixStorage<Scalar, NC, NV>;
+  using RowsTransposed = detail::QpMatrixStorage<Scalar, NV, NC>;
   using ItemVector = Eigen::Matrix<Scalar, kItems, 1>;
   using ActiveVector = Eigen::Matrix<Scalar, NV, 1>;  // at most NV independent constraints
 
@@ -359,7 +361,6 @@ class ActiveSetSolver {
   struct Violation {
     int item = -1;           // most violated item outside the working set, -1 if none
     Scalar side = Scalar(1);  // +1: below its lower bound, -1: above its upper bound
-    Scalar max = Scalar(0);   // largest scaled violation outside the working set
   };
 
   QpStatus check_and_factorize(const Hessian& H) {
@@ -440,15 +441,27 @@ class ActiveSetSolver {
         up_.template tail<NC>() = ubA;
       }
     }
-    // NaN fails every comparison, so `lo <= up` also rejects it.
-    if (!((lo_.array() <= up_.array()) && (lo_.array() < kInf) && (up_.array() > -kInf)).all()) {
-      return false;
+    // One branch-free pass (vectorized by the compiler): the checks (NaN fails every comparison,
+    // so `lo <= up` also rejects it) and the threshold scales. (l - a'z)/||a|| > tol (1 + |l|/||a||)
+    // is a violation; +-inf bounds give +inf thresholds. The scale 1 + |l|/||a|| is kept, tol
+    // applied by the scan (feasibility or verification).
+    const int items = n_ + m_;
+    const Scalar* lo = lo_.data();
+    const Scalar* up = up_.data();
+    const Scalar* inv = inv_norm_.data();
+    Scalar* scale_lo = scale_lo_.data();
+    Scalar* scale_up = scale_up_.data();
+    unsigned bad = 0;
+    unsigned equalities = 0;
+    for (int c = 0; c < items; ++c) {
+      equalities |= static_cast<unsigned>(lo[c] == up[c]);
+      bad |= static_cast<unsigned>(!(lo[c] <= up[c])) | static_cast<unsigned>(!(lo[c] < kInf)) |
+             static_cast<unsigned>(!(up[c] > -kInf));
+      scale_lo[c] = Scalar(1) + std::abs(lo[c]) * inv[c];
+      scale_up[c] = Scalar(1) + std::abs(up[c]) * inv[c];
     }
-    // (l - a'z)/||a|| > tol (1 + |l|/||a||) is a violation; +-inf bounds give +inf thresholds.
-    const Scalar tol = settings_.feasibility_tolerance;
-    threshold_lo_ = tol * (Scalar(1) + lo_.array().abs() * inv_norm_.array());
-    threshold_up_ = tol * (Scalar(1) + up_.array().abs() * inv_norm_.array());
-    return true;
+    has_equalities_ = equalities != 0;
+    return bad == 0;
   }
 
   // Appends item c on side sign (n = sign a_c, b = sign * bound) to the working set if it is
@@ -573,14 +586,14 @@ class ActiveSetSolver {
   // a_c' v and v += alpha a_c for item c (a unit vector for a bound, a row of A otherwise).
   Scalar normal_dot(int c, const Vector& v) const {
     if constexpr (NC != 0) {
-      if (c >= n_) return A_.row(c - n_).dot(v);
+      if (c >= n_) return At_.col(c - n_).dot(v);
     }
     return v(c);
   }
   void add_normal(Vector& v, int c, Scalar alpha) const {
     if constexpr (NC != 0) {
       if (c >= n_) {
-        v.noalias() += alpha * A_.row(c - n_).transpose();
+        v.noalias() += alpha * At_.col(c - n_);
         return;
       }
     }
@@ -613,71 +626,114 @@ class ActiveSetSolver {
     q_ = 0;
     std::fill(in_set_.begin(), in_set_.end(), std::uint8_t{0});
     const int items = n_ + m_;
-    if ((lo_.array() == up_.array()).any()) {
+    if (has_equalities_) {
       for (int c = 0; c < items; ++c) {
         const Scalar lo = bounds.lower(c);
         if (lo == bounds.upper(c)) append_if_independent(c, Scalar(1), lo, true);
       }
     }
-    const auto active = [](ConstraintState s) { return s != ConstraintState::Inactive; };
-    const bool any_state =
-        std::any_of(bound_states_.begin(), bound_states_.end(), active) ||
-        std::any_of(row_states_.begin(), row_states_.end(), active);
-    if (any_state) {
-      for (int c = 0; c < items; ++c) {
-        const ConstraintState s = state(c);
-        if (s == ConstraintState::Inactive || in_set_[c]) continue;
-        const Scalar sign = s == ConstraintState::AtLower ? Scalar(1) : Scalar(-1);
-        const Scalar bound = sign > 0 ? bounds.lower(c) : bounds.upper(c);
-        if (!std::isfinite(bound)) continue;
-        append_if_independent(c, sign, bound, false);
+    // The listed members, bounds then rows (item order), one pass over each state array.
+    const auto append_listed = [&](int c, ConstraintState s) {
+      if (s == ConstraintState::Inactive || in_set_[c]) return;
+      const Scalar sign = s == ConstraintState::AtLower ? Scalar(1) : Scalar(-1);
+      const Scalar bound = sign > 0 ? bounds.lower(c) : bounds.upper(c);
+      if (std::isfinite(bound)) append_if_independent(c, sign, bound, false);
+    };
+    // Eight states per test: Inactive is 0, so a zero word is eight inactive items.
+    static_assert(static_cast<std::uint8_t>(ConstraintState::Inactive) == 0 &&
+                  sizeof(ConstraintState) == 1);
+    const auto append_all = [&](const ConstraintState* states, int count, int first_item) {
+      int i = 0;
+      for (; i + 8 <= count; i += 8) {
+        std::uint64_t word = 0;
+        std::memcpy(&word, states + i, sizeof word);
+        if (word == 0) continue;
+        for (int k = i; k < i + 8; ++k) append_listed(first_item + k, states[k]);
       }
-    }
+      for (; i < count; ++i) append_listed(first_item + i, states[i]);
+    };
+    append_all(bound_states_.data(), n_, 0);
+    if constexpr (NC != 0) append_all(row_states_.data(), m_, n_);
     return q_ > 0 ? restore_dual_feasibility() : 0;
   }
 
-  [[nodiscard]] ConstraintState state(int c) const {
-    return c < n_ ? bound_states_[c] : row_states_[c - n_];
-  }
-
-  // y = N'z for all items at z = z0 + H^{-1} N_W u: y = g + G(:, W) (sign .* u).
+  // y = N'z for all items at z = z0 + H^{-1} N_W u: y = g + G(:, W) (sign .* u). Four
+  // columns per pass over y (one load and store of y per four columns, not per column).
   void update_constraint_values() {
+    const int items = n_ + m_;
     y_ = g_;
-    for (int j = 0; j < q_; ++j) y_.noalias() += (sign_[j] * u_(j)) * G_.col(active_[j]);
+    Scalar* y = y_.data();
+    int j = 0;
+    for (; j + 4 <= q_; j += 4) {
+      const Scalar a0 = sign_[j] * u_(j), a1 = sign_[j + 1] * u_(j + 1);
+      const Scalar a2 = sign_[j + 2] * u_(j + 2), a3 = sign_[j + 3] * u_(j + 3);
+      const Scalar* g0 = G_.col(active_[j]).data();
+      const Scalar* g1 = G_.col(active_[j + 1]).data();
+      const Scalar* g2 = G_.col(active_[j + 2]).data();
+      const Scalar* g3 = G_.col(active_[j + 3]).data();
+      // The same order of operations as four single-column updates (identical rounding).
+      for (int c = 0; c < items; ++c) y[c] = y[c] + a0 * g0[c] + a1 * g1[c] + a2 * g2[c] + a3 * g3[c];
+    }
+    for (; j < q_; ++j) {
+      const Scalar a = sign_[j] * u_(j);
+      const Scalar* g0 = G_.col(active_[j]).data();
+      for (int c = 0; c < items; ++c) y[c] += a * g0[c];
+    }
   }
 
-  // The most violated item outside the working set (largest scaled violation among those above
-  // their threshold; the first such item, its lower side first, on ties) at the values y_.
-  // Vectorized over all items; the working set's members are masked afterwards in O(q).
-  Violation most_violated(const ItemVector& threshold_lo, const ItemVector& threshold_up) {
+  // The most violated item outside the working set at the values y_: the largest scaled
+  // violation (l - a'z)/||a|| or (a'z - u)/||a|| above its threshold tol (1 + |bound|/||a||); the
+  // first such item, its lower side first, on ties. One branch-free pass over all items
+  // (vectorized by the compiler) into below_, the working set masked in O(q), one max and a
+  // search up to the chosen item. The largest violation without thresholds (the result's
+  // max_violation) is computed once, at the end (largest_violation).
+  Violation most_violated(Scalar tol) {
     Violation v;
-    // -inf / +inf bounds give -inf here, never a violation.
-    below_ = (lo_ - y_).cwiseProduct(inv_norm_);
-    above_ = (y_ - up_).cwiseProduct(inv_norm_);
-    for (int j = 0; j < q_; ++j) {
-      below_(active_[j]) = -kInf;
-      above_(active_[j]) = -kInf;
-    }
-    v.max = std::max(Scalar(0), std::max(below_.maxCoeff(), above_.maxCoeff()));
-    if (!(v.max > Scalar(0))) return v;
-    below_ = (below_.array() > threshold_lo.array()).select(below_, Scalar(0));
-    above_ = (above_.array() > threshold_up.array()).select(above_, Scalar(0));
-    const Scalar best = std::max(below_.maxCoeff(), above_.maxCoeff());
-    if (!(best > Scalar(0))) return v;
     const int items = n_ + m_;
+    const Scalar* lo = lo_.data();
+    const Scalar* up = up_.data();
+    const Scalar* y = y_.data();
+    const Scalar* inv = inv_norm_.data();
+    const Scalar* scale_lo = scale_lo_.data();
+    const Scalar* scale_up = scale_up_.data();
+    Scalar* excess = below_.data();
+    // -inf / +inf bounds give -inf or NaN here, never above a threshold.
     for (int c = 0; c < items; ++c) {
-      if (below_(c) == best) {
+      const Scalar lower = (lo[c] - y[c]) * inv[c];
+      const Scalar upper = (y[c] - up[c]) * inv[c];
+      const Scalar e_lo = lower > tol * scale_lo[c] ? lower : Scalar(0);
+      const Scalar e_up = upper > tol * scale_up[c] ? upper : Scalar(0);
+      excess[c] = e_lo < e_up ? e_up : e_lo;
+    }
+    for (int j = 0; j < q_; ++j) excess[active_[j]] = Scalar(0);
+    const Scalar best = below_.maxCoeff();
+    if (!(best > Scalar(0))) return v;
+    for (int c = 0; c < items; ++c) {
+      if (excess[c] == best) {
         v.item = c;
-        v.side = Scalar(1);
-        break;
-      }
-      if (above_(c) == best) {
-        v.item = c;
-        v.side = Scalar(-1);
+        v.side = (lo[c] - y[c]) * inv[c] == best ? Scalar(1) : Scalar(-1);
         break;
       }
     }
     return v;
+  }
+
+  // The largest scaled violation outside the working set at the values y_, without thresholds
+  // (0 if none): the result's max_violation, at the values of the solve's last scan.
+  Scalar largest_violation() {
+    const int items = n_ + m_;
+    const Scalar* lo = lo_.data();
+    const Scalar* up = up_.data();
+    const Scalar* y = y_.data();
+    const Scalar* inv = inv_norm_.data();
+    Scalar* violation = below_.data();
+    for (int c = 0; c < items; ++c) {
+      const Scalar lower = (lo[c] - y[c]) * inv[c];
+      const Scalar upper = (y[c] - up[c]) * inv[c];
+      violation[c] = lower < upper ? upper : lower;
+    }
+    for (int j = 0; j < q_; ++j) violation[active_[j]] = -kInf;
+    return std::max(Scalar(0), below_.maxCoeff());
   }
 
   // y_ = [z; A z] at the refined z from the data (O(NC NV)) and the most violated item outside
@@ -688,10 +744,7 @@ class ActiveSetSolver {
     if constexpr (NC != 0) {
       if (m_ > 0) y_.tail(m_).noalias() = A_ * x_;
     }
-    const Scalar tol = std::min(settings_.verification_tolerance, settings_.feasibility_tolerance);
-    verify_lo_ = tol * (Scalar(1) + lo_.array().abs() * inv_norm_.array());
-    verify_up_ = tol * (Scalar(1) + up_.array().abs() * inv_norm_.array());
-    return most_violated(verify_lo_, verify_up_);
+    return most_violated(std::min(settings_.verification_tolerance, settings_.feasibility_tolerance));
   }
 
   // One GI addition of the violated item p: dual steps that drop blocking members (partial
@@ -760,7 +813,7 @@ class ActiveSetSolver {
     result.status = status;
     result.iterations = iterations;
     result.objective = Scalar(0.5) * curvature + f.dot(x_);
-    result.max_violation = violation.max;
+    result.max_violation = largest_violation();
     result.primal_feasible = violation.item < 0;
   }
 
@@ -769,23 +822,23 @@ class ActiveSetSolver {
   Settings settings_{};
   QpStatus hessian_status_ = QpStatus::InvalidInput;
   bool constraints_ready_ = false;
+  bool has_equalities_ = false;  // some lo == up this solve (inputs_valid)
 
   Square H_;
   Square L_;   // Cholesky factor of H
   Square J0_;  // L^{-T}
   Rows A_;
+  RowsTransposed At_;  // A', so that a row of A (normal_dot, add_normal) is contiguous
   Gram G_;     // N' H^{-1} N over all items
   Square R_;   // upper triangular, R'R = N_W' H^{-1} N_W, q x q used
   ItemVector inv_norm_;  // 1 / ||a_c|| (1 for bounds and zero rows)
   ItemVector g_;         // N' z0
   ItemVector lo_;        // lower bounds of all items (this solve)
   ItemVector up_;        // upper bounds of all items (this solve)
-  ItemVector threshold_lo_;  // scaled violation thresholds tol (1 + |lo| / ||a||)
-  ItemVector threshold_up_;
-  ItemVector verify_lo_;     // verification thresholds (verify)
-  ItemVector verify_up_;
-  ItemVector below_;     // most_violated scratch: scaled violations of the lower / upper sides
-  ItemVector above_;
+  ItemVector scale_lo_;  // threshold scales 1 + |lo| / ||a|| (a violation is > tol x this)
+  ItemVector scale_up_;
+  ItemVector below_;     // scan scratch: thresholded violations; scaled violations of the
+  ItemVector above_;     // lower / upper sides (largest_violation)
   ItemVector y_;         // N' z at the current iterate
   ActiveVector u_;       // working-set multipliers (GI sign: >= 0 for inequalities)
   ActiveVector b_;       // working-set right-hand sides sign * bound
