@@ -6,7 +6,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
+
+#include <Eigen/Cholesky>
 
 #include "qp_solve_helpers.hpp"
 #include "qp_test_support.hpp"
@@ -105,6 +108,46 @@ TEST(RandomQps, DynamicSizes) {
     total.worst_solution_error = std::max(total.worst_solution_error, s.worst_solution_error);
   }
   report("dynamic 1..30 x 0..40", total);
+}
+
+// solve_from_unconstrained with [z0; A z0] formed independently of the solver (z0 = -H^{-1} f by
+// Eigen's LDLT, not the solver's Gram matrix) reaches the known solution as solve() does; wrong
+// sizes are InvalidInput and non-finite values NumericalFailure.
+TEST(RandomQps, SolveFromGivenUnconstrainedValues) {
+  using Solver = ActiveSetSolver<Eigen::Dynamic, Eigen::Dynamic>;
+  std::mt19937 rng(15);
+  for (int trial = 0; trial < 60; ++trial) {
+    const int n = std::uniform_int_distribution<int>(1, 30)(rng);
+    const int m = std::uniform_int_distribution<int>(0, 40)(rng);
+    test::RandomQpOptions o;
+    o.condition = std::pow(10.0, trial % 5);
+    o.active_bounds = std::uniform_int_distribution<int>(0, n)(rng);
+    o.active_rows = std::uniform_int_distribution<int>(0, std::min(m, n - o.active_bounds))(rng);
+    const test::KnownQp k = test::random_known_qp(rng, n, m, o);
+    Solver solver(n, m);
+    test::load(solver, k.qp);
+    const test::VectorX z0 = -k.qp.H.ldlt().solve(k.qp.f);
+    Solver::ItemValues values(n + m);
+    values.head(n) = z0;
+    if (m > 0) values.tail(m) = k.qp.A * z0;
+    const auto r = solver.solve_from_unconstrained(values, k.qp.f, k.qp.lb, k.qp.ub, k.qp.lbA, k.qp.ubA);
+    ASSERT_EQ(r.status, QpStatus::Optimal) << "trial " << trial;
+    const test::VectorX z = solver.solution();
+    EXPECT_LE(test::kkt_residuals(k.qp, z, solver.bound_multipliers(), solver.constraint_multipliers()).max(),
+              kKktTolerance)
+        << "trial " << trial;
+    const double error = (z - k.z_star).lpNorm<Eigen::Infinity>() / (1 + k.z_star.lpNorm<Eigen::Infinity>());
+    EXPECT_LE(error, 1e-13 * o.condition + 1e-12) << "trial " << trial;
+    if (trial == 0) {
+      Solver::ItemValues wrong(n + m + 1);
+      wrong.setZero();
+      EXPECT_EQ(solver.solve_from_unconstrained(wrong, k.qp.f, k.qp.lb, k.qp.ub, k.qp.lbA, k.qp.ubA).status,
+                QpStatus::InvalidInput);
+      values(0) = std::numeric_limits<double>::quiet_NaN();
+      EXPECT_EQ(solver.solve_from_unconstrained(values, k.qp.f, k.qp.lb, k.qp.ub, k.qp.lbA, k.qp.ubA).status,
+                QpStatus::NumericalFailure);
+    }
+  }
 }
 
 }  // namespace

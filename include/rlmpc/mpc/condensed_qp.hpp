@@ -203,6 +203,28 @@ class CondensedQp {
     }
   }
 
+  // [z0; A z0] of the QP's unconstrained minimum z0 = -H^{-1} f in O(NC), from the unconstrained
+  // plan p = [U*; X_c*] of the same x0 and reference (H is block diagonal in U and eps, so
+  // z0 = [U*; eps0] with eps0 = -rho_1 / (2 rho_2) = -f_eps / H_eps,eps) and the row offsets of
+  // the last row_bounds(x0): row 2 k (upper) is Gamma_c U* - eps0 = X_c*(k) - offset(k) - eps0,
+  // row 2 k + 1 (lower) the same + eps0. For ActiveSetSolver::solve_from_unconstrained: the
+  // (NV + NC) x NV product the solver would otherwise form.
+  template <typename Values>
+  void unconstrained_values(const Prediction& p, const Vector& f, Values& out) const {
+    out.template head<kInputVariables>() = p.template head<kInputVariables>();
+    if constexpr (kRows > 0) {
+      const Scalar eps0 = -f(kInputVariables) / hessian_(kInputVariables, kInputVariables);
+      out(kInputVariables) = eps0;
+      for (int k = 0; k < N * NS; ++k) {
+        const Scalar gamma_u = p(kInputVariables + k) - constrained_offset_(k);
+        out(kVariables + 2 * k) = gamma_u - eps0;
+        out(kVariables + 2 * k + 1) = gamma_u + eps0;
+      }
+    } else {
+      (void)f;
+    }
+  }
+
   // x(0..N) for x0 and the inputs z (slack ignored), by the model recursion. Allocation-free.
   void predict(const State& x0, const Vector& z, Eigen::Matrix<Scalar, NX, N + 1>& states) const {
     states.col(0) = x0;

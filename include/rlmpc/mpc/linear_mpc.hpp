@@ -176,8 +176,11 @@ class Mpc {
 
   // With plan_ = [U*; X_c*] formed: the fast path if it is feasible, else f, the row bounds and
   // the warm-started solver.
+  // plan_is_minimum: plan_ and f_ come from the same maps of the same reference (step()), so
+  // the solver takes its unconstrained values from the plan (CondensedQp::unconstrained_values);
+  // step_with_reference_terms' caller-formed terms are not relied on that way.
   template <typename FormLinearTerm>
-  Step finish_step(const State& x, FormLinearTerm&& form_linear_term) noexcept {
+  Step finish_step(const State& x, FormLinearTerm&& form_linear_term, bool plan_is_minimum) noexcept {
     Step out;
     last_state_ = x;
     // A plan that meets finite bounds everywhere is finite; only with an infinite bound does
@@ -220,8 +223,14 @@ class Mpc {
     } else {
       solver_.reset_working_set();
     }
-    const QpResult<Scalar> r = solver_.solve(f_, problem_.lower_bounds(), problem_.upper_bounds(),
-                                             lower_rows_, upper_rows_);
+    QpResult<Scalar> r;
+    if (plan_is_minimum) {
+      problem_.unconstrained_values(plan_, f_, unconstrained_values_);
+      r = solver_.solve_from_unconstrained(unconstrained_values_, f_, problem_.lower_bounds(),
+                                           problem_.upper_bounds(), lower_rows_, upper_rows_);
+    } else {
+      r = solver_.solve(f_, problem_.lower_bounds(), problem_.upper_bounds(), lower_rows_, upper_rows_);
+    }
     out.qp_status = r.status;
     out.iterations = r.iterations;
     out.active_bounds = r.active_bounds;
@@ -352,6 +361,7 @@ class Mpc {
   Vector bound_multipliers_ = Vector::Zero();
   RowVector row_multipliers_ = RowVector::Zero();
   typename Problem::Prediction plan_ = Problem::Prediction::Zero();
+  typename Solver::ItemValues unconstrained_values_ = Solver::ItemValues::Zero();  // [z0; A z0]
   std::array<ConstraintState, kBounds> bound_set_{};
   std::array<ConstraintState, kRows> row_set_{};
   State last_state_ = State::Zero();
@@ -399,9 +409,8 @@ auto Mpc<NX, NU, N, ScalarType, NS>::step(const State& x, const ReferenceWindow&
   if (!plausible_state(x) || !plausible_window(window)) return invalid();
   problem_.gather_reference(window);
   problem_.unconstrained_plan(x, plan_);
-  return finish_step(x, [this](const State& state, Vector& f) {
-    problem_.linear_term_gathered(state, f);
-  });
+  return finish_step(
+      x, [this](const State& state, Vector& f) { problem_.linear_term_gathered(state, f); }, true);
 }
 
 template <int NX, int NU, int N, typename ScalarType, int NS>
@@ -420,7 +429,7 @@ auto Mpc<NX, NU, N, ScalarType, NS>::step_with_reference_terms(
     if constexpr (Problem::kSlacks > 0) {
       f(Problem::kInputVariables) = problem_.settings().slack_linear_weight;
     }
-  });
+  }, false);
 }
 
 }  // namespace rlmpc

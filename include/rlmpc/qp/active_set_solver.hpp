@@ -87,6 +87,8 @@ class ActiveSetSolver {
   using ConstraintMatrix = Eigen::Matrix<Scalar, NC, NV>;
   using Settings = QpSettings<Scalar>;
   using Result = QpResult<Scalar>;
+  // Values of all items, bounds first: [z; A z].
+  using ItemValues = Eigen::Matrix<Scalar, kItems, 1>;
 
   // Fixed sizes. All storage lives in the object (the Gram matrix goes to the heap, allocated
   // here, when (NV + NC)^2 scalars exceed Eigen's fixed-size limit).
@@ -184,6 +186,98 @@ class ActiveSetSolver {
   // Optimal; after it solution() is meaningless (possibly non-finite).
   Result solve(const Vector& f, const Vector& lb, const Vector& ub, const RowVector& lbA,
                const RowVector& ubA) noexcept {
+    return solve_impl(f, lb, ub, lbA, ubA, nullptr);
+  }
+
+  // solve() for a caller that already has the unconstrained minimum's values,
+  // unconstrained = [z0; A z0] with z0 = -H^{-1} f (to rounding; the MPC's unconstrained plan
+  // gives them in O(NC)): saves the (NV + NC) x NV product that forms them. Values of another f
+  // make this the solve of another QP (the refinement and the verification use f and the data,
+  // so the result still satisfies the constraints, but not this f's stationarity): only for
+  // values computed from this f. Non-finite values: NumericalFailure, as in solve().
+  Result solve_from_unconstrained(const ItemValues& unconstrained, const Vector& f, const Vector& lb,
+                                  const Vector& ub, const RowVector& lbA, const RowVector& ubA) noexcept {
+    if (unconstrained.size() != n_ + m_) {
+      Result result;
+      result.status = QpStatus::InvalidInput;
+      return result;
+    }
+    return solve_impl(f, lb, ub, lbA, ubA, &unconstrained);
+  }
+
+  // The cap on working-set changes in force: QpSettings::max_iterations, or for 0 (automatic)
+  // kIterationsPerItem (NV + NC).
+  [[nodiscard]] int iteration_cap() const noexcept {
+    return settings_.max_iterations > 0 ? settings_.max_iterations
+                                        : Settings::kIterationsPerItem * (n_ + m_);
+  }
+
+  // The most working-set changes one solve can make (QpResult::iterations <= this): the cap
+  // plus at most NV removals of one addition plus NV of the final multiplier re-solve. Each
+  // change costs at most O(NV^2 + (NV + NC) NV) flops, so this bounds the solve (docs/qp.md
+  // "Worst case").
+  [[nodiscard]] int max_changes() const noexcept { return iteration_cap() + 2 * n_; }
+  // Upper bound of the floating-point operations of one solve (multiply-adds count 2), from the
+  // sizes and the settings, q <= NV members throughout (docs/qp.md "Worst case"):
+  //   per change   5 NV^2 (d1 and r: NV^2 each; a removal's Givens rotations 3 NV^2)
+  //                + 2 (NV + NC) NV + 8 (NV + NC) (constraint values from G, the scan),
+  //   fixed        2 (NV + NC) NV + 12 (NV + NC) (z0 and A z0, the input checks) + NV (NV^2 + 2 NV)
+  //                (rebuilding a warm start of up to NV members),
+  //   per verification round (verification_rounds + 1 at most)
+  //                12 NV^2 + 2 NC NV + 8 (NV + NC) (refinement, z and A z, the scan, u).
+  // The time of a solve is at most this over the machine's sustained rate for this code; at the
+  // FMA peak it is a floor of that bound.
+  [[nodiscard]] double max_solve_flops() const noexcept {
+    const double nv = n_;
+    const double nc = m_;
+    const double items = nv + nc;
+    const double change = 5 * nv * nv + 2 * items * nv + 8 * items;
+    const double fixed = 2 * items * nv + 12 * items + nv * (nv * nv + 2 * nv);
+    const double round = 12 * nv * nv + 2 * nc * nv + 8 * items;
+    return fixed + static_cast<double>(max_changes()) * change +
+           static_cast<double>(std::max(settings_.verification_rounds, 0) + 1) * round;
+  }
+
+  // z* of the last solve (the last dual iterate's primal point if it was not Optimal).
+  [[nodiscard]] const Vector& solution() const { return x_; }
+  // Multipliers with the sign convention  H z + f + y_b + A' y_c = 0,  y >= 0 where an upper
+  // bound is active, y <= 0 where a lower bound is active, 0 for inactive constraints
+  // (equalities: either sign).
+  [[nodiscard]] const Vector& bound_multipliers() const { return y_b_; }
+  [[nodiscard]] const RowVector& constraint_multipliers() const { return y_c_; }
+  // The working set after the last solve (or as set by set_working_set), NV and NC entries.
+  [[nodiscard]] std::span<const ConstraintState> bound_states() const {
+    return {bound_states_.data(), static_cast<std::size_t>(n_)};
+  }
+  [[nodiscard]] std::span<const ConstraintState> constraint_states() const {
+    return {row_states_.data(), static_cast<std::size_t>(m_)};
+  }
+
+  // Explicit warm start for the next solve (e.g. the MPC's shifted active set). Members that
+  // are linearly dependent, whose bound is infinite, or whose multiplier comes out negative are
+  // dropped by the next solve. Returns false (and changes nothing) if the sizes are wrong.
+  bool set_working_set(std::span<const ConstraintState> bounds,
+                       std::span<const ConstraintState> rows) noexcept {
+    if (bounds.size() != static_cast<std::size_t>(n_) || rows.size() != static_cast<std::size_t>(m_)) {
+      return false;
+    }
+    std::copy(bounds.begin(), bounds.end(), bound_states_.begin());
+    // (No rows with NC = 0: copying into a std::array of size 0 is a memmove to a null pointer,
+    // which g++ 12 -O2 reports as -Wnonnull.)
+    if constexpr (NC != 0) std::copy(rows.begin(), rows.end(), row_states_.begin());
+    return true;
+  }
+
+  // The next solve starts cold, from the unconstrained minimum.
+  void reset_working_set() noexcept {
+    std::fill(bound_states_.begin(), bound_states_.end(), ConstraintState::Inactive);
+    std::fill(row_states_.begin(), row_states_.end(), ConstraintState::Inactive);
+  }
+
+ private:
+  // solve() and solve_from_unconstrained(): g_ = [z0; A z0] formed here or given.
+  Result solve_impl(const Vector& f, const Vector& lb, const Vector& ub, const RowVector& lbA,
+                    const RowVector& ubA, const ItemValues* unconstrained) noexcept {
     Result result;
     if (hessian_status_ != QpStatus::Optimal) {
       result.status = hessian_status_ == QpStatus::NotPositiveDefinite ? QpStatus::NotPositiveDefinite
@@ -198,8 +292,12 @@ class ActiveSetSolver {
     const Bounds bounds{lo_, up_};
 
     // [z0; A z0] for the unconstrained minimum z0 = -H^{-1} f: the first NV columns of G are
-    // [H^{-1}; A H^{-1}].
-    g_.noalias() = G_.leftCols(n_) * (-f);
+    // [H^{-1}; A H^{-1}] (or the caller's values, solve_from_unconstrained).
+    if (unconstrained != nullptr) {
+      g_ = *unconstrained;
+    } else {
+      g_.noalias() = G_.leftCols(n_) * (-f);
+    }
     // Finite data can still overflow here (|f| near the top of the range times H^{-1}): the
     // iteration would then compare infinities and report a meaningless status.
     if (!g_.allFinite()) {
@@ -271,75 +369,6 @@ class ActiveSetSolver {
     return result;
   }
 
-  // The cap on working-set changes in force: QpSettings::max_iterations, or for 0 (automatic)
-  // kIterationsPerItem (NV + NC).
-  [[nodiscard]] int iteration_cap() const noexcept {
-    return settings_.max_iterations > 0 ? settings_.max_iterations
-                                        : Settings::kIterationsPerItem * (n_ + m_);
-  }
-  // The most working-set changes one solve can make (QpResult::iterations <= this): the cap
-  // plus at most NV removals of one addition plus NV of the final multiplier re-solve. Each
-  // change costs at most O(NV^2 + (NV + NC) NV) flops, so this bounds the solve (docs/qp.md
-  // "Worst case").
-  [[nodiscard]] int max_changes() const noexcept { return iteration_cap() + 2 * n_; }
-  // Upper bound of the floating-point operations of one solve (multiply-adds count 2), from the
-  // sizes and the settings, q <= NV members throughout (docs/qp.md "Worst case"):
-  //   per change   5 NV^2 (d1 and r: NV^2 each; a removal's Givens rotations 3 NV^2)
-  //                + 2 (NV + NC) NV + 8 (NV + NC) (constraint values from G, the scan),
-  //   fixed        2 (NV + NC) NV + 12 (NV + NC) (z0 and A z0, the input checks) + NV (NV^2 + 2 NV)
-  //                (rebuilding a warm start of up to NV members),
-  //   per verification round (verification_rounds + 1 at most)
-  //                12 NV^2 + 2 NC NV + 8 (NV + NC) (refinement, z and A z, the scan, u).
-  // The time of a solve is at most this over the machine's sustained rate for this code; at the
-  // FMA peak it is a floor of that bound.
-  [[nodiscard]] double max_solve_flops() const noexcept {
-    const double nv = n_;
-    const double nc = m_;
-    const double items = nv + nc;
-    const double change = 5 * nv * nv + 2 * items * nv + 8 * items;
-    const double fixed = 2 * items * nv + 12 * items + nv * (nv * nv + 2 * nv);
-    const double round = 12 * nv * nv + 2 * nc * nv + 8 * items;
-    return fixed + static_cast<double>(max_changes()) * change +
-           static_cast<double>(std::max(settings_.verification_rounds, 0) + 1) * round;
-  }
-
-  // z* of the last solve (the last dual iterate's primal point if it was not Optimal).
-  [[nodiscard]] const Vector& solution() const { return x_; }
-  // Multipliers with the sign convention  H z + f + y_b + A' y_c = 0,  y >= 0 where an upper
-  // bound is active, y <= 0 where a lower bound is active, 0 for inactive constraints
-  // (equalities: either sign).
-  [[nodiscard]] const Vector& bound_multipliers() const { return y_b_; }
-  [[nodiscard]] const RowVector& constraint_multipliers() const { return y_c_; }
-  // The working set after the last solve (or as set by set_working_set), NV and NC entries.
-  [[nodiscard]] std::span<const ConstraintState> bound_states() const {
-    return {bound_states_.data(), static_cast<std::size_t>(n_)};
-  }
-  [[nodiscard]] std::span<const ConstraintState> constraint_states() const {
-    return {row_states_.data(), static_cast<std::size_t>(m_)};
-  }
-
-  // Explicit warm start for the next solve (e.g. the MPC's shifted active set). Members that
-  // are linearly dependent, whose bound is infinite, or whose multiplier comes out negative are
-  // dropped by the next solve. Returns false (and changes nothing) if the sizes are wrong.
-  bool set_working_set(std::span<const ConstraintState> bounds,
-                       std::span<const ConstraintState> rows) noexcept {
-    if (bounds.size() != static_cast<std::size_t>(n_) || rows.size() != static_cast<std::size_t>(m_)) {
-      return false;
-    }
-    std::copy(bounds.begin(), bounds.end(), bound_states_.begin());
-    // (No rows with NC = 0: copying into a std::array of size 0 is a memmove to a null pointer,
-    // which g++ 12 -O2 reports as -Wnonnull.)
-    if constexpr (NC != 0) std::copy(rows.begin(), rows.end(), row_states_.begin());
-    return true;
-  }
-
-  // The next solve starts cold, from the unconstrained minimum.
-  void reset_working_set() noexcept {
-    std::fill(bound_states_.begin(), bound_states_.end(), ConstraintState::Inactive);
-    std::fill(row_states_.begin(), row_states_.end(), ConstraintState::Inactive);
-  }
-
- private:
   using Square = detail::QpMatrixStorage<Scalar, NV, NV>;
   using Gram = detail::QpMatrixStorage<Scalar, kItems, kItems>;
   using Rows = detail::QpMatrixStorage<Scalar, NC, NV>;
