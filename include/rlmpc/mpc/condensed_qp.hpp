@@ -145,19 +145,23 @@ class CondensedQp {
   }
   // Whether the unconstrained plan satisfies every input and state bound.
   [[nodiscard]] bool plan_feasible(const Prediction& p) const {
-    // +-inf bounds compare as satisfied, NaN as violated.
-    const Eigen::Map<const Eigen::Matrix<Scalar, NU, N>> u(p.data());
-    for (int j = 0; j < NU; ++j) {
-      if (!(u.row(j).array() >= settings_.input_lower(j)).all() ||
-          !(u.row(j).array() <= settings_.input_upper(j)).all()) {
-        return false;
+    // +-inf bounds compare as satisfied, NaN as violated. One branch-free pass per component
+    // (vectorized by the compiler; an Eigen all() of a comparison is a scalar loop, a fifth of
+    // the fast path's instructions).
+    const auto outside = [](const Scalar* v, int stride, Scalar lower, Scalar upper) {
+      unsigned bad = 0;
+      for (int i = 0; i < N; ++i) {
+        const Scalar x = v[i * stride];
+        bad |= static_cast<unsigned>(!(x >= lower)) | static_cast<unsigned>(!(x <= upper));
       }
+      return bad != 0;
+    };
+    for (int j = 0; j < NU; ++j) {
+      if (outside(p.data() + j, NU, settings_.input_lower(j), settings_.input_upper(j))) return false;
     }
     if constexpr (NS > 0) {
-      const Eigen::Map<const Eigen::Matrix<Scalar, NS, N>> x(p.data() + kInputVariables);
       for (int s = 0; s < NS; ++s) {
-        if (!(x.row(s).array() >= settings_.state_lower(s)).all() ||
-            !(x.row(s).array() <= settings_.state_upper(s)).all()) {
+        if (outside(p.data() + kInputVariables + s, NS, settings_.state_lower(s), settings_.state_upper(s))) {
           return false;
         }
       }
