@@ -726,16 +726,23 @@ class ActiveSetSolver {
     const Scalar* scale_lo = scale_lo_.data();
     const Scalar* scale_up = scale_up_.data();
     Scalar* excess = below_.data();
-    // -inf / +inf bounds give -inf or NaN here, never above a threshold.
+    // -inf / +inf bounds give -inf here, never above a threshold. lo <= up (inputs_valid), so
+    // at most one side of an item is violated and the excess is the sum of the two (one is 0).
+    unsigned any = 0;
     for (int c = 0; c < items; ++c) {
       const Scalar lower = (lo[c] - y[c]) * inv[c];
       const Scalar upper = (y[c] - up[c]) * inv[c];
-      const Scalar e_lo = lower > tol * scale_lo[c] ? lower : Scalar(0);
-      const Scalar e_up = upper > tol * scale_up[c] ? upper : Scalar(0);
-      excess[c] = e_lo < e_up ? e_up : e_lo;
+      const Scalar e = (lower > tol * scale_lo[c] ? lower : Scalar(0)) +
+                       (upper > tol * scale_up[c] ? upper : Scalar(0));
+      excess[c] = e;
+      any |= static_cast<unsigned>(e > Scalar(0));
     }
+    // Nothing above its threshold (the last scans of every solve): no masking, max or search.
+    if (any == 0) return v;
     for (int j = 0; j < q_; ++j) excess[active_[j]] = Scalar(0);
-    const Scalar best = below_.maxCoeff();
+    // (A run-time-sized view: Eigen vectorizes its max with unaligned loads; the fixed-size
+    // odd-length vector's maxCoeff is a scalar loop.)
+    const Scalar best = Eigen::Map<const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>>(excess, items).maxCoeff();
     if (!(best > Scalar(0))) return v;
     for (int c = 0; c < items; ++c) {
       if (excess[c] == best) {
