@@ -165,24 +165,29 @@ class CondensedQp {
   [[nodiscard]] bool plan_feasible(const Prediction& p, const Input& input_lower,
                                    const Input& input_upper, const SoftBounds& state_lower,
                                    const SoftBounds& state_upper, const Input& u_prev) const {
-    // +-inf bounds compare as satisfied, NaN as violated.
-    const Eigen::Map<const Eigen::Matrix<Scalar, NU, N>> u(p.data());
-    for (int j = 0; j < NU; ++j) {
-      if (!(u.row(j).array() >= input_lower(j)).all() ||
-          !(u.row(j).array() <= input_upper(j)).all()) {
-        return false;
+    // +-inf bounds compare as satisfied, NaN as violated. One branch-free pass per component
+    // (vectorized by the compiler; an Eigen all() of a comparison is a scalar loop, a fifth of
+    // the fast path's instructions).
+    const auto outside = [](const Scalar* v, int stride, Scalar lower, Scalar upper) {
+      unsigned bad = 0;
+      for (int i = 0; i < N; ++i) {
+        const Scalar x = v[i * stride];
+        bad |= static_cast<unsigned>(!(x >= lower)) | static_cast<unsigned>(!(x <= upper));
       }
+      return bad != 0;
+    };
+    for (int j = 0; j < NU; ++j) {
+      if (outside(p.data() + j, NU, input_lower(j), input_upper(j))) return false;
     }
     if constexpr (NS > 0) {
-      const Eigen::Map<const Eigen::Matrix<Scalar, NS, N>> x(p.data() + kInputVariables);
       for (int s = 0; s < NS; ++s) {
-        if (!(x.row(s).array() >= state_lower(s)).all() ||
-            !(x.row(s).array() <= state_upper(s)).all()) {
+        if (outside(p.data() + kInputVariables + s, NS, state_lower(s), state_upper(s))) {
           return false;
         }
       }
     }
     if constexpr (RateBounds) {
+      const Eigen::Map<const Eigen::Matrix<Scalar, NU, N>> u(p.data());
       for (int i = 0; i < N; ++i) {
         const Input du = u.col(i) - (i == 0 ? u_prev : Input(u.col(i - 1)));
         if (!(du.array() >= settings_.input_rate_lower.array()).all() ||
@@ -282,6 +287,36 @@ class CondensedQp {
     if constexpr (kRows == 0) {
       (void)lower;
       (void)upper;
+    }
+  }
+
+  // [z0; A z0] of the QP's unconstrained minimum z0 = -H^{-1} f in O(NC), from the unconstrained
+  // plan p = [U*; X_c*] of the same x0 and reference (H is block diagonal in U and eps, so
+  // z0 = [U*; eps0] with eps0 = -rho_1 / (2 rho_2) = -f_eps / H_eps,eps) and the row offsets of
+  // the last row_bounds(x0): row 2 k (upper) is Gamma_c U* - eps0 = X_c*(k) - offset(k) - eps0,
+  // row 2 k + 1 (lower) the same + eps0; a rate row is a difference of two inputs. For ActiveSetSolver::solve_from_unconstrained: the
+  // (NV + NC) x NV product the solver would otherwise form.
+  template <typename Values>
+  void unconstrained_values(const Prediction& p, const Vector& f, Values& out) const {
+    out.template head<kInputVariables>() = p.template head<kInputVariables>();
+    if constexpr (kSlacks > 0) {
+      const Scalar eps0 = -f(kInputVariables) / hessian_(kInputVariables, kInputVariables);
+      out(kInputVariables) = eps0;
+      for (int k = 0; k < N * NS; ++k) {
+        const Scalar gamma_u = p(kInputVariables + k) - constrained_offset_(k);
+        out(kVariables + 2 * k) = gamma_u - eps0;
+        out(kVariables + 2 * k + 1) = gamma_u + eps0;
+      }
+    } else {
+      (void)f;
+    }
+    if constexpr (kRateRows > 0) {
+      // Rate rows: u(i) - u(i-1), row 0 just u(0) (u_prev is in its bounds).
+      for (int i = 0; i < N; ++i) {
+        for (int j = 0; j < NU; ++j) {
+          out(kVariables + kSoftRows + i * NU + j) = p(i * NU + j) - (i > 0 ? p((i - 1) * NU + j) : Scalar(0));
+        }
+      }
     }
   }
 

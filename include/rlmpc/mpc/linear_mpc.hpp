@@ -225,8 +225,12 @@ class Mpc {
 
   // With plan_ = [U*; X_c*] formed: the fast path if it is feasible, else f, the row bounds and
   // the warm-started solver.
+  // plan_is_minimum: plan_ and f_ come from the same maps of the same reference (step(),
+  // step_deviation: rate and input-reference parts added to both alike), so
+  // the solver takes its unconstrained values from the plan (CondensedQp::unconstrained_values);
+  // step_with_reference_terms' caller-formed terms are not relied on that way.
   template <typename FormLinearTerm>
-  Step finish_step(const State& x, FormLinearTerm&& form_linear_term) noexcept {
+  Step finish_step(const State& x, FormLinearTerm&& form_linear_term, bool plan_is_minimum) noexcept {
     Step out;
     last_state_ = x;
     // A plan that meets finite bounds everywhere is finite; only with an infinite bound does
@@ -275,8 +279,14 @@ class Mpc {
     } else {
       solver_.reset_working_set();
     }
-    const QpResult<Scalar> r =
-        solver_.solve(f_, variable_lower_, variable_upper_, lower_rows_, upper_rows_);
+    QpResult<Scalar> r;
+    if (plan_is_minimum) {
+      problem_.unconstrained_values(plan_, f_, unconstrained_values_);
+      r = solver_.solve_from_unconstrained(unconstrained_values_, f_, variable_lower_, variable_upper_,
+                                           lower_rows_, upper_rows_);
+    } else {
+      r = solver_.solve(f_, variable_lower_, variable_upper_, lower_rows_, upper_rows_);
+    }
     out.qp_status = r.status;
     out.iterations = r.iterations;
     out.active_bounds = r.active_bounds;
@@ -424,6 +434,7 @@ class Mpc {
   Vector bound_multipliers_ = Vector::Zero();
   RowVector row_multipliers_ = RowVector::Zero();
   typename Problem::Prediction plan_ = Problem::Prediction::Zero();
+  typename Solver::ItemValues unconstrained_values_ = Solver::ItemValues::Zero();  // [z0; A z0]
   std::array<ConstraintState, kBounds> bound_set_{};
   std::array<ConstraintState, kRows> row_set_{};
   State last_state_ = State::Zero();
@@ -484,9 +495,8 @@ auto Mpc<NX, NU, N, ScalarType, NS, RateBounds>::step(const State& x, const Refe
   problem_.gather_reference(window);
   problem_.unconstrained_plan(x, plan_);
   problem_.add_rate_plan(last_input_, plan_);
-  return finish_step(x, [this](const State& state, Vector& f) {
-    problem_.linear_term_gathered(state, f);
-  });
+  return finish_step(
+      x, [this](const State& state, Vector& f) { problem_.linear_term_gathered(state, f); }, true);
 }
 
 template <int NX, int NU, int N, typename ScalarType, int NS, bool RateBounds>
@@ -506,7 +516,7 @@ auto Mpc<NX, NU, N, ScalarType, NS, RateBounds>::step_deviation(
   return finish_step(x, [this, input_reference](const State& state, Vector& f) {
     problem_.linear_term_gathered(state, f);
     if (input_reference != nullptr) problem_.add_input_reference_terms(*input_reference, f);
-  });
+  }, true);
 }
 
 template <int NX, int NU, int N, typename ScalarType, int NS, bool RateBounds>
@@ -527,7 +537,7 @@ auto Mpc<NX, NU, N, ScalarType, NS, RateBounds>::step_with_reference_terms(
     if constexpr (Problem::kSlacks > 0) {
       f(Problem::kInputVariables) = problem_.settings().slack_linear_weight;
     }
-  });
+  }, false);
 }
 
 }  // namespace rlmpc
