@@ -13,14 +13,17 @@
 //   train_rlmpc [--arch warm|plus] [--full | --episodes N] [--pretrain N] [--seed S]
 //               [--out DIR] [--nnmpc FILE] [--quiet]
 //   train_rlmpc --evaluate [--full | --episodes N] [--seeds K] [--first-seed S] [--out DIR] [--nnmpc FILE]
+//               [--plant lab|heavy] [--of-state-noise W] [--of-disturbance-noise W] [--of-measurement-noise V]
 //   selection of the deployed actor: [--select eval|return|last] [--eval-every N] [--eval-phases K]
 //   diagnosis: [--trace-eval [--trace-amplitude A]...] (every evaluation's cost, also on A sin(t))
 //
-// --evaluate: the Table III analog on the lab plant. MPC, NNMPC, Warm Start RL and RL + MPC
-// track 0.5, 0.8, 1.0, 1.2, 1.4 sin(t) from x = 0 for 14 s; J_ac over 7-14 s on the true state;
+// --evaluate: the Table III analog on the lab plant. MPC, the offset-free MPC (issue 18:
+// rlmpc::qube_offset_free_settings, its covariances the --of-* flags), NNMPC, Warm Start RL and
+// RL + MPC track 0.5, 0.8, 1.0, 1.2, 1.4 sin(t) from x = 0 for 14 s; J_ac over 7-14 s on the true state;
 // RL trained on sin(t) only, once per seed (K seeds, default 5); the table shows the mean over
 // seeds and the spread (min..max). The 7-14 s trajectories of the first seed and every run's
-// episode returns go to --out as CSV.
+// episode returns go to --out as CSV. --plant heavy: the second, untuned real world
+// (rlmpc::heavy_lab_profile) for the lab phase and every evaluation.
 //
 // Defaults are short for CI: 3 pre-training and 5 lab episodes. --full: 50 + 300. The deployed
 // actor: the lowest mean cost over noise-free evaluation episodes on sin(t) at 3 phases, every

@@ -16,8 +16,10 @@
 #include <rlmpc/control/rlmpc_experiment_settings.hpp>
 #include <rlmpc/control/rlmpc_table3.hpp>
 #include <rlmpc/control/rlmpc_training_run.hpp>
+#include <rlmpc/io/lab_profile.hpp>
 #include <rlmpc/model/qube_servo2.hpp>
 #include <rlmpc/model/zoh_discretization.hpp>
+#include <rlmpc/mpc/qube_offset_free_settings.hpp>
 #include <rlmpc/mpc/qube_paper_settings.hpp>
 #include <rlmpc/nn/weight_file.hpp>
 
@@ -36,6 +38,7 @@ struct Options {
   bool evaluate = false;
   std::uint64_t seed = 1;
   bool quiet = false;
+  std::string plant = "lab";    // --plant: the "real world" of phase 2 and of every evaluation
   bool trace = false;           // --trace: print the last plant states before a fault
   bool trace_eval = false;      // --trace-eval: print every evaluation episode's cost
   std::vector<double> trace_amplitudes;  // --trace-amplitude A (repeatable): with --trace-eval, also
@@ -53,6 +56,10 @@ constexpr int kMaxSeeds = 1000;
 struct Switches {
   bool full = false, ddpg = false, no_shield = false, shield_linear = false, keep_last = false,
        denormals = false, stand_in = false, print_config = false;
+  // The offset-free MPC's covariances (scalars times I; defaults: rlmpc::qube_offset_free_settings).
+  double of_state_noise = rlmpc::qube_offset_free_settings<double>().state_noise(0, 0);
+  double of_disturbance_noise = rlmpc::qube_offset_free_settings<double>().disturbance_noise(0, 0);
+  double of_measurement_noise = rlmpc::qube_offset_free_settings<double>().measurement_noise(0, 0);
   std::string out = Options().out.string();
   std::string nnmpc = Options().nnmpc.string();
 };
@@ -72,6 +79,9 @@ inline void add_flags(CLI::App& app, Options& o, Switches& w) {
   app.add_flag("--evaluate", o.evaluate, "the Table III analog: MPC, NNMPC and both RL architectures on 5 amplitudes");
   rlmpc_examples::add_choice(app, "--arch", o.arch, {{"warm", Arch::WarmStartRl}, {"plus", Arch::RlPlusMpc}},
                              "architecture trained (not with --evaluate, which trains both)");
+  rlmpc_examples::add_choice(app, "--plant", o.plant, {{"lab", std::string("lab")}, {"heavy", std::string("heavy")}},
+                             "the real world of the lab phase and every evaluation: lab (the tuned-on profile) or "
+                             "heavy (+15 % pendulum mass, more friction, 2 samples of delay; io/lab_profile.hpp)");
   app.add_flag("--full", w.full, "the paper's run: 50 simulation + 300 lab episodes (unless given)");
   add_number(app, "--episodes", o.run.lab_episodes, "lab episodes (7 s each)", closed(1, kMaxEpisodes));
   add_number(app, "--pretrain", o.run.pretrain_episodes, "simulation episodes of critic pre-training", closed(0, kMaxEpisodes));
@@ -88,6 +98,13 @@ inline void add_flags(CLI::App& app, Options& o, Switches& w) {
   app.add_flag("--quiet", o.quiet, "no per-episode lines (--evaluate: no progress lines on stderr)");
   add_number(app, "--progress-every", o.progress_every, "--evaluate: a progress line on stderr every N episodes (0: none)",
              closed(0, kMaxEpisodes));
+  // The offset-free MPC row of --evaluate (rlmpc::qube_offset_free_settings; identity times each).
+  add_number(app, "--of-state-noise", w.of_state_noise, "offset-free MPC: Kalman W of the states (x I)",
+             left_open(0.0, 1e6));
+  add_number(app, "--of-disturbance-noise", w.of_disturbance_noise, "offset-free MPC: Kalman W of the input disturbance",
+             left_open(0.0, 1e6));
+  add_number(app, "--of-measurement-noise", w.of_measurement_noise, "offset-free MPC: Kalman V of the measured state (x I)",
+             left_open(0.0, 1e6));
   // The learner.
   app.add_flag("--ddpg", w.ddpg, "plain DDPG instead of TD3 (twin critics, smoothing, delayed actor)");
   add_number(app, "--critic", o.run.critic_layers, "hidden layers of the critic (1x128 or 2x128)", closed(1, 2));
@@ -150,6 +167,10 @@ inline void finish(const CLI::App& app, Options& o, const Switches& w) {
   if (w.shield_linear) o.run.shield_nonlinear = false;
   if (w.keep_last) o.run.checkpoint.selection = Selection::Last;
   if (w.denormals) o.run.flush_denormals = false;
+  if (o.plant == "heavy") o.run.lab = rlmpc::heavy_lab_profile<double>();
+  o.table.offset_free.state_noise = Eigen::Matrix4d::Identity() * w.of_state_noise;
+  o.table.offset_free.disturbance_noise(0, 0) = w.of_disturbance_noise;
+  o.table.offset_free.measurement_noise = Eigen::Matrix4d::Identity() * w.of_measurement_noise;
   o.out = w.out;
   o.nnmpc = w.nnmpc;
 }

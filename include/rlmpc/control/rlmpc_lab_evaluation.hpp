@@ -9,11 +9,13 @@
 //
 //   double j = evaluate_on_lab(network_actor(policy), 1.0, nullptr);        // any act(x, t, ref)
 //   double j = evaluate_rl_actor(RlmpcArchitecture::RlPlusMpc, nnmpc, actor, 1.0, &log);
+//   double j = evaluate_mpc_on_lab(*mpc, 1.0, nullptr);   // Mpc, OffsetFreeMpc: act(x, window)
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <memory>
 
 #include <Eigen/Core>
 
@@ -26,6 +28,7 @@
 #include "rlmpc/io/lab_profile.hpp"
 #include "rlmpc/io/simulated_qube.hpp"
 #include "rlmpc/io/state_estimator.hpp"
+#include "rlmpc/reference/horizon_window.hpp"
 #include "rlmpc/reference/reference_signal.hpp"
 
 namespace rlmpc {
@@ -77,6 +80,24 @@ double evaluate_on_lab(Act&& act, double amplitude, LabLog* log, double phase = 
     plant.step(u);
   }
   return cost.value();
+}
+
+// J_ac of an MPC-like controller with act(x, window) and reset() (Mpc, OffsetFreeMpc): reset,
+// then the window of the next N + 1 samples of the reference every step; an iteration-capped
+// solve is still used, any other failure gives 0 V. The window is on the heap (N = 50: 1.6 KiB).
+template <typename Controller>
+double evaluate_mpc_on_lab(Controller& mpc, double amplitude, LabLog* log,
+                           const SimulatedQubeSettings<double>& plant = lab_profile<double>()) {
+  mpc.reset();
+  auto window = std::make_unique<typename Controller::ReferenceWindow>();
+  return evaluate_on_lab(
+      [&](const Eigen::Vector4d& x, double t, const SineReference<double>& ref) {
+        fill_horizon_window(ref, t, kLabSampleTime, *window);
+        LabAction act = mpc.act(x, *window);
+        if (act.status != PolicyStatus::Ok && act.status != PolicyStatus::IterationLimit) act.u.setZero();
+        return act;
+      },
+      amplitude, log, 0.0, plant);
 }
 
 // A float network policy on [x, C] (WarmStartRl, RlPlusMpc: act_from_points) as an act() of

@@ -1,4 +1,5 @@
-// The paper's Table III on the lab plant: MPC, NNMPC, Warm Start RL and RL + MPC track
+// The paper's Table III on the lab plant, extended by issue 18's offset-free MPC: MPC,
+// offset-free MPC (mpc/qube_offset_free_settings.hpp), NNMPC, Warm Start RL and RL + MPC track
 // A sin(t) for each amplitude from x = 0 for 14 s, J_ac over 7-14 s on the true state
 // (control/rlmpc_lab_evaluation.hpp). The RL architectures are trained on sin(t) only
 // (control/rlmpc_training_run.hpp), once per seed; the table reports, per amplitude, the mean
@@ -9,7 +10,7 @@
 //   CostSpread s = result.spread(RlmpcArchitecture::RlPlusMpc, 2);  // 1.0 sin(t)
 //
 // With a non-empty `out_dir`: the 7-14 s trajectories of MPC, NNMPC and of the first seed of
-// each architecture (trajectory_<mpc|nnmpc|warm|plus>_<A>sin.csv) and every run's returns
+// each architecture (trajectory_<mpc|offsetfree|nnmpc|warm|plus>_<A>sin.csv) and every run's returns
 // (rlmpc_<arch>_seed<S>_returns.csv) are written there.
 #pragma once
 
@@ -33,8 +34,9 @@
 #include "rlmpc/model/qube_servo2.hpp"
 #include "rlmpc/model/zoh_discretization.hpp"
 #include "rlmpc/mpc/linear_mpc.hpp"
+#include "rlmpc/mpc/disturbance_model.hpp"
+#include "rlmpc/mpc/qube_offset_free_settings.hpp"
 #include "rlmpc/mpc/qube_paper_settings.hpp"
-#include "rlmpc/reference/horizon_window.hpp"
 
 namespace rlmpc {
 
@@ -42,6 +44,9 @@ struct RlmpcTable3Settings {
   std::vector<double> amplitudes{0.5, 0.8, 1.0, 1.2, 1.4};  // A of A sin(t): finite, >= 0, at least one
   int seeds = 5;       // training runs per architecture, >= 1
   int first_seed = 1;  // seeds first_seed .. first_seed + seeds - 1, >= 0
+  // The offset-free MPC's estimator (the disturbance model is the input disturbance on the
+  // nominal linearisation); its constructor refuses bad covariances.
+  OffsetFreeSettings<4, 1, 1, double> offset_free = qube_offset_free_settings<double>();
 };
 
 // std::invalid_argument naming the field.
@@ -79,7 +84,7 @@ struct CostSpread {
 
 struct RlmpcTable3Result {
   std::vector<double> amplitudes;
-  std::vector<double> mpc, nnmpc;  // J_ac per amplitude
+  std::vector<double> mpc, offset_free, nnmpc;  // J_ac per amplitude
   // J_ac per architecture (0: Warm Start RL, 1: RL + MPC), seed (in order) and amplitude.
   std::vector<std::vector<double>> rl[2];
   bool any_fault = false;  // a run faulted or saw a hard violation
@@ -127,28 +132,24 @@ std::vector<double> evaluate_rl_actor_amplitudes(RlmpcArchitecture arch, const N
   return j;
 }
 
-// The baselines: the paper's MPC (horizon 50 on the nominal linearisation, an iteration-capped
-// solve still used, any other failure 0 V) and the NNMPC, per amplitude.
+// The baselines, per amplitude: the paper's MPC (horizon 50 on the nominal linearisation), the
+// offset-free MPC (the same design, an input disturbance estimated with table.offset_free), both
+// through evaluate_mpc_on_lab, and the NNMPC. Throws what OffsetFreeMpc's constructor throws.
 template <typename Net>
-void rlmpc_table3_baselines(const Net& nnmpc, const RlmpcExperimentSettings& o, RlmpcTable3Result& result,
-                            const std::filesystem::path& out_dir) {
+void rlmpc_table3_baselines(const Net& nnmpc, const RlmpcExperimentSettings& o, const RlmpcTable3Settings& table,
+                            RlmpcTable3Result& result, const std::filesystem::path& out_dir) {
   const QubeServo2<double> qube(o.simulation.parameters);
-  auto mpc = std::make_unique<Mpc<4, 1, 50>>(discretize_zoh(qube.linearized(), kLabSampleTime),
-                                             qube_paper_mpc_settings<double>());
+  const auto model = discretize_zoh(qube.linearized(), kLabSampleTime);
+  auto mpc = std::make_unique<Mpc<4, 1, 50>>(model, qube_paper_mpc_settings<double>());
+  auto offset_free = std::make_unique<QubeOffsetFreeMpc>(input_disturbance_model(model),
+                                                         qube_paper_mpc_settings<double>(), table.offset_free);
   for (double a : result.amplitudes) {
-    mpc->reset();
-    auto window = std::make_unique<Eigen::Matrix<double, 4, 51>>();
     LabLog log;
     LabLog* log_ptr = out_dir.empty() ? nullptr : &log;
-    result.mpc.push_back(evaluate_on_lab(
-        [&](const Eigen::Vector4d& x, double t, const SineReference<double>& ref) {
-          fill_horizon_window(ref, t, kLabSampleTime, *window);
-          LabAction act = mpc->act(x, *window);
-          if (act.status != PolicyStatus::Ok && act.status != PolicyStatus::IterationLimit) act.u.setZero();
-          return act;
-        },
-        a, log_ptr, 0.0, o.lab));
+    result.mpc.push_back(evaluate_mpc_on_lab(*mpc, a, log_ptr, o.lab));
     if (log_ptr != nullptr) write_csv(log, detail::trajectory_path(out_dir, "mpc", a));
+    result.offset_free.push_back(evaluate_mpc_on_lab(*offset_free, a, log_ptr, o.lab));
+    if (log_ptr != nullptr) write_csv(log, detail::trajectory_path(out_dir, "offsetfree", a));
     result.nnmpc.push_back(evaluate_nnmpc(nnmpc, a, log_ptr, o.lab));
     if (log_ptr != nullptr) write_csv(log, detail::trajectory_path(out_dir, "nnmpc", a));
   }
@@ -165,7 +166,7 @@ RlmpcTable3Result run_rlmpc_table3(const Net& nnmpc, const NnmpcObservations<Net
   validate(table);
   RlmpcTable3Result result;
   result.amplitudes = table.amplitudes;
-  rlmpc_table3_baselines(nnmpc, o, result, out_dir);
+  rlmpc_table3_baselines(nnmpc, o, table, result, out_dir);
   for (const RlmpcArchitecture arch : {RlmpcArchitecture::WarmStartRl, RlmpcArchitecture::RlPlusMpc}) {
     for (int s = 0; s < table.seeds; ++s) {
       const auto seed = static_cast<std::uint64_t>(table.first_seed + s);

@@ -49,6 +49,24 @@ template <typename Scalar = double>
   return s;
 }
 
+// The "heavy" profile: a second real world that nobody tuned on (issue 18), harsher than "lab"
+// in the three ways a rig drifts: the lab profile with
+//   pendulum mass  +15 %  (instead of +5 %: a heavier pendulum or an added tip mass)
+//   arm friction   b_r x 2 (viscous, instead of x 1.5) and 0.9 mN m Coulomb (1.5 x the lab's)
+//   actuation      two samples (20 ms) of delay instead of one.
+// The recovery shield of the RLMPC trainer predicts one sample of delay (it supports 0 or 1):
+// on this plant it is one sample short, as a designer who measured the lab rig would be.
+template <typename Scalar = double>
+[[nodiscard]] SimulatedQubeSettings<Scalar> heavy_lab_profile(std::uint64_t seed = 0x5eedULL) {
+  SimulatedQubeSettings<Scalar> s = lab_profile<Scalar>(seed);
+  const QubeServo2Parameters<Scalar> nominal{};
+  s.parameters.pendulum_mass = nominal.pendulum_mass * Scalar(1.15);
+  s.arm_viscous_friction = nominal.arm_damping;  // b_r x 2
+  s.arm_coulomb_friction = Scalar(0.0009);
+  s.actuation_delay = 2;
+  return s;
+}
+
 // Multiplies every physical parameter of `nominal` by an independent factor drawn uniformly
 // from [1 - spread, 1 + spread] (seeded): a family of plausible plants around one model.
 template <typename Scalar>
