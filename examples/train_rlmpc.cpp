@@ -85,8 +85,8 @@ int train_one(const Options& o, const Net& nnmpc, const rlmpc::NnmpcObservations
   // The deployed actor against the NNMPC on the lab plant: J_ac over 7-14 s on sin(t).
   const double j_rl = rlmpc::evaluate_rl_actor(o.arch, nnmpc, run.actor, 1.0, nullptr, 0.0, o.run.lab);
   const double j_nn = rlmpc::evaluate_nnmpc(nnmpc, 1.0, nullptr, o.run.lab);
-  std::printf("lab plant, sin(t), J_ac 7-14 s: NNMPC %.4f, %s %.4f (%+.1f %%)\n", j_nn, rlmpc::to_string(o.arch),
-              j_rl, 100.0 * (j_rl - j_nn) / j_nn);
+  std::printf("%s plant, sin(t), J_ac 7-14 s: NNMPC %.4f, %s %.4f (%+.1f %%)\n", o.plant.c_str(), j_nn,
+              rlmpc::to_string(o.arch), j_rl, 100.0 * (j_rl - j_nn) / j_nn);
   std::printf("deployed actor: after lab episode %ld (%s), %d reverts\n", run.kept_episode,
               rlmpc::to_string(o.run.checkpoint.selection), run.reverts);
   std::printf("wrote %s/%s\n", o.out.string().c_str(),

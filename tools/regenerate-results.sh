@@ -86,7 +86,7 @@ cat >"$out/plots.json" <<JSON
   "tracking": {"prefix": "nonlinear_sin_t_", "policies": $tracking_policies,
                "title": "sin(t) from x = 0, nominal nonlinear plant"},
   "lab": {"prefix": "trajectory_",
-          "policies": [["MPC", "mpc_1.0sin"], ["NNMPC", "nnmpc_1.0sin"],
+          "policies": [["MPC", "mpc_1.0sin"], ["Offset-free MPC", "offsetfree_1.0sin"], ["NNMPC", "nnmpc_1.0sin"],
                        ["Warm Start RL", "warm_1.0sin"], ["RL + MPC", "plus_1.0sin"]],
           "title": "sin(t) on the simulated lab plant, 7-14 s", "t_from": 7.0},
   "training": [["Warm Start RL", "rlmpc_warm_seed*_returns.csv"],
@@ -140,7 +140,7 @@ rel_img=img
   echo
   echo "![downsampling]($rel_img/downsampling.png)"
   echo
-  echo "## Table III analog: MPC, NNMPC, Warm Start RL, RL + MPC on the simulated lab plant"
+  echo "## Table III analog: MPC, offset-free MPC, NNMPC, Warm Start RL, RL + MPC on the simulated lab plant"
   echo
   echo "\`build/release/examples/train_rlmpc ${rl_args[*]} --out build/results\`"
   echo

@@ -2,13 +2,17 @@
 // rlmpc_training_run.hpp, rlmpc_table3.hpp): settings refused naming the field; checkpoint
 // selection keeps the actor with the lowest evaluation cost and rolls a drifting learner back to
 // the best one (a fake learner whose "actor" is an id with a known cost, then a tiny real run);
-// the Table III aggregate is the mean/min/max of the per-seed costs the run returns.
+// the Table III aggregate is the mean/min/max of the per-seed costs the run returns; its
+// baselines are the controllers evaluated on their own; the offset-free MPC row (issue 18) beats
+// the nominal MPC on both real-world profiles, and the heavy profile is the lab one made harsher
+// in exactly its documented fields.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -18,6 +22,13 @@
 #include "rlmpc/control/rlmpc_experiment_settings.hpp"
 #include "rlmpc/control/rlmpc_table3.hpp"
 #include "rlmpc/control/rlmpc_training_run.hpp"
+#include "rlmpc/io/lab_profile.hpp"
+#include "rlmpc/model/qube_servo2.hpp"
+#include "rlmpc/model/zoh_discretization.hpp"
+#include "rlmpc/mpc/disturbance_model.hpp"
+#include "rlmpc/mpc/linear_mpc.hpp"
+#include "rlmpc/mpc/qube_offset_free_settings.hpp"
+#include "rlmpc/mpc/qube_paper_settings.hpp"
 
 namespace rlmpc {
 namespace experiment_test {
@@ -284,6 +295,55 @@ TEST(RlmpcTable3, AggregateIsTheMeanMinAndMaxOfThePerSeedCosts) {
     }
   }
   EXPECT_GT(t.mpc[1], t.mpc[0]);  // a larger amplitude costs the MPC more (J_ac is a tracking cost)
+  // The baseline columns are the controllers themselves, built and evaluated again here.
+  ASSERT_EQ(t.offset_free.size(), 2U);
+  const auto model = discretize_zoh(QubeServo2<double>(s.simulation.parameters).linearized(), kLabSampleTime);
+  auto mpc = std::make_unique<Mpc<4, 1, 50>>(model, qube_paper_mpc_settings<double>());
+  auto offset_free = std::make_unique<QubeOffsetFreeMpc>(input_disturbance_model(model), qube_paper_mpc_settings<double>(),
+                                                         table.offset_free);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(t.mpc[i], evaluate_mpc_on_lab(*mpc, table.amplitudes[i], nullptr, s.lab));
+    EXPECT_EQ(t.offset_free[i], evaluate_mpc_on_lab(*offset_free, table.amplitudes[i], nullptr, s.lab));
+    EXPECT_EQ(t.nnmpc[i], evaluate_nnmpc(nnmpc, table.amplitudes[i], nullptr, s.lab));
+  }
+}
+
+// The claim of docs/rlmpc.md's extended table, on 1.0 sin(t): the shipped offset-free design
+// (qube_offset_free_settings) costs less than the nominal MPC on the lab plant and on the
+// heavy plant it was not tuned on, and the heavy plant costs the MPC more than the lab plant.
+TEST(RlmpcTable3, OffsetFreeMpcBeatsTheNominalMpcOnBothRealWorlds) {
+  const auto model = discretize_zoh(QubeServo2<double>().linearized(), kLabSampleTime);
+  auto mpc = std::make_unique<Mpc<4, 1, 50>>(model, qube_paper_mpc_settings<double>());
+  auto offset_free = std::make_unique<QubeOffsetFreeMpc>(input_disturbance_model(model), qube_paper_mpc_settings<double>(),
+                                                         qube_offset_free_settings<double>());
+  const double mpc_lab = evaluate_mpc_on_lab(*mpc, 1.0, nullptr, lab_profile<double>());
+  const double mpc_heavy = evaluate_mpc_on_lab(*mpc, 1.0, nullptr, heavy_lab_profile<double>());
+  EXPECT_LT(evaluate_mpc_on_lab(*offset_free, 1.0, nullptr, lab_profile<double>()), mpc_lab);
+  EXPECT_LT(evaluate_mpc_on_lab(*offset_free, 1.0, nullptr, heavy_lab_profile<double>()), mpc_heavy);
+  EXPECT_GT(mpc_heavy, mpc_lab);
+}
+
+TEST(LabProfiles, HeavyIsTheLabProfileWithItsDocumentedChanges) {
+  const auto lab = lab_profile<double>();
+  const auto heavy = heavy_lab_profile<double>();
+  const QubeServo2Parameters<double> nominal{};
+  EXPECT_DOUBLE_EQ(heavy.parameters.pendulum_mass, 1.15 * nominal.pendulum_mass);
+  EXPECT_DOUBLE_EQ(heavy.arm_viscous_friction, nominal.arm_damping);
+  EXPECT_DOUBLE_EQ(heavy.arm_coulomb_friction, 0.0009);
+  EXPECT_EQ(heavy.actuation_delay, 2);
+  EXPECT_GT(heavy.parameters.pendulum_mass, lab.parameters.pendulum_mass);
+  EXPECT_GT(heavy.arm_viscous_friction, lab.arm_viscous_friction);
+  EXPECT_GT(heavy.arm_coulomb_friction, lab.arm_coulomb_friction);
+  EXPECT_GT(heavy.actuation_delay, lab.actuation_delay);
+  // Everything else as the lab profile.
+  const auto& same = heavy;
+  EXPECT_EQ(same.parameters.arm_mass, lab.parameters.arm_mass);
+  EXPECT_EQ(same.parameters.motor_resistance, lab.parameters.motor_resistance);
+  EXPECT_EQ(same.parameters.torque_constant, lab.parameters.torque_constant);
+  EXPECT_EQ(same.parameters.back_emf_constant, lab.parameters.back_emf_constant);
+  EXPECT_EQ(same.parameters.pendulum_damping, lab.parameters.pendulum_damping);
+  EXPECT_EQ(same.encoder_resolution, lab.encoder_resolution);
+  EXPECT_EQ(same.seed, lab.seed);
 }
 
 }  // namespace experiment_test

@@ -184,6 +184,7 @@ TEST(OffsetFreeMpc, RemovesTheOffsetOfAConstantOutputDisturbance) {
   EXPECT_GT(std::abs(xn + bias - r), 1e-2);
   EXPECT_NEAR(xo + bias, r, 1e-9);
   EXPECT_NEAR(offset_free->disturbance_estimate()(0), bias, 1e-9);
+  RecordProperty("nominal_offset", std::to_string(xn + bias - r));  // of the measurement
 }
 
 // No mismatch: the estimate follows the plant exactly, d^ stays 0 and every u equals the

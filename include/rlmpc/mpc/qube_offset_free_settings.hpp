@@ -7,8 +7,8 @@
 // velocities from the filtered derivative, io/state_estimator.hpp), so the state estimate must
 // follow y, not the model: W_x = 1e-2 I >> V = 1e-6 I. The library's defaults
 // (OffsetFreeSettings: W_x = 1e-6 I, V = 1e-4 I) trust the model, whose state estimate lags the
-// true unstable pendulum on the lab plant, and the pendulum falls (measured: J_ac > 200 on every
-// amplitude). disturbance_noise = 1e-4 sets how fast d^ follows: 1e-3 already makes the lab
+// true unstable pendulum on the lab plant, and the pendulum falls (measured: J_ac > 1000 on every
+// amplitude, docs/rlmpc.md). disturbance_noise = 1e-4 sets how fast d^ follows: 1e-3 already makes the lab
 // loop unstable from 0.8 sin(t) on, 1e-6 and 1e-8 are stable but slower (docs/rlmpc.md has the
 // sweep). Chosen on the lab profile: on the "heavy" profile (io/lab_profile.hpp) nobody tuned it.
 #pragma once
