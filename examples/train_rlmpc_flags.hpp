@@ -76,7 +76,7 @@ inline void add_flags(CLI::App& app, Options& o, Switches& w) {
   app.allow_config_extras(CLI::config_extras_mode::error);
   app.add_flag("--print-config", w.print_config, "print the settings (TOML, usable as --config) and exit")
       ->configurable(false);
-  app.add_flag("--evaluate", o.evaluate, "the Table III analog: MPC, NNMPC and both RL architectures on 5 amplitudes");
+  app.add_flag("--evaluate", o.evaluate, "the Table III analog: MPC, offset-free MPC, NNMPC and both RL architectures on 5 amplitudes");
   rlmpc_examples::add_choice(app, "--arch", o.arch, {{"warm", Arch::WarmStartRl}, {"plus", Arch::RlPlusMpc}},
                              "architecture trained (not with --evaluate, which trains both)");
   rlmpc_examples::add_choice(app, "--plant", o.plant, {{"lab", std::string("lab")}, {"heavy", std::string("heavy")}},

@@ -9,7 +9,7 @@
 //   auto result = run_qube_rlmpc_table3(nnmpc, observations, settings, table, out_dir, observer);
 //   CostSpread s = result.spread(RlmpcArchitecture::RlPlusMpc, 2);  // 1.0 sin(t)
 //
-// With a non-empty `out_dir`: the 7-14 s trajectories of MPC, NNMPC and of the first seed of
+// With a non-empty `out_dir`: the 7-14 s trajectories of MPC, offset-free MPC, NNMPC and of the first seed of
 // each architecture (trajectory_<mpc|offsetfree|nnmpc|warm|plus>_<A>sin.csv) and every run's returns
 // (rlmpc_<arch>_seed<S>_returns.csv) are written there.
 #pragma once
@@ -33,8 +33,8 @@
 #include "rlmpc/eval/csv_log.hpp"
 #include "rlmpc/model/qube_servo2.hpp"
 #include "rlmpc/model/zoh_discretization.hpp"
-#include "rlmpc/mpc/linear_mpc.hpp"
 #include "rlmpc/mpc/disturbance_model.hpp"
+#include "rlmpc/mpc/linear_mpc.hpp"
 #include "rlmpc/mpc/qube_offset_free_settings.hpp"
 #include "rlmpc/mpc/qube_paper_settings.hpp"
 
