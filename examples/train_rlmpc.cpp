@@ -13,7 +13,8 @@
 //   train_rlmpc [--arch warm|plus] [--full | --episodes N] [--pretrain N] [--seed S]
 //               [--out DIR] [--nnmpc FILE] [--quiet]
 //   train_rlmpc --evaluate [--full | --episodes N] [--seeds K] [--first-seed S] [--out DIR] [--nnmpc FILE]
-//               [--plant lab|heavy] [--of-state-noise W] [--of-disturbance-noise W] [--of-measurement-noise V]
+//               [--plant lab|heavy] [--base nnmpc|offset-free]
+//               [--of-state-noise W] [--of-disturbance-noise W] [--of-measurement-noise V]
 //   selection of the deployed actor: [--select eval|return|last] [--eval-every N] [--eval-phases K]
 //   diagnosis: [--trace-eval [--trace-amplitude A]...] (every evaluation's cost, also on A sin(t))
 //
@@ -23,7 +24,9 @@
 // RL trained on sin(t) only, once per seed (K seeds, default 5); the table shows the mean over
 // seeds and the spread (min..max). The 7-14 s trajectories of the first seed and every run's
 // episode returns go to --out as CSV. --plant heavy: the second, untuned real world
-// (rlmpc::heavy_lab_profile) for the lab phase and every evaluation.
+// (rlmpc::heavy_lab_profile) for the lab phase and every evaluation. --base offset-free: RL + MPC's
+// residual actor trained and deployed on top of the offset-free MPC instead of the NNMPC
+// (control/rl_base_input.hpp; its column is then "RL + offset-free MPC", files still "plus").
 //
 // Defaults are short for CI: 3 pre-training and 5 lab episodes. --full: 50 + 300. The deployed
 // actor: the lowest mean cost over noise-free evaluation episodes on sin(t) at 3 phases, every
@@ -83,7 +86,7 @@ int train_one(const Options& o, const Net& nnmpc, const rlmpc::NnmpcObservations
               static_cast<long>(run.lab_returns.size()), lab.soft_violations, lab.predicted_violations,
               lab.hard_violations, run.fault ? " FAULT" : "");
   // The deployed actor against the NNMPC on the lab plant: J_ac over 7-14 s on sin(t).
-  const double j_rl = rlmpc::evaluate_rl_actor(o.arch, nnmpc, run.actor, 1.0, nullptr, 0.0, o.run.lab);
+  const double j_rl = rlmpc::evaluate_deployed_actor(o.arch, nnmpc, run.actor, 1.0, nullptr, 0.0, o.run);
   const double j_nn = rlmpc::evaluate_nnmpc(nnmpc, 1.0, nullptr, o.run.lab);
   std::printf("%s plant, sin(t), J_ac 7-14 s: NNMPC %.4f, %s %.4f (%+.1f %%)\n", o.plant.c_str(), j_nn,
               rlmpc::to_string(o.arch), j_rl, 100.0 * (j_rl - j_nn) / j_nn);

@@ -56,6 +56,7 @@ constexpr int kMaxSeeds = 1000;
 struct Switches {
   bool full = false, ddpg = false, no_shield = false, shield_linear = false, keep_last = false,
        denormals = false, stand_in = false, print_config = false;
+  std::string base = "nnmpc";  // --base: RL + MPC's base input
   // The offset-free MPC's covariances (scalars times I; defaults: rlmpc::qube_offset_free_settings).
   double of_state_noise = rlmpc::qube_offset_free_settings<double>().state_noise(0, 0);
   double of_disturbance_noise = rlmpc::qube_offset_free_settings<double>().disturbance_noise(0, 0);
@@ -98,7 +99,10 @@ inline void add_flags(CLI::App& app, Options& o, Switches& w) {
   app.add_flag("--quiet", o.quiet, "no per-episode lines (--evaluate: no progress lines on stderr)");
   add_number(app, "--progress-every", o.progress_every, "--evaluate: a progress line on stderr every N episodes (0: none)",
              closed(0, kMaxEpisodes));
-  // The offset-free MPC row of --evaluate (rlmpc::qube_offset_free_settings; identity times each).
+  rlmpc_examples::add_choice(app, "--base", w.base,
+                             {{"nnmpc", std::string("nnmpc")}, {"offset-free", std::string("offset-free")}},
+                             "RL + MPC's base input: the NNMPC (the paper) or the offset-free MPC (RL on top of it)");
+  // The offset-free MPC (the row of --evaluate, and --base offset-free; rlmpc::qube_offset_free_settings).
   add_number(app, "--of-state-noise", w.of_state_noise, "offset-free MPC: Kalman W of the states (x I)",
              left_open(0.0, 1e6));
   add_number(app, "--of-disturbance-noise", w.of_disturbance_noise, "offset-free MPC: Kalman W of the input disturbance",
@@ -168,9 +172,10 @@ inline void finish(const CLI::App& app, Options& o, const Switches& w) {
   if (w.keep_last) o.run.checkpoint.selection = Selection::Last;
   if (w.denormals) o.run.flush_denormals = false;
   if (o.plant == "heavy") o.run.lab = rlmpc::heavy_lab_profile<double>();
-  o.table.offset_free.state_noise = Eigen::Matrix4d::Identity() * w.of_state_noise;
-  o.table.offset_free.disturbance_noise(0, 0) = w.of_disturbance_noise;
-  o.table.offset_free.measurement_noise = Eigen::Matrix4d::Identity() * w.of_measurement_noise;
+  o.run.offset_free_base = w.base == "offset-free";
+  o.run.offset_free.state_noise = Eigen::Matrix4d::Identity() * w.of_state_noise;
+  o.run.offset_free.disturbance_noise(0, 0) = w.of_disturbance_noise;
+  o.run.offset_free.measurement_noise = Eigen::Matrix4d::Identity() * w.of_measurement_noise;
   o.out = w.out;
   o.nnmpc = w.nnmpc;
 }

@@ -52,7 +52,7 @@ struct Report : rlmpc::RlmpcTable3Observer {
     if (!o.trace_eval) return;
     std::printf("  eval episode %ld: J %.4f%s", episode, cost, episode > 0 && best ? " (best)" : "");
     for (double a : o.trace_amplitudes) {  // --trace-amplitude: diagnosis, never selects
-      std::printf("  %.1f sin(t): %.4f", a, rlmpc::evaluate_rl_actor(arch, nnmpc, actor, a, nullptr, 0.0, o.run.lab));
+      std::printf("  %.1f sin(t): %.4f", a, rlmpc::evaluate_deployed_actor(arch, nnmpc, actor, a, nullptr, 0.0, o.run));
     }
     std::printf("\n");
   }
@@ -105,7 +105,7 @@ inline void print_table3(const rlmpc::RlmpcTable3Result& t, const Options& o, bo
               o.plant.c_str(), stand_in ? "STAND-IN NNMPC" : "shipped NNMPC", o.table.seeds, o.run.pretrain_episodes,
               o.run.lab_episodes, t.any_fault ? "  (a run faulted!)" : "");
   std::printf("%-10s %8s %11s %7s %8s %7s %26s %7s %26s %7s\n", "f_ref", "MPC", "Offset-free", "%down", "NNMPC", "%up",
-              "Warm Start RL", "%down", "RL + MPC", "%down");
+              "Warm Start RL", "%down", o.run.offset_free_base ? "RL + offset-free MPC" : "RL + MPC", "%down");
   for (std::size_t i = 0; i < t.amplitudes.size(); ++i) {
     std::printf("%.1f sin(t) %8.4f %11.4f %+7.2f %8.4f %+7.2f", t.amplitudes[i], t.mpc[i], t.offset_free[i],
                 100 * (t.mpc[i] - t.offset_free[i]) / t.mpc[i], t.nnmpc[i], 100 * (t.nnmpc[i] - t.mpc[i]) / t.mpc[i]);

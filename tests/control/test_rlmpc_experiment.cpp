@@ -5,7 +5,8 @@
 // the Table III aggregate is the mean/min/max of the per-seed costs the run returns; its
 // baselines are the controllers evaluated on their own; the offset-free MPC row (issue 18) beats
 // the nominal MPC on both real-world profiles, and the heavy profile is the lab one made harsher
-// in exactly its documented fields.
+// in exactly its documented fields; RL on top of the offset-free MPC with a zero actor is the
+// offset-free MPC, and its training run deploys the actor scored on that base.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -299,8 +300,7 @@ TEST(RlmpcTable3, AggregateIsTheMeanMinAndMaxOfThePerSeedCosts) {
   ASSERT_EQ(t.offset_free.size(), 2U);
   const auto model = discretize_zoh(QubeServo2<double>(s.simulation.parameters).linearized(), kLabSampleTime);
   auto mpc = std::make_unique<Mpc<4, 1, 50>>(model, qube_paper_mpc_settings<double>());
-  auto offset_free = std::make_unique<QubeOffsetFreeMpc>(input_disturbance_model(model), qube_paper_mpc_settings<double>(),
-                                                         table.offset_free);
+  auto offset_free = make_qube_offset_free_mpc(s);
   for (std::size_t i = 0; i < 2; ++i) {
     EXPECT_EQ(t.mpc[i], evaluate_mpc_on_lab(*mpc, table.amplitudes[i], nullptr, s.lab));
     EXPECT_EQ(t.offset_free[i], evaluate_mpc_on_lab(*offset_free, table.amplitudes[i], nullptr, s.lab));
@@ -321,6 +321,41 @@ TEST(RlmpcTable3, OffsetFreeMpcBeatsTheNominalMpcOnBothRealWorlds) {
   EXPECT_LT(evaluate_mpc_on_lab(*offset_free, 1.0, nullptr, lab_profile<double>()), mpc_lab);
   EXPECT_LT(evaluate_mpc_on_lab(*offset_free, 1.0, nullptr, heavy_lab_profile<double>()), mpc_heavy);
   EXPECT_GT(mpc_heavy, mpc_lab);
+}
+
+// RL on top of the offset-free MPC: with a zero actor, u = the offset-free MPC's own u at every
+// step (the same J_ac as the controller alone); a tiny real run deploys the actor whose
+// evaluation on that base scored best, and the base is in use (another cost than on the NNMPC).
+TEST(RlOnOffsetFreeMpc, ZeroActorIsTheOffsetFreeMpc) {
+  const test::SmallActor zero;  // all weights 0: the correction is exactly 0 V
+  ASSERT_EQ(zero.forward(test::SmallActor::Input::Ones())(0), 0.0f);
+  const RlmpcExperimentSettings s;
+  auto a = make_qube_offset_free_mpc(s);
+  auto b = make_qube_offset_free_mpc(s);
+  LabLog on_base;
+  LabLog alone;
+  EXPECT_EQ(evaluate_rl_on_mpc(zero, *a, 1.0, &on_base), evaluate_mpc_on_lab(*b, 1.0, &alone));
+  ASSERT_EQ(on_base.steps, alone.steps);
+  ASSERT_GT(alone.steps, 0);
+  EXPECT_TRUE(on_base.input.leftCols(alone.steps) == alone.input.leftCols(alone.steps));
+}
+
+TEST(RlOnOffsetFreeMpc, TinyRunDeploysTheBestActorEvaluatedOnTheOffsetFreeBase) {
+  const auto nnmpc = test::lqr_network<float, 32>(12.0f);
+  const auto observations = nnmpc_closed_loop_observations(nnmpc);
+  RlmpcExperimentSettings s = tiny_settings();
+  s.offset_free_base = true;
+  RecordingObserver observer;
+  const auto run = run_rlmpc_training<test::SmallLearner>(RlmpcArchitecture::RlPlusMpc, nnmpc, observations, s, 3,
+                                                          observer);
+  ASSERT_FALSE(run.fault);
+  ASSERT_EQ(run.lab_returns.size(), 3U);
+  ASSERT_EQ(observer.evaluations.size(), 4U);
+  const double cost = rlmpc_selection_cost(RlmpcArchitecture::RlPlusMpc, nnmpc, run.actor, s);
+  EXPECT_EQ(cost, run.best_cost);
+  RlmpcExperimentSettings on_nnmpc = s;
+  on_nnmpc.offset_free_base = false;
+  EXPECT_NE(rlmpc_selection_cost(RlmpcArchitecture::RlPlusMpc, nnmpc, run.actor, on_nnmpc), cost);
 }
 
 TEST(LabProfiles, HeavyIsTheLabProfileWithItsDocumentedChanges) {

@@ -20,6 +20,7 @@
 #include "rlmpc/io/simulated_qube.hpp"
 #include "rlmpc/model/qube_servo2.hpp"
 #include "rlmpc/model/zoh_discretization.hpp"
+#include "rlmpc/mpc/qube_offset_free_settings.hpp"
 #include "rlmpc/rl/ddpg_settings.hpp"
 
 namespace rlmpc {
@@ -49,6 +50,12 @@ struct RlmpcExperimentSettings {
   bool shield_nonlinear = true;  // nonlinear nominal model in the shield (false: A, B)
   // Which lab actor is deployed, rollback, the actor's step schedule.
   CheckpointSettings checkpoint{};
+  // RL + MPC's base input (control/rl_base_input.hpp): the NNMPC (false, the paper) or the
+  // offset-free MPC of `offset_free` on the nominal linearisation (true, issue 18's "RL on top of
+  // the offset-free MPC"; Warm Start RL ignores it). The offset-free MPC row of the Table III
+  // analog uses `offset_free` too. Its constructor refuses bad covariances.
+  bool offset_free_base = false;
+  OffsetFreeSettings<4, 1, 1, double> offset_free = qube_offset_free_settings<double>();
   // The plants: phase 1 and the NNMPC's observations on `simulation`, phase 2 and every
   // evaluation on `lab`.
   SimulatedQubeSettings<double> simulation = nominal_profile<double>();

@@ -82,9 +82,11 @@ double evaluate_on_lab(Act&& act, double amplitude, LabLog* log, double phase = 
   return cost.value();
 }
 
-// J_ac of an MPC-like controller with act(x, window) and reset() (Mpc, OffsetFreeMpc): reset,
-// then the window of the next N + 1 samples of the reference every step; an iteration-capped
-// solve is still used, any other failure gives 0 V. The window is on the heap (N = 50: 1.6 KiB).
+// J_ac of an MPC-like controller with act(x, window), reset() and set_last_input(u) (Mpc,
+// OffsetFreeMpc): reset, then the window of the next N + 1 samples of the reference every step;
+// an iteration-capped solve is still used, any other failure gives 0 V, and the controller is
+// told the input applied (its rate terms and estimator use it). The window is on the heap
+// (N = 50: 1.6 KiB).
 template <typename Controller>
 double evaluate_mpc_on_lab(Controller& mpc, double amplitude, LabLog* log,
                            const SimulatedQubeSettings<double>& plant = lab_profile<double>()) {
@@ -95,9 +97,40 @@ double evaluate_mpc_on_lab(Controller& mpc, double amplitude, LabLog* log,
         fill_horizon_window(ref, t, kLabSampleTime, *window);
         LabAction act = mpc.act(x, *window);
         if (act.status != PolicyStatus::Ok && act.status != PolicyStatus::IterationLimit) act.u.setZero();
+        mpc.set_last_input(act.u);
         return act;
       },
       amplitude, log, 0.0, plant);
+}
+
+// J_ac of RL + MPC on a model-based base (control/rl_base_input.hpp's MpcBaseInput):
+// u = sat_15(u_base + actor(s)), u_base the controller's (0 V if it fails, an iteration-capped
+// solve used), s = [x, the 6 reference points]; the controller is told the applied sum.
+template <typename Net, typename Controller>
+double evaluate_rl_on_mpc(const Net& actor, Controller& base, double amplitude, LabLog* log, double phase = 0.0,
+                          const SimulatedQubeSettings<double>& plant = lab_profile<double>()) {
+  using Scalar = typename Net::ScalarType;
+  base.reset();
+  auto window = std::make_unique<typename Controller::ReferenceWindow>();
+  return evaluate_on_lab(
+      [&](const Eigen::Vector4d& x, double t, const SineReference<double>& ref) {
+        fill_horizon_window(ref, t, kLabSampleTime, *window);
+        const auto b = base.act(x, *window);
+        const double u_base = b.status == PolicyStatus::Ok || b.status == PolicyStatus::IterationLimit ? b.u(0) : 0.0;
+        typename Net::Input s;
+        s.template head<4>() = x.cast<Scalar>();
+        for (int j = 0; j < 6; ++j) s(4 + j) = static_cast<Scalar>(ref.value(t + j * 10 * kLabSampleTime));
+        LabAction act;
+        const double sum = u_base + static_cast<double>(actor.forward(s)(0));
+        if (!std::isfinite(sum)) {
+          act.status = PolicyStatus::InvalidInput;  // 0 V
+        } else {
+          act.u(0) = std::clamp(sum, -kLabVoltageLimit, kLabVoltageLimit);
+        }
+        base.set_last_input(act.u);
+        return act;
+      },
+      amplitude, log, phase, plant);
 }
 
 // A float network policy on [x, C] (WarmStartRl, RlPlusMpc: act_from_points) as an act() of

@@ -44,9 +44,6 @@ struct RlmpcTable3Settings {
   std::vector<double> amplitudes{0.5, 0.8, 1.0, 1.2, 1.4};  // A of A sin(t): finite, >= 0, at least one
   int seeds = 5;       // training runs per architecture, >= 1
   int first_seed = 1;  // seeds first_seed .. first_seed + seeds - 1, >= 0
-  // The offset-free MPC's estimator (the disturbance model is the input disturbance on the
-  // nominal linearisation); its constructor refuses bad covariances.
-  OffsetFreeSettings<4, 1, 1, double> offset_free = qube_offset_free_settings<double>();
 };
 
 // std::invalid_argument naming the field.
@@ -114,16 +111,16 @@ inline std::filesystem::path trajectory_path(const std::filesystem::path& dir, c
 }  // namespace detail
 
 // J_ac of `actor` (architecture `arch`) for every amplitude; the trajectories to `traj_dir` if
-// it is not empty.
+// it is not empty. As the settings deploy it (evaluate_deployed_actor: the base of RL + MPC).
 template <typename Net>
 std::vector<double> evaluate_rl_actor_amplitudes(RlmpcArchitecture arch, const Net& nnmpc, const Net& actor,
                                                  const std::vector<double>& amplitudes,
                                                  const std::filesystem::path& traj_dir,
-                                                 const SimulatedQubeSettings<double>& plant = lab_profile<double>()) {
+                                                 const RlmpcExperimentSettings& o) {
   std::vector<double> j;
   for (double a : amplitudes) {
     LabLog log;
-    const double value = evaluate_rl_actor(arch, nnmpc, actor, a, traj_dir.empty() ? nullptr : &log, 0.0, plant);
+    const double value = evaluate_deployed_actor(arch, nnmpc, actor, a, traj_dir.empty() ? nullptr : &log, 0.0, o);
     if (!traj_dir.empty()) {
       write_csv(log, detail::trajectory_path(traj_dir, arch == RlmpcArchitecture::WarmStartRl ? "warm" : "plus", a));
     }
@@ -133,16 +130,15 @@ std::vector<double> evaluate_rl_actor_amplitudes(RlmpcArchitecture arch, const N
 }
 
 // The baselines, per amplitude: the paper's MPC (horizon 50 on the nominal linearisation), the
-// offset-free MPC (the same design, an input disturbance estimated with table.offset_free), both
+// offset-free MPC (the same design, an input disturbance estimated with o.offset_free), both
 // through evaluate_mpc_on_lab, and the NNMPC. Throws what OffsetFreeMpc's constructor throws.
 template <typename Net>
-void rlmpc_table3_baselines(const Net& nnmpc, const RlmpcExperimentSettings& o, const RlmpcTable3Settings& table,
-                            RlmpcTable3Result& result, const std::filesystem::path& out_dir) {
+void rlmpc_table3_baselines(const Net& nnmpc, const RlmpcExperimentSettings& o, RlmpcTable3Result& result,
+                            const std::filesystem::path& out_dir) {
   const QubeServo2<double> qube(o.simulation.parameters);
-  const auto model = discretize_zoh(qube.linearized(), kLabSampleTime);
-  auto mpc = std::make_unique<Mpc<4, 1, 50>>(model, qube_paper_mpc_settings<double>());
-  auto offset_free = std::make_unique<QubeOffsetFreeMpc>(input_disturbance_model(model),
-                                                         qube_paper_mpc_settings<double>(), table.offset_free);
+  auto mpc = std::make_unique<Mpc<4, 1, 50>>(discretize_zoh(qube.linearized(), kLabSampleTime),
+                                             qube_paper_mpc_settings<double>());
+  auto offset_free = make_qube_offset_free_mpc(o);
   for (double a : result.amplitudes) {
     LabLog log;
     LabLog* log_ptr = out_dir.empty() ? nullptr : &log;
@@ -166,7 +162,7 @@ RlmpcTable3Result run_rlmpc_table3(const Net& nnmpc, const NnmpcObservations<Net
   validate(table);
   RlmpcTable3Result result;
   result.amplitudes = table.amplitudes;
-  rlmpc_table3_baselines(nnmpc, o, table, result, out_dir);
+  rlmpc_table3_baselines(nnmpc, o, result, out_dir);
   for (const RlmpcArchitecture arch : {RlmpcArchitecture::WarmStartRl, RlmpcArchitecture::RlPlusMpc}) {
     for (int s = 0; s < table.seeds; ++s) {
       const auto seed = static_cast<std::uint64_t>(table.first_seed + s);
@@ -179,7 +175,7 @@ RlmpcTable3Result run_rlmpc_table3(const Net& nnmpc, const NnmpcObservations<Net
       if (!out_dir.empty()) write_returns_csv(run, out_dir / rlmpc_run_file_name(arch, seed, "returns.csv"));
       auto& costs = result.rl[RlmpcTable3Result::index(arch)];
       costs.push_back(evaluate_rl_actor_amplitudes(arch, nnmpc, run.actor, table.amplitudes,
-                                                   s == 0 ? out_dir : std::filesystem::path(), o.lab));
+                                                   s == 0 ? out_dir : std::filesystem::path(), o));
       observer.on_run(arch, seed, run, costs.back());
     }
   }

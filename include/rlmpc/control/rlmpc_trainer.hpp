@@ -12,7 +12,9 @@
 //       then updates_per_step learner updates (one, as in the paper)
 //   Fault:       u = 0 V (and the loop stops)
 //   Training:    s_k = [x_k, C_k], a = mu(s_k) + N (learner.explore), u = a (Warm Start RL) or
-//                u = sat_15(f_nnmpc(s_k) + a) (RL + MPC); if the recovery shield is on
+//                u = sat_15(u_base + a) (RL + MPC; u_base = f_nnmpc(s_k), or a model-based base
+//                such as the offset-free MPC given by set_base_input, which also sees every
+//                other step and the applied u: control/rl_base_input.hpp); if the recovery shield is on
 //                (control/recovery_shield.hpp) and predicts that the fallback cannot recover
 //                after u, (s_k, a) is stored as terminal with -penalty, the episode ends
 //                (supervisor.intervene) and the fallback acts instead
@@ -44,6 +46,7 @@
 
 #include "rlmpc/control/recovery_shield.hpp"
 #include "rlmpc/control/reward.hpp"
+#include "rlmpc/control/rl_base_input.hpp"
 #include "rlmpc/control/rl_policy_types.hpp"
 #include "rlmpc/control/rlmpc_observation.hpp"
 #include "rlmpc/control/safety_supervisor.hpp"
@@ -190,7 +193,12 @@ class RlmpcTrainer : public RlPolicyTypes<Network, N, Factor> {
     recovery_steps_ = 0;
     last_voltage_ = 0;
     recovery_reference_ = static_cast<Scalar>(m.theta);
+    if (base_ != nullptr) base_->reset();
   }
+
+  // RL + MPC's u_base from `base` instead of the NNMPC network (control/rl_base_input.hpp;
+  // nullptr: the NNMPC again). The base must outlive the trainer; set it before begin()/run().
+  void set_base_input(RlmpcBaseInput<Scalar>* base) noexcept { base_ = base; }
 
   // One control step (header comment). Never allocates or throws. After a Fault or a stop
   // (status() != Running), keeps writing 0 V.
@@ -232,6 +240,7 @@ class RlmpcTrainer : public RlPolicyTypes<Network, N, Factor> {
     }
 
     Input u = Input::Zero();
+    bool base_stepped = false;  // u_base was computed at this step (its estimator saw x)
     if (d.mode == SupervisorMode::Training) {
       recovery_steps_ = 0;
     } else if (d.mode != SupervisorMode::Fault && ++recovery_steps_ > settings_.max_recovery_steps) {
@@ -251,7 +260,13 @@ class RlmpcTrainer : public RlPolicyTypes<Network, N, Factor> {
         if (settings_.architecture == RlmpcArchitecture::WarmStartRl) {
           u = last_a_;
         } else {
-          const Input mpc = nnmpc_.forward(last_s_);
+          Input mpc;
+          if (base_ != nullptr) {
+            mpc(0) = base_->input(x, signal_, static_cast<Scalar>(episode_k_) * settings_.sample_time);
+            base_stepped = true;
+          } else {
+            mpc = nnmpc_.forward(last_s_);
+          }
           if (!mpc.allFinite()) return stop(TrainerStatus::NonFiniteFallback, plant, out);
           u = (mpc + last_a_).cwiseMax(-settings_.saturation).cwiseMin(settings_.saturation);
         }
@@ -277,6 +292,10 @@ class RlmpcTrainer : public RlPolicyTypes<Network, N, Factor> {
       case SupervisorMode::Settling:
         if (!fallback_action(x, u)) return stop(TrainerStatus::NonFiniteFallback, plant, out);
         break;
+    }
+    if (base_ != nullptr) {
+      if (!base_stepped) base_->track(x, recovery_reference_);
+      base_->applied(u(0));
     }
     out.status = status_;
     out.voltage = u(0);
@@ -442,6 +461,7 @@ class RlmpcTrainer : public RlPolicyTypes<Network, N, Factor> {
   Settings settings_;
   Network nnmpc_;
   Learner* learner_;
+  RlmpcBaseInput<Scalar>* base_ = nullptr;  // RL + MPC's u_base if not the NNMPC (not owned)
   SafetySupervisor<Scalar> supervisor_;
   RecoveryShield<Network, N, Factor> shield_;
   StateEstimator<Scalar> estimator_;

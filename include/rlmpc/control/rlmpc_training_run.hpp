@@ -9,6 +9,8 @@
 //      (control/rlmpc_checkpoint.hpp), whose evaluation cost is the mean J_ac 7-14 s of
 //      eval_phases noise-free lab episodes on sin(t + eval_phase + 2 pi k / K)
 //      (control/rlmpc_lab_evaluation.hpp).
+// With settings.offset_free_base, RL + MPC's base input in both phases and in every evaluation
+// is the offset-free MPC of settings.offset_free (control/rl_base_input.hpp) instead of the NNMPC.
 // Progress and diagnosis go to an observer (RlmpcRunObserver: derive and hide the hooks you
 // need; the library prints nothing). Set-up side code: allocates, may throw.
 //
@@ -37,6 +39,7 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/control/rl_base_input.hpp"
 #include "rlmpc/control/rlmpc_checkpoint.hpp"
 #include "rlmpc/control/rlmpc_experiment_settings.hpp"
 #include "rlmpc/control/rlmpc_lab_evaluation.hpp"
@@ -44,6 +47,11 @@
 #include "rlmpc/control/safety_supervisor.hpp"
 #include "rlmpc/control/warm_start_rl.hpp"
 #include "rlmpc/io/simulated_qube.hpp"
+#include "rlmpc/model/qube_servo2.hpp"
+#include "rlmpc/model/zoh_discretization.hpp"
+#include "rlmpc/mpc/disturbance_model.hpp"
+#include "rlmpc/mpc/qube_offset_free_settings.hpp"
+#include "rlmpc/mpc/qube_paper_settings.hpp"
 #include "rlmpc/reference/reference_signal.hpp"
 #include "rlmpc/rl/ddpg.hpp"
 #include "rlmpc/rl/random.hpp"
@@ -174,6 +182,26 @@ struct RlmpcTrainingRun {
   long updates = 0;       // critic updates of both phases
 };
 
+// The offset-free MPC of the settings (o.offset_free, the input disturbance on the linearisation
+// of o.simulation's parameters, the paper's MPC design). Set-up: allocates, may throw.
+[[nodiscard]] inline std::unique_ptr<QubeOffsetFreeMpc> make_qube_offset_free_mpc(const RlmpcExperimentSettings& o) {
+  const auto model = discretize_zoh(QubeServo2<double>(o.simulation.parameters).linearized(), kLabSampleTime);
+  return std::make_unique<QubeOffsetFreeMpc>(input_disturbance_model(model), qube_paper_mpc_settings<double>(),
+                                             o.offset_free);
+}
+
+// J_ac of a trained actor as the settings deploy it: evaluate_rl_actor, or for RL + MPC with
+// o.offset_free_base u = sat(offset-free MPC + actor) (evaluate_rl_on_mpc, a fresh controller).
+template <typename Net>
+double evaluate_deployed_actor(RlmpcArchitecture arch, const Net& nnmpc, const Net& actor, double amplitude, LabLog* log,
+                               double phase, const RlmpcExperimentSettings& o) {
+  if (arch == RlmpcArchitecture::RlPlusMpc && o.offset_free_base) {
+    auto base = make_qube_offset_free_mpc(o);
+    return evaluate_rl_on_mpc(actor, *base, amplitude, log, phase, o.lab);
+  }
+  return evaluate_rl_actor(arch, nnmpc, actor, amplitude, log, phase, o.lab);
+}
+
 // The mean J_ac of `actor` over eval_phases noise-free lab episodes on sin(t + phase_k): the
 // evaluation cost of checkpoint selection.
 template <typename Net>
@@ -183,12 +211,13 @@ double rlmpc_selection_cost(RlmpcArchitecture arch, const Net& nnmpc, const Net&
   double j = 0;
   for (int k = 0; k < phases; ++k) {
     const double phase = o.checkpoint.eval_phase + 2.0 * std::numbers::pi * k / phases;
-    j += evaluate_rl_actor(arch, nnmpc, actor, 1.0, nullptr, phase, o.lab) / phases;
+    j += evaluate_deployed_actor(arch, nnmpc, actor, 1.0, nullptr, phase, o) / phases;
   }
   return j;
 }
 
-// One training run (header comment). Throws std::invalid_argument on invalid settings.
+// One training run (header comment); RL + MPC on the offset-free MPC with o.offset_free_base
+// (both phases). Throws std::invalid_argument on invalid settings.
 template <typename Learner, typename Net, typename Observer = RlmpcRunObserver>
 RlmpcTrainingRun<Net> run_rlmpc_training(RlmpcArchitecture arch, const Net& nnmpc,
                                          const NnmpcObservations<Net>& observations,
@@ -198,6 +227,14 @@ RlmpcTrainingRun<Net> run_rlmpc_training(RlmpcArchitecture arch, const Net& nnmp
   using Plant = SimulatedQube<double>;
   using Critic = std::remove_cvref_t<decltype(std::declval<const Learner&>().critic())>;
   validate(o);
+  // RL + MPC's base: the offset-free MPC if asked for (one controller for both phases, reset at
+  // each phase's start), else the NNMPC network (no base object).
+  std::unique_ptr<QubeOffsetFreeMpc> offset_free;
+  std::unique_ptr<MpcBaseInput<QubeOffsetFreeMpc>> base;
+  if (arch == RlmpcArchitecture::RlPlusMpc && o.offset_free_base) {
+    offset_free = make_qube_offset_free_mpc(o);
+    base = std::make_unique<MpcBaseInput<QubeOffsetFreeMpc>>(*offset_free, kLabSampleTime);
+  }
   RlmpcTrainingRun<Net> run;
   const auto start = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
@@ -211,6 +248,7 @@ RlmpcTrainingRun<Net> run_rlmpc_training(RlmpcArchitecture arch, const Net& nnmp
     if (arch == RlmpcArchitecture::WarmStartRl) sim->set_actor(warm_start_actor(nnmpc, 15.0f, observations));
     Plant plant(o.simulation);
     Trainer trainer(rlmpc_trainer_settings(arch, seed, o, o.simulation), nnmpc, *sim);
+    trainer.set_base_input(base.get());
     if (o.pretrain_episodes > 0) {
       const auto mode = trainer.run(plant, o.pretrain_episodes, max_steps, [&](const EpisodeSummary<float>& e) {
         run.pretrain_returns.push_back(e);
@@ -232,6 +270,7 @@ RlmpcTrainingRun<Net> run_rlmpc_training(RlmpcArchitecture arch, const Net& nnmp
   if (o.pretrain_episodes > 0) lab->set_critic(critic);
   Plant plant(o.lab);
   Trainer trainer(rlmpc_trainer_settings(arch, seed + 1000, o, o.lab), nnmpc, *lab);
+  trainer.set_base_input(base.get());
   const double lab_start = elapsed();
   TracedPlant<Plant> traced{plant};
   const double revert = arch == RlmpcArchitecture::WarmStartRl ? o.checkpoint.warm_revert : o.checkpoint.revert;
@@ -268,7 +307,6 @@ RlmpcTrainingRun<Net> run_rlmpc_training(RlmpcArchitecture arch, const Net& nnmp
   run.seconds = elapsed();
   return run;
 }
-
 // The QUBE run with the critic of settings.critic_layers (1: 1x128, 2: 2x128).
 template <typename Observer = RlmpcRunObserver>
 RlmpcTrainingRun<QubeRlmpcNet> run_qube_rlmpc_training(RlmpcArchitecture arch, const QubeRlmpcNet& nnmpc,
