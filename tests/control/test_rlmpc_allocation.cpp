@@ -7,8 +7,14 @@
 #include <memory>
 
 #include "control/rlmpc_trainer_fixture.hpp"
+#include "rlmpc/control/rl_base_input.hpp"
 #include "rlmpc/control/rl_plus_mpc.hpp"
 #include "rlmpc/control/warm_start_rl.hpp"
+#include "rlmpc/model/qube_servo2.hpp"
+#include "rlmpc/model/zoh_discretization.hpp"
+#include "rlmpc/mpc/disturbance_model.hpp"
+#include "rlmpc/mpc/qube_offset_free_settings.hpp"
+#include "rlmpc/mpc/qube_paper_settings.hpp"
 #include "rlmpc/reference/horizon_window.hpp"
 #include "support/allocation_counter.hpp"
 
@@ -74,6 +80,38 @@ TEST(RlmpcAllocation, TrainerStepsAllocateNothing) {
     EXPECT_GT(learner->critic_updates(), 0);
   }
   }
+}
+
+// RL + MPC on the offset-free MPC (control/rl_base_input.hpp): its step in training and its
+// track/applied hooks in recovery and settling allocate nothing either.
+TEST(RlmpcAllocation, TrainerStepsOnTheOffsetFreeBaseAllocateNothing) {
+  const auto arch = RlmpcArchitecture::RlPlusMpc;
+  auto learner = std::make_unique<test::SmallLearner>(test::small_learner_settings(arch, 9));
+  const auto model = discretize_zoh(QubeServo2<double>().linearized(), 0.01);
+  auto offset_free = std::make_unique<QubeOffsetFreeMpc>(input_disturbance_model(model), qube_paper_mpc_settings<double>(),
+                                                         qube_offset_free_settings<double>());
+  auto base = std::make_unique<MpcBaseInput<QubeOffsetFreeMpc>>(*offset_free, 0.01);
+  auto trainer = std::make_unique<test::SmallTrainer>(test::short_trainer_settings(arch),
+                                                      test::lqr_network<float, 32>(12.0f), *learner);
+  trainer->set_base_input(base.get());
+  auto plant = std::make_unique<test::CorruptiblePlant>();
+  trainer->begin(*plant);
+  int training = 0, recovery = 0;
+  float last_voltage = 0;
+  {
+    test::ScopedNoAllocation guard;
+    for (int k = 0; k < 400; ++k) {
+      const auto s = trainer->step(*plant);
+      training += s.decision.training();
+      recovery += !s.decision.training();
+      last_voltage = s.voltage;
+    }
+    EXPECT_EQ(guard.allocations(), 0u);
+  }
+  EXPECT_GT(training, 100);
+  EXPECT_GT(recovery, 0);
+  // The base was told the applied voltages: its last input is the trainer's last voltage.
+  EXPECT_EQ(static_cast<float>(offset_free->last_input()(0)), last_voltage);
 }
 
 }  // namespace
