@@ -98,17 +98,19 @@ struct Report : rlmpc::RlmpcTable3Observer {
   }
 };
 
-// The Table III rows: MPC, offset-free MPC (%down against MPC), NNMPC (%up against MPC), both RL
-// architectures (mean [min..max] over the seeds, %down against MPC).
+// The Table III rows: MPC, offset-free MPC (%down against MPC), NNMPC (%up against MPC), the
+// offset-free NNMPC (%down), both RL architectures (mean [min..max] over the seeds, %down).
 inline void print_table3(const rlmpc::RlmpcTable3Result& t, const Options& o, bool stand_in) {
   std::printf("\nTable III analog: %s plant, J_ac over 7-14 s, %s, %d seeds (mean [min..max]), %d+%d episodes%s\n",
               o.plant.c_str(), stand_in ? "STAND-IN NNMPC" : "shipped NNMPC", o.table.seeds, o.run.pretrain_episodes,
               o.run.lab_episodes, t.any_fault ? "  (a run faulted!)" : "");
-  std::printf("%-10s %8s %11s %7s %8s %7s %26s %7s %26s %7s\n", "f_ref", "MPC", "Offset-free", "%down", "NNMPC", "%up",
-              "Warm Start RL", "%down", o.run.offset_free_base ? "RL + offset-free MPC" : "RL + MPC", "%down");
+  std::printf("%-10s %8s %11s %7s %8s %7s %8s %7s %26s %7s %26s %7s\n", "f_ref", "MPC", "Offset-free", "%down", "NNMPC",
+              "%up", "OF-NNMPC", "%down", "Warm Start RL", "%down",
+              o.run.offset_free_base ? "RL + offset-free MPC" : "RL + MPC", "%down");
   for (std::size_t i = 0; i < t.amplitudes.size(); ++i) {
-    std::printf("%.1f sin(t) %8.4f %11.4f %+7.2f %8.4f %+7.2f", t.amplitudes[i], t.mpc[i], t.offset_free[i],
-                100 * (t.mpc[i] - t.offset_free[i]) / t.mpc[i], t.nnmpc[i], 100 * (t.nnmpc[i] - t.mpc[i]) / t.mpc[i]);
+    std::printf("%.1f sin(t) %8.4f %11.4f %+7.2f %8.4f %+7.2f %8.4f %+7.2f", t.amplitudes[i], t.mpc[i], t.offset_free[i],
+                100 * (t.mpc[i] - t.offset_free[i]) / t.mpc[i], t.nnmpc[i], 100 * (t.nnmpc[i] - t.mpc[i]) / t.mpc[i],
+                t.offset_free_nnmpc[i], 100 * (t.mpc[i] - t.offset_free_nnmpc[i]) / t.mpc[i]);
     for (const Arch a : {Arch::WarmStartRl, Arch::RlPlusMpc}) {
       const rlmpc::CostSpread s = t.spread(a, i);
       char cell[64];

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "control/rlmpc_trainer_fixture.hpp"
+#include "rlmpc/control/offset_free_nnmpc.hpp"
 #include "rlmpc/control/rlmpc_checkpoint.hpp"
 #include "rlmpc/control/rlmpc_experiment_settings.hpp"
 #include "rlmpc/control/rlmpc_table3.hpp"
@@ -306,6 +307,51 @@ TEST(RlmpcTable3, AggregateIsTheMeanMinAndMaxOfThePerSeedCosts) {
     EXPECT_EQ(t.offset_free[i], evaluate_mpc_on_lab(*offset_free, table.amplitudes[i], nullptr, s.lab));
     EXPECT_EQ(t.nnmpc[i], evaluate_nnmpc(nnmpc, table.amplitudes[i], nullptr, s.lab));
   }
+  ASSERT_EQ(t.offset_free_nnmpc.size(), 2U);
+  OffsetFreeNnmpc<test::SmallActor> offset_free_nnmpc(nnmpc, input_disturbance_model(model), s.offset_free);
+  EXPECT_EQ(t.offset_free_nnmpc[1], evaluate_points_policy_on_lab(offset_free_nnmpc, table.amplitudes[1], nullptr, s.lab));
+}
+
+// The offset-free NNMPC (control/offset_free_nnmpc.hpp) is the network on the shifted estimate
+// plus the input shift, checked step by step on 14 s of the lab plant (the tests' LQR network as
+// the NNMPC); the lab mismatch moves d^; bad input fails safe, a bad limit is refused.
+TEST(OffsetFreeNnmpc, IsTheNetworkOnTheShiftedStatePlusTheInputShift) {
+  const auto nnmpc = test::lqr_network<float, 32>(12.0f);
+  const auto model = discretize_zoh(QubeServo2<double>().linearized(), kLabSampleTime);
+  const RlmpcExperimentSettings s;
+  OffsetFreeNnmpc<test::SmallActor> policy(nnmpc, input_disturbance_model(model), s.offset_free);
+  int checked = 0;
+  double largest_shift = 0;
+  evaluate_on_lab(
+      [&](const Eigen::Vector4d& x, double t, const SineReference<double>& ref) {
+        OffsetFreeNnmpc<test::SmallActor>::Points points;
+        for (int j = 0; j < 6; ++j) points(j) = static_cast<float>(ref.value(t + j * 10 * kLabSampleTime));
+        const auto a = policy.act_from_points(x, points);
+        // u = sat_12(network([x^ - x_d, C]) + u_d), recomputed from the policy's own estimate.
+        test::SmallActor::Input s;
+        s.head<4>() = (policy.state_estimate() - policy.state_shift()).cast<float>();
+        s.tail<6>() = points;
+        EXPECT_EQ(a.status, PolicyStatus::Ok);
+        EXPECT_EQ(a.u(0), std::clamp(static_cast<double>(nnmpc.forward(s)(0)) + policy.input_shift()(0), -12.0, 12.0));
+        // For the QUBE's input disturbance x_d = 0 and u_d = -d^ (an integrator in theta).
+        EXPECT_LE(policy.state_shift().norm(), 1e-12);  // rounding of the inverted target matrix
+        EXPECT_NEAR(policy.input_shift()(0), -policy.disturbance_estimate()(0), 1e-12);
+        largest_shift = std::max(largest_shift, std::abs(policy.input_shift()(0)));
+        ++checked;
+        policy.set_last_input(a.u);
+        return a;
+      },
+      1.0, nullptr);
+  EXPECT_EQ(checked, kLabEvaluationSteps);
+  EXPECT_GT(largest_shift, 1e-3);  // the lab mismatch moves d^: the test sees the shift act
+
+  policy.reset();
+  OffsetFreeNnmpc<test::SmallActor>::Points points = OffsetFreeNnmpc<test::SmallActor>::Points::Zero();
+  const auto bad = policy.act_from_points(Eigen::Vector4d::Constant(std::nan("")), points);
+  EXPECT_EQ(bad.status, PolicyStatus::InvalidInput);
+  EXPECT_EQ(bad.u(0), 0.0);
+  EXPECT_THROW(OffsetFreeNnmpc<test::SmallActor>(nnmpc, input_disturbance_model(model), s.offset_free, 0.0),
+               std::invalid_argument);
 }
 
 // The claim of docs/rlmpc.md's extended table, on 1.0 sin(t): the shipped offset-free design

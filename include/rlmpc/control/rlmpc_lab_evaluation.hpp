@@ -103,6 +103,25 @@ double evaluate_mpc_on_lab(Controller& mpc, double amplitude, LabLog* log,
       amplitude, log, 0.0, plant);
 }
 
+// J_ac of a policy with act_from_points(x, points), reset() and set_last_input(u) (the
+// offset-free NNMPC, control/offset_free_nnmpc.hpp): the 6 reference points 0.1 s apart, the
+// policy told the input applied (0 V after a failure).
+template <typename Policy>
+double evaluate_points_policy_on_lab(Policy& policy, double amplitude, LabLog* log,
+                                     const SimulatedQubeSettings<double>& plant = lab_profile<double>()) {
+  policy.reset();
+  return evaluate_on_lab(
+      [&](const Eigen::Vector4d& x, double t, const SineReference<double>& ref) {
+        typename Policy::Points points;
+        for (int j = 0; j < 6; ++j) points(j) = static_cast<typename Policy::Points::Scalar>(ref.value(t + j * 10 * kLabSampleTime));
+        LabAction act = policy.act_from_points(x, points);
+        if (act.status != PolicyStatus::Ok) act.u.setZero();
+        policy.set_last_input(act.u);
+        return act;
+      },
+      amplitude, log, 0.0, plant);
+}
+
 // J_ac of RL + MPC on a model-based base (control/rl_base_input.hpp's MpcBaseInput):
 // u = sat_15(u_base + actor(s)), u_base the controller's (0 V if it fails, an iteration-capped
 // solve used), s = [x, the 6 reference points]; the controller is told the applied sum.

@@ -10,7 +10,7 @@
 //   CostSpread s = result.spread(RlmpcArchitecture::RlPlusMpc, 2);  // 1.0 sin(t)
 //
 // With a non-empty `out_dir`: the 7-14 s trajectories of MPC, offset-free MPC, NNMPC and of the first seed of
-// each architecture (trajectory_<mpc|offsetfree|nnmpc|warm|plus>_<A>sin.csv) and every run's returns
+// each architecture (trajectory_<mpc|offsetfree|nnmpc|offsetfreennmpc|warm|plus>_<A>sin.csv) and every run's returns
 // (rlmpc_<arch>_seed<S>_returns.csv) are written there.
 #pragma once
 
@@ -26,6 +26,7 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/control/offset_free_nnmpc.hpp"
 #include "rlmpc/control/rlmpc_experiment_settings.hpp"
 #include "rlmpc/control/rlmpc_lab_evaluation.hpp"
 #include "rlmpc/control/rlmpc_training_run.hpp"
@@ -81,7 +82,7 @@ struct CostSpread {
 
 struct RlmpcTable3Result {
   std::vector<double> amplitudes;
-  std::vector<double> mpc, offset_free, nnmpc;  // J_ac per amplitude
+  std::vector<double> mpc, offset_free, nnmpc, offset_free_nnmpc;  // J_ac per amplitude
   // J_ac per architecture (0: Warm Start RL, 1: RL + MPC), seed (in order) and amplitude.
   std::vector<std::vector<double>> rl[2];
   bool any_fault = false;  // a run faulted or saw a hard violation
@@ -131,7 +132,8 @@ std::vector<double> evaluate_rl_actor_amplitudes(RlmpcArchitecture arch, const N
 
 // The baselines, per amplitude: the paper's MPC (horizon 50 on the nominal linearisation), the
 // offset-free MPC (the same design, an input disturbance estimated with o.offset_free), both
-// through evaluate_mpc_on_lab, and the NNMPC. Throws what OffsetFreeMpc's constructor throws.
+// through evaluate_mpc_on_lab, the NNMPC, and the offset-free NNMPC (control/offset_free_nnmpc.hpp:
+// the NNMPC with the same estimator and target). Throws what OffsetFreeMpc's constructor throws.
 template <typename Net>
 void rlmpc_table3_baselines(const Net& nnmpc, const RlmpcExperimentSettings& o, RlmpcTable3Result& result,
                             const std::filesystem::path& out_dir) {
@@ -139,6 +141,8 @@ void rlmpc_table3_baselines(const Net& nnmpc, const RlmpcExperimentSettings& o, 
   auto mpc = std::make_unique<Mpc<4, 1, 50>>(discretize_zoh(qube.linearized(), kLabSampleTime),
                                              qube_paper_mpc_settings<double>());
   auto offset_free = make_qube_offset_free_mpc(o);
+  auto offset_free_nnmpc = std::make_unique<OffsetFreeNnmpc<Net>>(
+      nnmpc, input_disturbance_model(discretize_zoh(qube.linearized(), kLabSampleTime)), o.offset_free);
   for (double a : result.amplitudes) {
     LabLog log;
     LabLog* log_ptr = out_dir.empty() ? nullptr : &log;
@@ -148,6 +152,8 @@ void rlmpc_table3_baselines(const Net& nnmpc, const RlmpcExperimentSettings& o, 
     if (log_ptr != nullptr) write_csv(log, detail::trajectory_path(out_dir, "offsetfree", a));
     result.nnmpc.push_back(evaluate_nnmpc(nnmpc, a, log_ptr, o.lab));
     if (log_ptr != nullptr) write_csv(log, detail::trajectory_path(out_dir, "nnmpc", a));
+    result.offset_free_nnmpc.push_back(evaluate_points_policy_on_lab(*offset_free_nnmpc, a, log_ptr, o.lab));
+    if (log_ptr != nullptr) write_csv(log, detail::trajectory_path(out_dir, "offsetfreennmpc", a));
   }
 }
 

@@ -54,6 +54,24 @@ struct OffsetFreeSettings {
   Scalar riccati_tolerance = Scalar(1e-12);
 };
 
+// W = blkdiag(state_noise, disturbance_noise) of the settings. Throws std::invalid_argument
+// unless disturbance_noise is finite, symmetric positive definite (a disturbance state without
+// noise is never re-estimated). Set-up code.
+template <int NX, int NU, int ND, typename Scalar>
+[[nodiscard]] Eigen::Matrix<Scalar, NX + ND, NX + ND> offset_free_process_noise(
+    const OffsetFreeSettings<NX, NU, ND, Scalar>& s) {
+  if (!s.disturbance_noise.allFinite() || !(s.disturbance_noise == s.disturbance_noise.transpose()) ||
+      Eigen::LLT<Eigen::Matrix<Scalar, ND, ND>>(s.disturbance_noise).info() != Eigen::Success) {
+    throw std::invalid_argument(
+        "OffsetFreeSettings: disturbance_noise must be finite, symmetric positive definite (a "
+        "disturbance state without noise is never re-estimated)");
+  }
+  Eigen::Matrix<Scalar, NX + ND, NX + ND> w = Eigen::Matrix<Scalar, NX + ND, NX + ND>::Zero();
+  w.template topLeftCorner<NX, NX>() = s.state_noise;
+  w.template bottomRightCorner<ND, ND>() = s.disturbance_noise;
+  return w;
+}
+
 template <int NX, int NU, int N, int ND, typename ScalarType = double, int NS = 1,
           bool RateBounds = false>
 class OffsetFreeMpc {
@@ -82,7 +100,7 @@ class OffsetFreeMpc {
                 const Settings& settings)
       : disturbances_(checked(disturbances)),
         estimator_(disturbances_.augmented().A, disturbances_.augmented().B,
-                   disturbances_.output_matrix(), process_noise(settings), settings.measurement_noise,
+                   disturbances_.output_matrix(), offset_free_process_noise(settings), settings.measurement_noise,
                    settings.riccati_max_iterations, settings.riccati_tolerance),
         target_(disturbances_, settings.tracked_states),
         mpc_(disturbances_.model, mpc_settings) {
@@ -192,20 +210,6 @@ class OffsetFreeMpc {
     d.require_detectable();
     return d;
   }
-  static Eigen::Matrix<Scalar, NX + ND, NX + ND> process_noise(const Settings& s) {
-    if (!s.disturbance_noise.allFinite() ||
-        !(s.disturbance_noise == s.disturbance_noise.transpose()) ||
-        Eigen::LLT<Eigen::Matrix<Scalar, ND, ND>>(s.disturbance_noise).info() != Eigen::Success) {
-      throw std::invalid_argument(
-          "OffsetFreeSettings: disturbance_noise must be finite, symmetric positive definite (a "
-          "disturbance state without noise is never re-estimated)");
-    }
-    Eigen::Matrix<Scalar, NX + ND, NX + ND> w = Eigen::Matrix<Scalar, NX + ND, NX + ND>::Zero();
-    w.template topLeftCorner<NX, NX>() = s.state_noise;
-    w.template bottomRightCorner<ND, ND>() = s.disturbance_noise;
-    return w;
-  }
-
   Disturbances disturbances_;
   Estimator estimator_;
   Target target_;
