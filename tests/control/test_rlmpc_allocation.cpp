@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "control/rlmpc_trainer_fixture.hpp"
+#include "rlmpc/control/offset_free_nnmpc.hpp"
 #include "rlmpc/control/rl_base_input.hpp"
 #include "rlmpc/control/rl_plus_mpc.hpp"
 #include "rlmpc/control/warm_start_rl.hpp"
@@ -112,6 +113,29 @@ TEST(RlmpcAllocation, TrainerStepsOnTheOffsetFreeBaseAllocateNothing) {
   EXPECT_GT(recovery, 0);
   // The base was told the applied voltages: its last input is the trainer's last voltage.
   EXPECT_EQ(static_cast<float>(offset_free->last_input()(0)), last_voltage);
+}
+
+// The offset-free NNMPC's step (estimator, target, network) on the paper's 10-128-1 network.
+TEST(RlmpcAllocation, OffsetFreeNnmpcActAllocatesNothing) {
+  const auto model = discretize_zoh(QubeServo2<double>().linearized(), 0.01);
+  Net nnmpc;
+  nnmpc.initialize(1, Initialization::PerActivation);
+  nnmpc.output_scale().setConstant(12.0f);
+  auto policy = std::make_unique<OffsetFreeNnmpc<Net>>(nnmpc, input_disturbance_model(model),
+                                                       qube_offset_free_settings<double>());
+  OffsetFreeNnmpc<Net>::Points points = OffsetFreeNnmpc<Net>::Points::Constant(0.5f);
+  Eigen::Vector4d y(0.1, 0.01, 0.0, 0.0);
+  double u = 0;
+  {
+    test::ScopedNoAllocation guard;
+    for (int k = 0; k < 200; ++k) {
+      const auto a = policy->act_from_points(y, points);
+      u += a.u(0);
+      y(0) += 1e-3;
+    }
+    EXPECT_EQ(guard.allocations(), 0u);
+  }
+  EXPECT_NE(u, 0.0);
 }
 
 }  // namespace
