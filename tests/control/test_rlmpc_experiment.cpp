@@ -2,22 +2,35 @@
 // rlmpc_training_run.hpp, rlmpc_table3.hpp): settings refused naming the field; checkpoint
 // selection keeps the actor with the lowest evaluation cost and rolls a drifting learner back to
 // the best one (a fake learner whose "actor" is an id with a known cost, then a tiny real run);
-// the Table III aggregate is the mean/min/max of the per-seed costs the run returns.
+// the Table III aggregate is the mean/min/max of the per-seed costs the run returns; its
+// baselines are the controllers evaluated on their own; the offset-free MPC row (issue 18) beats
+// the nominal MPC on both real-world profiles, and the heavy profile is the lab one made harsher
+// in exactly its documented fields; RL on top of the offset-free MPC with a zero actor is the
+// offset-free MPC, and its training run deploys the actor scored on that base.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "control/rlmpc_trainer_fixture.hpp"
+#include "rlmpc/control/offset_free_nnmpc.hpp"
 #include "rlmpc/control/rlmpc_checkpoint.hpp"
 #include "rlmpc/control/rlmpc_experiment_settings.hpp"
 #include "rlmpc/control/rlmpc_table3.hpp"
 #include "rlmpc/control/rlmpc_training_run.hpp"
+#include "rlmpc/io/lab_profile.hpp"
+#include "rlmpc/model/qube_servo2.hpp"
+#include "rlmpc/model/zoh_discretization.hpp"
+#include "rlmpc/mpc/disturbance_model.hpp"
+#include "rlmpc/mpc/linear_mpc.hpp"
+#include "rlmpc/mpc/qube_offset_free_settings.hpp"
+#include "rlmpc/mpc/qube_paper_settings.hpp"
 
 namespace rlmpc {
 namespace experiment_test {
@@ -284,6 +297,134 @@ TEST(RlmpcTable3, AggregateIsTheMeanMinAndMaxOfThePerSeedCosts) {
     }
   }
   EXPECT_GT(t.mpc[1], t.mpc[0]);  // a larger amplitude costs the MPC more (J_ac is a tracking cost)
+  // The baseline columns are the controllers themselves, built and evaluated again here.
+  ASSERT_EQ(t.offset_free.size(), 2U);
+  const auto model = discretize_zoh(QubeServo2<double>(s.simulation.parameters).linearized(), kLabSampleTime);
+  auto mpc = std::make_unique<Mpc<4, 1, 50>>(model, qube_paper_mpc_settings<double>());
+  auto offset_free = make_qube_offset_free_mpc(s);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(t.mpc[i], evaluate_mpc_on_lab(*mpc, table.amplitudes[i], nullptr, s.lab));
+    EXPECT_EQ(t.offset_free[i], evaluate_mpc_on_lab(*offset_free, table.amplitudes[i], nullptr, s.lab));
+    EXPECT_EQ(t.nnmpc[i], evaluate_nnmpc(nnmpc, table.amplitudes[i], nullptr, s.lab));
+  }
+  ASSERT_EQ(t.offset_free_nnmpc.size(), 2U);
+  OffsetFreeNnmpc<test::SmallActor> offset_free_nnmpc(nnmpc, input_disturbance_model(model), s.offset_free);
+  EXPECT_EQ(t.offset_free_nnmpc[1], evaluate_points_policy_on_lab(offset_free_nnmpc, table.amplitudes[1], nullptr, s.lab));
+}
+
+// The offset-free NNMPC (control/offset_free_nnmpc.hpp) is the network on the shifted estimate
+// plus the input shift, checked step by step on 14 s of the lab plant (the tests' LQR network as
+// the NNMPC); the lab mismatch moves d^; bad input fails safe, a bad limit is refused.
+TEST(OffsetFreeNnmpc, IsTheNetworkOnTheShiftedStatePlusTheInputShift) {
+  const auto nnmpc = test::lqr_network<float, 32>(12.0f);
+  const auto model = discretize_zoh(QubeServo2<double>().linearized(), kLabSampleTime);
+  const RlmpcExperimentSettings s;
+  OffsetFreeNnmpc<test::SmallActor> policy(nnmpc, input_disturbance_model(model), s.offset_free);
+  int checked = 0;
+  double largest_shift = 0;
+  evaluate_on_lab(
+      [&](const Eigen::Vector4d& x, double t, const SineReference<double>& ref) {
+        OffsetFreeNnmpc<test::SmallActor>::Points points;
+        for (int j = 0; j < 6; ++j) points(j) = static_cast<float>(ref.value(t + j * 10 * kLabSampleTime));
+        const auto a = policy.act_from_points(x, points);
+        // u = sat_12(network([x^ - x_d, C]) + u_d), recomputed from the policy's own estimate.
+        test::SmallActor::Input s;
+        s.head<4>() = (policy.state_estimate() - policy.state_shift()).cast<float>();
+        s.tail<6>() = points;
+        EXPECT_EQ(a.status, PolicyStatus::Ok);
+        EXPECT_EQ(a.u(0), std::clamp(static_cast<double>(nnmpc.forward(s)(0)) + policy.input_shift()(0), -12.0, 12.0));
+        // For the QUBE's input disturbance x_d = 0 and u_d = -d^ (an integrator in theta).
+        EXPECT_LE(policy.state_shift().norm(), 1e-12);  // rounding of the inverted target matrix
+        EXPECT_NEAR(policy.input_shift()(0), -policy.disturbance_estimate()(0), 1e-12);
+        largest_shift = std::max(largest_shift, std::abs(policy.input_shift()(0)));
+        ++checked;
+        policy.set_last_input(a.u);
+        return a;
+      },
+      1.0, nullptr);
+  EXPECT_EQ(checked, kLabEvaluationSteps);
+  EXPECT_GT(largest_shift, 1e-3);  // the lab mismatch moves d^: the test sees the shift act
+
+  policy.reset();
+  OffsetFreeNnmpc<test::SmallActor>::Points points = OffsetFreeNnmpc<test::SmallActor>::Points::Zero();
+  const auto bad = policy.act_from_points(Eigen::Vector4d::Constant(std::nan("")), points);
+  EXPECT_EQ(bad.status, PolicyStatus::InvalidInput);
+  EXPECT_EQ(bad.u(0), 0.0);
+  EXPECT_THROW(OffsetFreeNnmpc<test::SmallActor>(nnmpc, input_disturbance_model(model), s.offset_free, 0.0),
+               std::invalid_argument);
+}
+
+// The claim of docs/rlmpc.md's extended table, on 1.0 sin(t): the shipped offset-free design
+// (qube_offset_free_settings) costs less than the nominal MPC on the lab plant and on the
+// heavy plant it was not tuned on, and the heavy plant costs the MPC more than the lab plant.
+TEST(RlmpcTable3, OffsetFreeMpcBeatsTheNominalMpcOnBothRealWorlds) {
+  const auto model = discretize_zoh(QubeServo2<double>().linearized(), kLabSampleTime);
+  auto mpc = std::make_unique<Mpc<4, 1, 50>>(model, qube_paper_mpc_settings<double>());
+  auto offset_free = std::make_unique<QubeOffsetFreeMpc>(input_disturbance_model(model), qube_paper_mpc_settings<double>(),
+                                                         qube_offset_free_settings<double>());
+  const double mpc_lab = evaluate_mpc_on_lab(*mpc, 1.0, nullptr, lab_profile<double>());
+  const double mpc_heavy = evaluate_mpc_on_lab(*mpc, 1.0, nullptr, heavy_lab_profile<double>());
+  EXPECT_LT(evaluate_mpc_on_lab(*offset_free, 1.0, nullptr, lab_profile<double>()), mpc_lab);
+  EXPECT_LT(evaluate_mpc_on_lab(*offset_free, 1.0, nullptr, heavy_lab_profile<double>()), mpc_heavy);
+  EXPECT_GT(mpc_heavy, mpc_lab);
+}
+
+// RL on top of the offset-free MPC: with a zero actor, u = the offset-free MPC's own u at every
+// step (the same J_ac as the controller alone); a tiny real run deploys the actor whose
+// evaluation on that base scored best, and the base is in use (another cost than on the NNMPC).
+TEST(RlOnOffsetFreeMpc, ZeroActorIsTheOffsetFreeMpc) {
+  const test::SmallActor zero;  // all weights 0: the correction is exactly 0 V
+  ASSERT_EQ(zero.forward(test::SmallActor::Input::Ones())(0), 0.0f);
+  const RlmpcExperimentSettings s;
+  auto a = make_qube_offset_free_mpc(s);
+  auto b = make_qube_offset_free_mpc(s);
+  LabLog on_base;
+  LabLog alone;
+  EXPECT_EQ(evaluate_rl_on_mpc(zero, *a, 1.0, &on_base), evaluate_mpc_on_lab(*b, 1.0, &alone));
+  ASSERT_EQ(on_base.steps, alone.steps);
+  ASSERT_GT(alone.steps, 0);
+  EXPECT_TRUE(on_base.input.leftCols(alone.steps) == alone.input.leftCols(alone.steps));
+}
+
+TEST(RlOnOffsetFreeMpc, TinyRunDeploysTheBestActorEvaluatedOnTheOffsetFreeBase) {
+  const auto nnmpc = test::lqr_network<float, 32>(12.0f);
+  const auto observations = nnmpc_closed_loop_observations(nnmpc);
+  RlmpcExperimentSettings s = tiny_settings();
+  s.offset_free_base = true;
+  RecordingObserver observer;
+  const auto run = run_rlmpc_training<test::SmallLearner>(RlmpcArchitecture::RlPlusMpc, nnmpc, observations, s, 3,
+                                                          observer);
+  ASSERT_FALSE(run.fault);
+  ASSERT_EQ(run.lab_returns.size(), 3U);
+  ASSERT_EQ(observer.evaluations.size(), 4U);
+  const double cost = rlmpc_selection_cost(RlmpcArchitecture::RlPlusMpc, nnmpc, run.actor, s);
+  EXPECT_EQ(cost, run.best_cost);
+  RlmpcExperimentSettings on_nnmpc = s;
+  on_nnmpc.offset_free_base = false;
+  EXPECT_NE(rlmpc_selection_cost(RlmpcArchitecture::RlPlusMpc, nnmpc, run.actor, on_nnmpc), cost);
+}
+
+TEST(LabProfiles, HeavyIsTheLabProfileWithItsDocumentedChanges) {
+  const auto lab = lab_profile<double>();
+  const auto heavy = heavy_lab_profile<double>();
+  const QubeServo2Parameters<double> nominal{};
+  EXPECT_DOUBLE_EQ(heavy.parameters.pendulum_mass, 1.15 * nominal.pendulum_mass);
+  EXPECT_DOUBLE_EQ(heavy.arm_viscous_friction, nominal.arm_damping);
+  EXPECT_DOUBLE_EQ(heavy.arm_coulomb_friction, 0.0009);
+  EXPECT_EQ(heavy.actuation_delay, 2);
+  EXPECT_GT(heavy.parameters.pendulum_mass, lab.parameters.pendulum_mass);
+  EXPECT_GT(heavy.arm_viscous_friction, lab.arm_viscous_friction);
+  EXPECT_GT(heavy.arm_coulomb_friction, lab.arm_coulomb_friction);
+  EXPECT_GT(heavy.actuation_delay, lab.actuation_delay);
+  // Everything else as the lab profile.
+  const auto& same = heavy;
+  EXPECT_EQ(same.parameters.arm_mass, lab.parameters.arm_mass);
+  EXPECT_EQ(same.parameters.motor_resistance, lab.parameters.motor_resistance);
+  EXPECT_EQ(same.parameters.torque_constant, lab.parameters.torque_constant);
+  EXPECT_EQ(same.parameters.back_emf_constant, lab.parameters.back_emf_constant);
+  EXPECT_EQ(same.parameters.pendulum_damping, lab.parameters.pendulum_damping);
+  EXPECT_EQ(same.encoder_resolution, lab.encoder_resolution);
+  EXPECT_EQ(same.seed, lab.seed);
 }
 
 }  // namespace experiment_test

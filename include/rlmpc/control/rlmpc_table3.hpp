@@ -1,4 +1,5 @@
-// The paper's Table III on the lab plant: MPC, NNMPC, Warm Start RL and RL + MPC track
+// The paper's Table III on the lab plant, extended by issue 18's offset-free MPC: MPC,
+// offset-free MPC (mpc/qube_offset_free_settings.hpp), NNMPC, Warm Start RL and RL + MPC track
 // A sin(t) for each amplitude from x = 0 for 14 s, J_ac over 7-14 s on the true state
 // (control/rlmpc_lab_evaluation.hpp). The RL architectures are trained on sin(t) only
 // (control/rlmpc_training_run.hpp), once per seed; the table reports, per amplitude, the mean
@@ -8,8 +9,8 @@
 //   auto result = run_qube_rlmpc_table3(nnmpc, observations, settings, table, out_dir, observer);
 //   CostSpread s = result.spread(RlmpcArchitecture::RlPlusMpc, 2);  // 1.0 sin(t)
 //
-// With a non-empty `out_dir`: the 7-14 s trajectories of MPC, NNMPC and of the first seed of
-// each architecture (trajectory_<mpc|nnmpc|warm|plus>_<A>sin.csv) and every run's returns
+// With a non-empty `out_dir`: the 7-14 s trajectories of MPC, offset-free MPC, NNMPC and of the first seed of
+// each architecture (trajectory_<mpc|offsetfree|nnmpc|offsetfreennmpc|warm|plus>_<A>sin.csv) and every run's returns
 // (rlmpc_<arch>_seed<S>_returns.csv) are written there.
 #pragma once
 
@@ -25,6 +26,7 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/control/offset_free_nnmpc.hpp"
 #include "rlmpc/control/rlmpc_experiment_settings.hpp"
 #include "rlmpc/control/rlmpc_lab_evaluation.hpp"
 #include "rlmpc/control/rlmpc_training_run.hpp"
@@ -32,9 +34,10 @@
 #include "rlmpc/eval/csv_log.hpp"
 #include "rlmpc/model/qube_servo2.hpp"
 #include "rlmpc/model/zoh_discretization.hpp"
+#include "rlmpc/mpc/disturbance_model.hpp"
 #include "rlmpc/mpc/linear_mpc.hpp"
+#include "rlmpc/mpc/qube_offset_free_settings.hpp"
 #include "rlmpc/mpc/qube_paper_settings.hpp"
-#include "rlmpc/reference/horizon_window.hpp"
 
 namespace rlmpc {
 
@@ -79,7 +82,7 @@ struct CostSpread {
 
 struct RlmpcTable3Result {
   std::vector<double> amplitudes;
-  std::vector<double> mpc, nnmpc;  // J_ac per amplitude
+  std::vector<double> mpc, offset_free, nnmpc, offset_free_nnmpc;  // J_ac per amplitude
   // J_ac per architecture (0: Warm Start RL, 1: RL + MPC), seed (in order) and amplitude.
   std::vector<std::vector<double>> rl[2];
   bool any_fault = false;  // a run faulted or saw a hard violation
@@ -109,16 +112,16 @@ inline std::filesystem::path trajectory_path(const std::filesystem::path& dir, c
 }  // namespace detail
 
 // J_ac of `actor` (architecture `arch`) for every amplitude; the trajectories to `traj_dir` if
-// it is not empty.
+// it is not empty. As the settings deploy it (evaluate_deployed_actor: the base of RL + MPC).
 template <typename Net>
 std::vector<double> evaluate_rl_actor_amplitudes(RlmpcArchitecture arch, const Net& nnmpc, const Net& actor,
                                                  const std::vector<double>& amplitudes,
                                                  const std::filesystem::path& traj_dir,
-                                                 const SimulatedQubeSettings<double>& plant = lab_profile<double>()) {
+                                                 const RlmpcExperimentSettings& o) {
   std::vector<double> j;
   for (double a : amplitudes) {
     LabLog log;
-    const double value = evaluate_rl_actor(arch, nnmpc, actor, a, traj_dir.empty() ? nullptr : &log, 0.0, plant);
+    const double value = evaluate_deployed_actor(arch, nnmpc, actor, a, traj_dir.empty() ? nullptr : &log, 0.0, o);
     if (!traj_dir.empty()) {
       write_csv(log, detail::trajectory_path(traj_dir, arch == RlmpcArchitecture::WarmStartRl ? "warm" : "plus", a));
     }
@@ -127,30 +130,30 @@ std::vector<double> evaluate_rl_actor_amplitudes(RlmpcArchitecture arch, const N
   return j;
 }
 
-// The baselines: the paper's MPC (horizon 50 on the nominal linearisation, an iteration-capped
-// solve still used, any other failure 0 V) and the NNMPC, per amplitude.
+// The baselines, per amplitude: the paper's MPC (horizon 50 on the nominal linearisation), the
+// offset-free MPC (the same design, an input disturbance estimated with o.offset_free), both
+// through evaluate_mpc_on_lab, the NNMPC, and the offset-free NNMPC (control/offset_free_nnmpc.hpp:
+// the NNMPC with the same estimator and target). Throws what OffsetFreeMpc's constructor throws.
 template <typename Net>
 void rlmpc_table3_baselines(const Net& nnmpc, const RlmpcExperimentSettings& o, RlmpcTable3Result& result,
                             const std::filesystem::path& out_dir) {
   const QubeServo2<double> qube(o.simulation.parameters);
   auto mpc = std::make_unique<Mpc<4, 1, 50>>(discretize_zoh(qube.linearized(), kLabSampleTime),
                                              qube_paper_mpc_settings<double>());
+  auto offset_free = make_qube_offset_free_mpc(o);
+  auto offset_free_nnmpc = std::make_unique<OffsetFreeNnmpc<Net>>(
+      nnmpc, input_disturbance_model(discretize_zoh(qube.linearized(), kLabSampleTime)), o.offset_free);
   for (double a : result.amplitudes) {
-    mpc->reset();
-    auto window = std::make_unique<Eigen::Matrix<double, 4, 51>>();
     LabLog log;
     LabLog* log_ptr = out_dir.empty() ? nullptr : &log;
-    result.mpc.push_back(evaluate_on_lab(
-        [&](const Eigen::Vector4d& x, double t, const SineReference<double>& ref) {
-          fill_horizon_window(ref, t, kLabSampleTime, *window);
-          LabAction act = mpc->act(x, *window);
-          if (act.status != PolicyStatus::Ok && act.status != PolicyStatus::IterationLimit) act.u.setZero();
-          return act;
-        },
-        a, log_ptr, 0.0, o.lab));
+    result.mpc.push_back(evaluate_mpc_on_lab(*mpc, a, log_ptr, o.lab));
     if (log_ptr != nullptr) write_csv(log, detail::trajectory_path(out_dir, "mpc", a));
+    result.offset_free.push_back(evaluate_mpc_on_lab(*offset_free, a, log_ptr, o.lab));
+    if (log_ptr != nullptr) write_csv(log, detail::trajectory_path(out_dir, "offsetfree", a));
     result.nnmpc.push_back(evaluate_nnmpc(nnmpc, a, log_ptr, o.lab));
     if (log_ptr != nullptr) write_csv(log, detail::trajectory_path(out_dir, "nnmpc", a));
+    result.offset_free_nnmpc.push_back(evaluate_points_policy_on_lab(*offset_free_nnmpc, a, log_ptr, o.lab));
+    if (log_ptr != nullptr) write_csv(log, detail::trajectory_path(out_dir, "offsetfreennmpc", a));
   }
 }
 
@@ -178,7 +181,7 @@ RlmpcTable3Result run_rlmpc_table3(const Net& nnmpc, const NnmpcObservations<Net
       if (!out_dir.empty()) write_returns_csv(run, out_dir / rlmpc_run_file_name(arch, seed, "returns.csv"));
       auto& costs = result.rl[RlmpcTable3Result::index(arch)];
       costs.push_back(evaluate_rl_actor_amplitudes(arch, nnmpc, run.actor, table.amplitudes,
-                                                   s == 0 ? out_dir : std::filesystem::path(), o.lab));
+                                                   s == 0 ? out_dir : std::filesystem::path(), o));
       observer.on_run(arch, seed, run, costs.back());
     }
   }
