@@ -55,6 +55,8 @@ if(RLMPC_BUILD_TESTS)
   rlmpc_example_expect(bad_enum_profile hardware_loop 2 "--profile: 'labb' is not one of lab\\|nominal" ARGS --profile labb)
   rlmpc_example_expect(bad_enum_policy hardware_loop 2 "--policy: 'x' is not one of mpc\\|drmpc" ARGS --policy x)
   rlmpc_example_expect(bad_enum_arch train_rlmpc 2 "--arch: 'foo' is not one of warm\\|plus" ARGS --arch foo)
+  rlmpc_example_expect(base_not_with_warm train_rlmpc 2 "--base offset-free: the base input of RL \\+ MPC; not with --arch warm"
+                       ARGS --base offset-free --arch warm)
   rlmpc_example_expect(bad_enum_select train_rlmpc 2 "--select: 'best' is not one of eval\\|return\\|last"
                        ARGS --select best)
 

@@ -164,6 +164,10 @@ inline void finish(const CLI::App& app, Options& o, const Switches& w) {
   if (w.stand_in && app.count("--nnmpc") > 0 && !w.nnmpc.empty()) {  // (--print-config writes nnmpc = "")
     throw rlmpc_examples::UsageError("--stand-in-nnmpc: not with --nnmpc (which NNMPC is meant?)");
   }
+  if (w.base == "offset-free" && o.arch == Arch::WarmStartRl && !o.evaluate) {
+    throw rlmpc_examples::UsageError("--base offset-free: the base input of RL + MPC; not with --arch warm "
+                                     "(Warm Start RL's actor drives the plant alone)");
+  }
   if (w.full && app.count("--episodes") == 0) o.run.lab_episodes = 300;
   if (w.full && app.count("--pretrain") == 0) o.run.pretrain_episodes = 50;
   if (w.ddpg) o.run.td3 = false;

@@ -16,7 +16,9 @@
 
 namespace rlmpc::rate_test {
 
-constexpr int kH = 8;  // horizon
+// Horizon 10, as in test_offset_free.cpp and test_mpc_hostile.cpp: PlainMpc is their
+// Mpc<2, 1, 10> (mpc_tests is one unity file; each distinct Mpc costs compile time).
+constexpr int kH = 10;
 using RateMpc = Mpc<2, 1, kH, double, 0, true>;
 using PlainMpc = Mpc<2, 1, kH, double, 0, false>;
 using Settings = MpcSettings<2, 1, double, 0>;
