@@ -1,8 +1,9 @@
 find_package(benchmark REQUIRED)
 
 # One benchmark executable per library module, built -O3 (-march=native when RLMPC_NATIVE).
-set(RLMPC_BENCHMARKS bench_model bench_qp bench_mpc bench_nn bench_nnmpc bench_rl bench_control
-                     bench_io)
+# Largest compile first (see examples/CMakeLists.txt).
+set(RLMPC_BENCHMARKS bench_control bench_nn bench_rl bench_qp bench_nnmpc bench_mpc bench_io
+                     bench_model)
 foreach(bench ${RLMPC_BENCHMARKS})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${bench}.cpp)
     add_executable(${bench} ${bench}.cpp)

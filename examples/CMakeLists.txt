@@ -5,8 +5,10 @@
 # figures are quoted in docs/. CLI11 (header-only, Debian libcli11-dev, tools/install-deps.sh) is
 # the examples' dependency only: the library target rlmpc never links it.
 find_package(CLI11 CONFIG REQUIRED)
-set(RLMPC_EXAMPLES qube_model pendulum_compare train_nnmpc hardware_loop train_rlmpc
-                   double_integrator reference_downsampling)
+# Largest compile first (make starts them in this order; on 2 cores a large one started last
+# runs alone at the end of the build: docs/architecture.md, "Build time").
+set(RLMPC_EXAMPLES train_rlmpc double_integrator train_nnmpc qube_model pendulum_compare
+                   hardware_loop reference_downsampling)
 foreach(example ${RLMPC_EXAMPLES})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${example}.cpp)
     add_executable(${example} ${example}.cpp)

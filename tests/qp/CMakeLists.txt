@@ -1,11 +1,11 @@
-# The random-QP generator and the KKT checker, compiled once for the qp tests that link it.
-add_library(qp_test_support STATIC qp_test_support.cpp)
-rlmpc_project_target(qp_test_support)
-target_link_libraries(qp_test_support PUBLIC Eigen3::Eigen)
-
+# The random-QP generator and the KKT checker (qp_test_support.cpp) are compiled as a second
+# object of qp_tests, outside its unity file (dynamic-size Eigen, no clash with the tests' names).
+# Not a library of their own: GNU make starts a target only once the libraries it links are
+# built, and scheduled that way qp_tests (the third-largest compile) started last and ran alone
+# at the end of both builds (docs/architecture.md, "Build time").
 rlmpc_add_test(qp_tests
   SOURCES test_active_set_solver.cpp test_warm_start_degenerate.cpp test_random_qps.cpp
           test_maros_meszaros.cpp test_bounds_only.cpp test_qp_hostile.cpp
-          test_cold_solves.cpp
+          test_cold_solves.cpp qp_test_support.cpp
   LABELS qp)
-target_link_libraries(qp_tests PRIVATE qp_test_support)
+set_source_files_properties(qp_test_support.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
