@@ -9,6 +9,8 @@
 #                                          (minutes instead of the full run's ~15 min)
 #   --no-build                             use the binaries already in build/release
 #   --quiet                                no per-episode/epoch progress lines from the examples
+#   --install-deps                         only install what the report needs (.ci/run does it
+#                                          early, in the background) and exit
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mode=full
@@ -20,11 +22,13 @@ for arg in "$@"; do
     --quick) mode=quick ;;
     --quiet) quiet=(--quiet) ;;
     --no-build) build=no ;;
-    *) echo "usage: $0 [--short | --quick] [--no-build] [--quiet]"; exit 2 ;;
+    --install-deps) mode=deps ;;
+    *) echo "usage: $0 [--short | --quick] [--no-build] [--quiet] | --install-deps"; exit 2 ;;
   esac
 done
 
 tools/install-deps.sh python3-matplotlib
+[ "$mode" = deps ] && exit 0
 if [ "$build" = yes ]; then
   cmake --preset release >/dev/null
   cmake --build --preset release
