@@ -13,6 +13,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <Eigen/Eigenvalues>
+
 #include "rlmpc/core/policy.hpp"
 #include "rlmpc/mpc/disturbance_model.hpp"
 #include "rlmpc/mpc/linear_mpc.hpp"

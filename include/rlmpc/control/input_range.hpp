@@ -27,7 +27,7 @@ inline constexpr double kDefaultInputRange = 100.0;  // normalised units (standa
 inline void validate_input_range(double range, const char* who) {
   if (!(range > 0) || !std::isfinite(range)) {
     throw std::invalid_argument(detail::message(who, ": input_range must be finite and > 0, got ",
-                                                std::to_string(range)));
+                                                range));
   }
 }
 

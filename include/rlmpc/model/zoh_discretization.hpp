@@ -46,7 +46,7 @@ template <int NX, int NU, typename Scalar>
   if (!discrete.A.allFinite() || !discrete.B.allFinite()) {
     throw std::invalid_argument(detail::message(
         "discretize_zoh: the discretized matrices overflow (non-finite A or B) at sample time ",
-        std::to_string(static_cast<double>(sample_time)),
+        static_cast<double>(sample_time),
         " s; an unstable mode grows beyond the floating-point range over one sample"));
   }
   discrete.sample_time = sample_time;

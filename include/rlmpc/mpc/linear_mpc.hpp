@@ -414,12 +414,6 @@ class Mpc {
     return plan_.array().abs().template maxCoeff<Eigen::PropagateNaN>() <= std::numeric_limits<Scalar>::max();
   }
 
-  static std::string format_complex(std::complex<double> z) {
-    char text[64];
-    std::snprintf(text, sizeof text, "%.6g%+.6gi", z.real(), z.imag());
-    return text;
-  }
-
   Problem problem_;
   Solver solver_{};
   ReferenceWindow reference_limits_ = ReferenceWindow::Zero();  // reference_limit per column
@@ -461,11 +455,11 @@ template <int NX, int NU, int N, typename ScalarType, int NS, bool RateBounds>
 Mpc<NX, NU, N, ScalarType, NS, RateBounds>::Mpc(const Model& model, const Settings& settings)
     : problem_(model, settings) {
   if (settings.require_stabilizable) {
-    if (const auto mode = uncontrollable_unstable_mode(model)) {
+    if (const auto part = uncontrollable_unstable_part(model)) {
       throw std::invalid_argument(detail::message(
-          "Mpc: the model (A, B) is not stabilisable: the eigenvalue ", format_complex(*mode),
-          " (|lambda| >= 1) cannot be moved by the input (rank [A - lambda I, B] < NX); "
-          "set MpcSettings::require_stabilizable = false to accept it"));
+          "Mpc: the model (A, B) is not stabilisable: the input cannot move a part of the state "
+          "of dimension ", part->dimension, " whose spectral radius ", part->spectral_radius,
+          " is >= 1; set MpcSettings::require_stabilizable = false to accept it"));
     }
   }
   for (int i = 0; i <= N; ++i) reference_limits_.col(i) = problem_.settings().reference_limit;
