@@ -2,9 +2,19 @@
 # Installs what rlmpc needs on Debian 12 (run as root), skipping packages already present:
 # a C++20 compiler, CMake, pkg-config, Eigen, GoogleTest, Google Benchmark and CLI11 (header-only, the
 # examples' command lines; the library itself needs only Eigen). Pass extra package names as
-# arguments (tools/regenerate-results.sh passes its plotting package this way).
+# arguments (tools/regenerate-results.sh passes its plotting package this way); --sanitizer
+# adds clang and its sanitizer runtimes, which the sanitize presets build with (CI's
+# sanitizer build; docs/architecture.md, "Build time").
 set -euo pipefail
-packages=(g++ cmake make pkg-config libeigen3-dev libgtest-dev libbenchmark-dev libcli11-dev "$@")
+extra=()
+for a in "$@"; do
+  case "$a" in
+    --sanitizer) extra+=(clang libclang-rt-dev) ;;
+    -*) echo "install-deps: unknown option $a (known: --sanitizer)" >&2; exit 2 ;;
+    *) extra+=("$a") ;;
+  esac
+done
+packages=(g++ cmake make pkg-config libeigen3-dev libgtest-dev libbenchmark-dev libcli11-dev "${extra[@]}")
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -109,7 +109,7 @@ TEST(NnmpcDataset, ReferenceFamilyHasTheConfiguredMixAndRanges) {
     }
   }
   // Binomial counts: 4 standard deviations.
-  auto near = [n](int count, double p) { return std::abs(count - n * p) <= 4 * std::sqrt(n * p * (1 - p)); };
+  auto near = [&](int count, double p) { return std::abs(count - n * p) <= 4 * std::sqrt(n * p * (1 - p)); };
   EXPECT_TRUE(near(sines, s.sine_fraction)) << sines;
   EXPECT_TRUE(near(squares, s.square_fraction)) << squares;
 }
