@@ -26,6 +26,7 @@
 #include "rlmpc/mpc/drmpc.hpp"
 #include "rlmpc/mpc/linear_mpc.hpp"
 #include "rlmpc/mpc/mpc_settings.hpp"
+#include "rlmpc/mpc/offset_free_estimator.hpp"
 #include "rlmpc/mpc/offset_free_mpc.hpp"
 #include "rlmpc/mpc/qube_offset_free_settings.hpp"
 #include "rlmpc/mpc/qube_paper_settings.hpp"

@@ -18,6 +18,7 @@
 #include "rlmpc/core/policy.hpp"
 #include "rlmpc/mpc/disturbance_model.hpp"
 #include "rlmpc/mpc/linear_mpc.hpp"
+#include "rlmpc/mpc/offset_free_estimator.hpp"
 #include "rlmpc/mpc/offset_free_mpc.hpp"
 #include "rlmpc/mpc/steady_state_kalman.hpp"
 #include "rlmpc/mpc/target_calculation.hpp"
@@ -314,6 +315,49 @@ TEST(HostileOffsetFree, KalmanRefusesAnUndetectablePair) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("did not converge"), std::string::npos) << e.what();
   }
+}
+
+// The estimator both offset-free controllers share (mpc/offset_free_estimator.hpp), against the
+// Kalman filter's own predict and correct: the first valid measurement starts at [y; 0], an
+// unusable one propagates the estimate with the last input and then takes 0 V as applied, and
+// the target shift is T_d d^.
+TEST(OffsetFreeEstimator, PredictsCorrectsAndPropagatesOnAnUnusableMeasurement) {
+  const auto dm = input_disturbance_model(double_integrator());
+  OffsetFreeEstimator<2, 1, 1> estimate(dm, tracking_first_state<2, 1>());
+  const auto& kf = estimate.kalman();
+  Eigen::Vector3d prior;
+  Eigen::Vector3d posterior;
+  const Eigen::Vector2d y0(0.5, -0.2);
+  ASSERT_EQ(estimate.update(y0, true), EstimateStatus::Ok);
+  kf.correct(Eigen::Vector3d(0.5, -0.2, 0.0), y0, posterior);
+  EXPECT_EQ(estimate.state_estimate(), posterior.head<2>());
+  EXPECT_EQ(estimate.disturbance_estimate()(0), posterior(2));
+  Eigen::Vector2d x_d;
+  Eigen::Matrix<double, 1, 1> u_d;
+  estimate.target().disturbance_target(posterior.tail<1>(), x_d, u_d);
+  EXPECT_EQ(estimate.state_shift(), x_d);
+  EXPECT_EQ(estimate.input_shift(), u_d);
+  EXPECT_EQ(estimate.deviation().eval(), (posterior.head<2>() - x_d).eval());
+
+  // An unusable measurement: predicted with the last input, not corrected; 0 V from now on.
+  const Eigen::Matrix<double, 1, 1> u(0.7);
+  estimate.set_last_input(u);
+  EXPECT_EQ(estimate.update(Eigen::Vector2d::Constant(std::nan("")), false), EstimateStatus::InvalidInput);
+  kf.predict(posterior, u, prior);
+  EXPECT_EQ(estimate.state_estimate(), prior.head<2>());
+  EXPECT_EQ(estimate.last_input()(0), 0.0);
+  // The next valid one predicts from there with 0 V and corrects.
+  const Eigen::Vector2d y1(0.4, 0.1);
+  ASSERT_EQ(estimate.update(y1, true), EstimateStatus::Ok);
+  const Eigen::Vector3d propagated = prior;
+  kf.predict(propagated, Eigen::Matrix<double, 1, 1>::Zero(), prior);
+  kf.correct(prior, y1, posterior);
+  EXPECT_EQ(estimate.state_estimate(), posterior.head<2>());
+  // reset(): the next update starts at [y; 0] again.
+  estimate.reset();
+  ASSERT_EQ(estimate.update(y0, true), EstimateStatus::Ok);
+  kf.correct(Eigen::Vector3d(0.5, -0.2, 0.0), y0, posterior);
+  EXPECT_EQ(estimate.state_estimate(), posterior.head<2>());
 }
 
 // A NaN (or implausible) measurement: 0 V and InvalidInput, the estimate is propagated with the

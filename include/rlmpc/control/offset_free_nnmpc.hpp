@@ -28,9 +28,7 @@
 #include "rlmpc/control/input_range.hpp"
 #include "rlmpc/core/policy.hpp"
 #include "rlmpc/mpc/disturbance_model.hpp"
-#include "rlmpc/mpc/offset_free_mpc.hpp"
-#include "rlmpc/mpc/steady_state_kalman.hpp"
-#include "rlmpc/mpc/target_calculation.hpp"
+#include "rlmpc/mpc/offset_free_estimator.hpp"
 #include "rlmpc/nn/mlp.hpp"
 
 namespace rlmpc {
@@ -56,10 +54,7 @@ class OffsetFreeNnmpc {
   OffsetFreeNnmpc(const Network& nnmpc, const Disturbances& disturbances, const Settings& settings,
                   double input_limit = 12.0, double input_range = kDefaultInputRange)
       : nnmpc_(nnmpc),
-        estimator_((disturbances.require_detectable(), disturbances.augmented().A), disturbances.augmented().B,
-                   disturbances.output_matrix(), offset_free_process_noise(settings), settings.measurement_noise,
-                   settings.riccati_max_iterations, settings.riccati_tolerance),
-        target_(disturbances, settings.tracked_states),
+        estimate_(disturbances, settings),
         input_limit_(input_limit),
         input_range_(input_range) {
     if (!(input_limit > 0) || !std::isfinite(input_limit)) {
@@ -68,8 +63,9 @@ class OffsetFreeNnmpc {
     validate_input_range(input_range, "OffsetFreeNnmpc");
     // T_r's input part (the steady input a set point needs), at rounding level of zero as in
     // OffsetFreeMpc: nonzero means the plant has no integrator in the tracked channel.
-    const double scale = target_.reference_map().cwiseAbs().maxCoeff();
-    if (std::abs(target_.reference_map()(NX, 0)) > 64 * std::numeric_limits<double>::epsilon() * scale) {
+    const auto& reference_map = estimate_.target().reference_map();
+    const double scale = reference_map.cwiseAbs().maxCoeff();
+    if (std::abs(reference_map(NX, 0)) > 64 * std::numeric_limits<double>::epsilon() * scale) {
       throw std::invalid_argument(
           "OffsetFreeNnmpc: the tracked set point needs a steady input (no integrator in the tracked "
           "channel); use OffsetFreeMpc");
@@ -79,73 +75,44 @@ class OffsetFreeNnmpc {
 
   [[nodiscard]] Action act_from_points(const State& y, const Points& points) noexcept {
     Action out;
-    if (started_) estimator_.predict(posterior_, last_input_, prior_);
-    if (!y.allFinite() || !points.allFinite()) {
-      posterior_ = prior_;
-      last_input_.setZero();
-      out.status = PolicyStatus::InvalidInput;
+    const EstimateStatus estimated = estimate_.update(y, y.allFinite() && points.allFinite());
+    if (estimated != EstimateStatus::Ok) {
+      out.status = estimated == EstimateStatus::InvalidInput ? PolicyStatus::InvalidInput : PolicyStatus::SolverFailure;
       return out;
     }
-    if (!started_) {
-      prior_.template head<NX>() = y;
-      prior_.template tail<ND>().setZero();
-      started_ = true;
-    }
-    estimator_.correct(prior_, y, posterior_);
-    if (!posterior_.allFinite()) {
-      started_ = false;
-      last_input_.setZero();
-      out.status = PolicyStatus::SolverFailure;
-      return out;
-    }
-    target_.disturbance_target(posterior_.template tail<ND>(), x_shift_, u_shift_);
     typename Network::Input s;
-    s.template head<NX>() = (posterior_.template head<NX>() - x_shift_).template cast<typename Network::ScalarType>();
+    s.template head<NX>() = estimate_.deviation().template cast<typename Network::ScalarType>();
     s.template tail<kPoints>() = points;
     if (!within_input_range(nnmpc_, s, input_range_)) {
-      last_input_.setZero();
+      estimate_.set_last_input(Input::Zero());
       out.status = PolicyStatus::InvalidInput;
       return out;
     }
-    const double u = static_cast<double>(nnmpc_.forward(s)(0)) + u_shift_(0);
+    const double u = static_cast<double>(nnmpc_.forward(s)(0)) + estimate_.input_shift()(0);
     if (!std::isfinite(u)) {
-      last_input_.setZero();
+      estimate_.set_last_input(Input::Zero());
       out.status = PolicyStatus::SolverFailure;
       return out;
     }
     out.u(0) = std::clamp(u, -input_limit_, input_limit_);
-    last_input_ = out.u;
+    estimate_.set_last_input(out.u);
     return out;
   }
 
-  void reset() noexcept {
-    started_ = false;
-    prior_.setZero();
-    posterior_.setZero();
-    last_input_.setZero();
-    x_shift_.setZero();
-    u_shift_.setZero();
-  }
+  void reset() noexcept { estimate_.reset(); }
   // The input the plant received (default: the last u, 0 V after a failure).
-  void set_last_input(const Input& u) noexcept { last_input_ = u; }
+  void set_last_input(const Input& u) noexcept { estimate_.set_last_input(u); }
   // x^(k|k), d^(k|k) and the disturbance part of the target of the last step.
-  [[nodiscard]] State state_estimate() const { return posterior_.template head<NX>(); }
-  [[nodiscard]] Eigen::Matrix<double, ND, 1> disturbance_estimate() const { return posterior_.template tail<ND>(); }
-  [[nodiscard]] const State& state_shift() const noexcept { return x_shift_; }
-  [[nodiscard]] const Input& input_shift() const noexcept { return u_shift_; }
+  [[nodiscard]] State state_estimate() const { return estimate_.state_estimate(); }
+  [[nodiscard]] Eigen::Matrix<double, ND, 1> disturbance_estimate() const { return estimate_.disturbance_estimate(); }
+  [[nodiscard]] const State& state_shift() const noexcept { return estimate_.state_shift(); }
+  [[nodiscard]] const Input& input_shift() const noexcept { return estimate_.input_shift(); }
 
  private:
   Network nnmpc_;
-  SteadyStateKalman<NX + ND, 1, NX, double> estimator_;
-  TargetCalculation<NX, 1, ND, double> target_;
+  OffsetFreeEstimator<NX, 1, ND, double> estimate_;
   double input_limit_;
   double input_range_;
-  bool started_ = false;
-  Eigen::Matrix<double, NX + ND, 1> prior_ = Eigen::Matrix<double, NX + ND, 1>::Zero();
-  Eigen::Matrix<double, NX + ND, 1> posterior_ = Eigen::Matrix<double, NX + ND, 1>::Zero();
-  Input last_input_ = Input::Zero();
-  State x_shift_ = State::Zero();
-  Input u_shift_ = Input::Zero();
 };
 
 }  // namespace rlmpc

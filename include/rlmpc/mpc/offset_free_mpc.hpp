@@ -25,7 +25,6 @@
 #include <stdexcept>
 #include <string>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
 #include "rlmpc/core/policy.hpp"
@@ -33,44 +32,9 @@
 #include "rlmpc/mpc/disturbance_model.hpp"
 #include "rlmpc/mpc/linear_mpc.hpp"
 #include "rlmpc/mpc/mpc_settings.hpp"
-#include "rlmpc/mpc/steady_state_kalman.hpp"
-#include "rlmpc/mpc/target_calculation.hpp"
+#include "rlmpc/mpc/offset_free_estimator.hpp"
 
 namespace rlmpc {
-
-// Estimator and target settings of the offset-free MPC.
-template <int NX, int NU, int ND, typename Scalar = double>
-struct OffsetFreeSettings {
-  // The measured components that must reach their reference without offset (one per input):
-  // their window rows are the set points of the target calculation.
-  std::array<int, NU> tracked_states{};
-  // Kalman covariances: W = blkdiag(state_noise, disturbance_noise), V = measurement_noise.
-  // disturbance_noise / measurement_noise sets how fast d^ follows a change (larger: faster,
-  // noisier); disturbance_noise must be > 0 for the Riccati iteration to converge.
-  Eigen::Matrix<Scalar, NX, NX> state_noise = Eigen::Matrix<Scalar, NX, NX>::Identity() * Scalar(1e-6);
-  Eigen::Matrix<Scalar, ND, ND> disturbance_noise = Eigen::Matrix<Scalar, ND, ND>::Identity() * Scalar(1e-4);
-  Eigen::Matrix<Scalar, NX, NX> measurement_noise = Eigen::Matrix<Scalar, NX, NX>::Identity() * Scalar(1e-4);
-  int riccati_max_iterations = 100000;
-  Scalar riccati_tolerance = Scalar(1e-12);
-};
-
-// W = blkdiag(state_noise, disturbance_noise) of the settings. Throws std::invalid_argument
-// unless disturbance_noise is finite, symmetric positive definite (a disturbance state without
-// noise is never re-estimated). Set-up code.
-template <int NX, int NU, int ND, typename Scalar>
-[[nodiscard]] Eigen::Matrix<Scalar, NX + ND, NX + ND> offset_free_process_noise(
-    const OffsetFreeSettings<NX, NU, ND, Scalar>& s) {
-  if (!s.disturbance_noise.allFinite() || !(s.disturbance_noise == s.disturbance_noise.transpose()) ||
-      Eigen::LLT<Eigen::Matrix<Scalar, ND, ND>>(s.disturbance_noise).info() != Eigen::Success) {
-    throw std::invalid_argument(
-        "OffsetFreeSettings: disturbance_noise must be finite, symmetric positive definite (a "
-        "disturbance state without noise is never re-estimated)");
-  }
-  Eigen::Matrix<Scalar, NX + ND, NX + ND> w = Eigen::Matrix<Scalar, NX + ND, NX + ND>::Zero();
-  w.template topLeftCorner<NX, NX>() = s.state_noise;
-  w.template bottomRightCorner<ND, ND>() = s.disturbance_noise;
-  return w;
-}
 
 template <int NX, int NU, int N, int ND, typename ScalarType = double, int NS = 1,
           bool RateBounds = false>
@@ -79,8 +43,9 @@ class OffsetFreeMpc {
   using Scalar = ScalarType;
   using Controller = Mpc<NX, NU, N, Scalar, NS, RateBounds>;
   using Disturbances = DisturbanceModel<NX, NU, ND, Scalar>;
-  using Estimator = SteadyStateKalman<NX + ND, NU, NX, Scalar>;
-  using Target = TargetCalculation<NX, NU, ND, Scalar>;
+  using Estimate = OffsetFreeEstimator<NX, NU, ND, Scalar>;
+  using Estimator = typename Estimate::Kalman;
+  using Target = typename Estimate::Target;
   using Settings = OffsetFreeSettings<NX, NU, ND, Scalar>;
   using State = Eigen::Matrix<Scalar, NX, 1>;
   using Input = Eigen::Matrix<Scalar, NU, 1>;
@@ -98,17 +63,12 @@ class OffsetFreeMpc {
   // iteration does not converge, the solver rejects H). Large: create it on the heap.
   OffsetFreeMpc(const Disturbances& disturbances, const MpcSettings<NX, NU, Scalar, NS>& mpc_settings,
                 const Settings& settings)
-      : disturbances_(checked(disturbances)),
-        estimator_(disturbances_.augmented().A, disturbances_.augmented().B,
-                   disturbances_.output_matrix(), offset_free_process_noise(settings), settings.measurement_noise,
-                   settings.riccati_max_iterations, settings.riccati_tolerance),
-        target_(disturbances_, settings.tracked_states),
-        mpc_(disturbances_.model, mpc_settings) {
+      : disturbances_(disturbances), estimate_(disturbances, settings), mpc_(disturbances_.model, mpc_settings) {
     // T_r's input rows: zero for a plant that holds any set point with u = 0 (an integrator in
     // each tracked channel); entries at rounding level of an exact zero are taken as zero so
     // such plants skip the input reference.
-    reference_input_map_ = target_.reference_map().template bottomRows<NU>();
-    const Scalar scale = target_.reference_map().cwiseAbs().maxCoeff();
+    reference_input_map_ = target().reference_map().template bottomRows<NU>();
+    const Scalar scale = target().reference_map().cwiseAbs().maxCoeff();
     reference_input_map_ =
         (reference_input_map_.array().abs() <= Scalar(64) * std::numeric_limits<Scalar>::epsilon() * scale)
             .select(Scalar(0), reference_input_map_);
@@ -119,52 +79,37 @@ class OffsetFreeMpc {
   // One control step for the measured state y and the reference window. Never allocates or
   // throws; u is absolute (u~(0) + u_d).
   Step step(const State& y, const ReferenceWindow& window) noexcept {
-    if (started_) estimator_.predict(posterior_, last_input_, prior_);
-    if (!mpc_.plausible_state(y) || !mpc_.plausible_window(window)) {
-      posterior_ = prior_;  // no correction: propagated open loop with the 0 V applied
-      last_input_.setZero();
+    const EstimateStatus estimated = estimate_.update(y, mpc_.plausible_state(y) && mpc_.plausible_window(window));
+    if (estimated != EstimateStatus::Ok) {
       Step out;
-      out.status = MpcStatus::InvalidInput;
+      out.status = estimated == EstimateStatus::InvalidInput ? MpcStatus::InvalidInput : MpcStatus::SolverFailure;
+      if (estimated == EstimateStatus::Diverged) out.qp_status = QpStatus::NumericalFailure;
       return out;
     }
-    if (!started_) {
-      prior_.template head<NX>() = y;
-      prior_.template tail<ND>().setZero();
-      started_ = true;
-    }
-    estimator_.correct(prior_, y, posterior_);
-    if (!posterior_.allFinite()) {
-      started_ = false;
-      last_input_.setZero();
-      Step out;
-      out.status = MpcStatus::SolverFailure;
-      out.qp_status = QpStatus::NumericalFailure;
-      return out;
-    }
-    target_.disturbance_target(posterior_.template tail<ND>(), x_shift_, u_shift_);
+    const Input& u_shift = estimate_.input_shift();
     if (uses_input_reference_) {
       for (int i = 0; i < N; ++i) {
         for (int k = 0; k < NU; ++k) {
-          tracked_reference_(k) = window(target_.tracked_states()[static_cast<std::size_t>(k)], i);
+          tracked_reference_(k) = window(target().tracked_states()[static_cast<std::size_t>(k)], i);
         }
         input_reference_.template segment<NU>(i * NU).noalias() = reference_input_map_ * tracked_reference_;
       }
     }
-    deviation_ = posterior_.template head<NX>() - x_shift_;
-    mpc_.set_last_input(last_input_ - u_shift_);
-    Step out = mpc_.step_deviation(deviation_, window, u_shift_, x_shift_,
+    deviation_ = estimate_.deviation();
+    mpc_.set_last_input(estimate_.last_input() - u_shift);
+    Step out = mpc_.step_deviation(deviation_, window, u_shift, estimate_.state_shift(),
                                    uses_input_reference_ ? &input_reference_ : nullptr);
     if (out.status == MpcStatus::Optimal || out.status == MpcStatus::IterationLimit) {
-      out.u = (out.u + u_shift_)
+      out.u = (out.u + u_shift)
                   .cwiseMax(mpc_.settings().input_lower)
                   .cwiseMin(mpc_.settings().input_upper);
     } else {
       out.u.setZero();
     }
     if (out.status == MpcStatus::Optimal) {
-      last_input_ = out.u;
+      estimate_.set_last_input(out.u);
     } else {
-      last_input_.setZero();
+      estimate_.set_last_input(Input::Zero());
     }
     return out;
   }
@@ -177,12 +122,7 @@ class OffsetFreeMpc {
 
   // Forgets the estimate (the next step starts it at [y; 0]), the last input and the warm start.
   void reset() noexcept {
-    started_ = false;
-    prior_.setZero();
-    posterior_.setZero();
-    last_input_.setZero();
-    x_shift_.setZero();
-    u_shift_.setZero();
+    estimate_.reset();
     input_reference_.setZero();
     mpc_.reset();
   }
@@ -190,38 +130,27 @@ class OffsetFreeMpc {
   // The input the plant received at the last step (default: the u of the last Ok step, else
   // 0 V): the estimator's prediction and the rate terms use it. A caller that applies
   // something else says so before the next step.
-  void set_last_input(const Input& u) noexcept { last_input_ = u; }
-  [[nodiscard]] const Input& last_input() const noexcept { return last_input_; }
+  void set_last_input(const Input& u) noexcept { estimate_.set_last_input(u); }
+  [[nodiscard]] const Input& last_input() const noexcept { return estimate_.last_input(); }
 
   // x^(k|k), d^(k|k) and the disturbance part of the target of the last step.
-  [[nodiscard]] State state_estimate() const { return posterior_.template head<NX>(); }
-  [[nodiscard]] Disturbance disturbance_estimate() const { return posterior_.template tail<ND>(); }
-  [[nodiscard]] const State& state_shift() const { return x_shift_; }
-  [[nodiscard]] const Input& input_shift() const { return u_shift_; }
+  [[nodiscard]] State state_estimate() const { return estimate_.state_estimate(); }
+  [[nodiscard]] Disturbance disturbance_estimate() const { return estimate_.disturbance_estimate(); }
+  [[nodiscard]] const State& state_shift() const { return estimate_.state_shift(); }
+  [[nodiscard]] const Input& input_shift() const { return estimate_.input_shift(); }
   [[nodiscard]] bool uses_input_reference() const { return uses_input_reference_; }
 
   [[nodiscard]] const Disturbances& disturbance_model() const { return disturbances_; }
-  [[nodiscard]] const Estimator& estimator() const { return estimator_; }
-  [[nodiscard]] const Target& target() const { return target_; }
+  [[nodiscard]] const Estimator& estimator() const { return estimate_.kalman(); }
+  [[nodiscard]] const Target& target() const { return estimate_.target(); }
   [[nodiscard]] const Controller& mpc() const { return mpc_; }
 
  private:
-  static const Disturbances& checked(const Disturbances& d) {
-    d.require_detectable();
-    return d;
-  }
   Disturbances disturbances_;
-  Estimator estimator_;
-  Target target_;
+  Estimate estimate_;  // checks detectability first
   Controller mpc_;
   Eigen::Matrix<Scalar, NU, NU> reference_input_map_ = Eigen::Matrix<Scalar, NU, NU>::Zero();
   bool uses_input_reference_ = false;
-  bool started_ = false;
-  AugmentedState prior_ = AugmentedState::Zero();
-  AugmentedState posterior_ = AugmentedState::Zero();
-  Input last_input_ = Input::Zero();
-  State x_shift_ = State::Zero();
-  Input u_shift_ = Input::Zero();
   State deviation_ = State::Zero();
   Input tracked_reference_ = Input::Zero();
   typename Controller::InputSequence input_reference_ = Controller::InputSequence::Zero();
