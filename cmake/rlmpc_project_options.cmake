@@ -28,6 +28,14 @@ function(rlmpc_project_target target)
       target_compile_options(${target} PRIVATE -Wno-uninitialized -Wno-maybe-uninitialized)
     endif()
   endif()
+  # GCC 12 for aarch64 (cmake/toolchains/aarch64-linux-gnu.cmake) reports a false
+  # -Wuse-after-free inside Eigen 3.4's DenseStorage::resize (the free of the old buffer, inlined
+  # into a VectorXd assignment in nn/supervised_training.hpp) and, with Eigen's NEON packets, the
+  # same false maybe-uninitialized warnings on fixed-size temporaries as with AVX-512 above; the
+  # x86 builds without -march=native keep all three as errors.
+  if(gcc12 AND CMAKE_SYSTEM_PROCESSOR MATCHES "aarch64|arm64")
+    target_compile_options(${target} PRIVATE -Wno-use-after-free -Wno-uninitialized -Wno-maybe-uninitialized)
+  endif()
   if(ARG_OPTIMIZED)
     target_compile_options(${target} PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O3>)
     # GCC 12 at -O3 without -march=native (RLMPC_NATIVE=OFF, e.g. -march=x86-64-v2 for a portable

@@ -118,12 +118,15 @@ TEST(CondensedQp, ReferencesOfUnweightedStatesAreIgnored) {
   std::mt19937 rng(5);
   const auto x0 = test::random_matrix<Qp::State>(rng, 0.3);
   auto window = test::random_matrix<Qp::ReferenceWindow>(rng, 1.0);
-  Qp::Vector f1;
-  Qp::Vector f2;
-  qp.linear_term(x0, window, f1);
+  // Both into the same vector: Eigen's matrix-vector product splits its work by the
+  // destination's address, so two vectors at different addresses may differ in the last bit
+  // (seen on aarch64, where fixed-size vectors are only 16-byte aligned).
+  Qp::Vector f;
+  qp.linear_term(x0, window, f);
+  const Qp::Vector f1 = f;
   window.bottomRows<2>().setConstant(100.0);
-  qp.linear_term(x0, window, f2);
-  EXPECT_EQ(f1, f2);
+  qp.linear_term(x0, window, f);
+  EXPECT_EQ(f1, f);
 }
 
 TEST(CondensedQp, RejectsInvalidSettings) {
