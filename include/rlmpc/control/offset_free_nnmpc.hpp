@@ -61,11 +61,8 @@ class OffsetFreeNnmpc {
       throw std::invalid_argument("OffsetFreeNnmpc: input_limit must be finite and > 0");
     }
     validate_input_range(input_range, "OffsetFreeNnmpc");
-    // T_r's input part (the steady input a set point needs), at rounding level of zero as in
-    // OffsetFreeMpc: nonzero means the plant has no integrator in the tracked channel.
-    const auto& reference_map = estimate_.target().reference_map();
-    const double scale = reference_map.cwiseAbs().maxCoeff();
-    if (std::abs(reference_map(NX, 0)) > 64 * std::numeric_limits<double>::epsilon() * scale) {
+    // The steady input a set point needs: nonzero means no integrator in the tracked channel.
+    if (estimate_.target().steady_input_map()(0, 0) != 0.0) {
       throw std::invalid_argument(
           "OffsetFreeNnmpc: the tracked set point needs a steady input (no integrator in the tracked "
           "channel); use OffsetFreeMpc");

@@ -12,9 +12,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <complex>
 #include <cstdint>
-#include <cstdio>
 #include <limits>
 #include <span>
 #include <stdexcept>

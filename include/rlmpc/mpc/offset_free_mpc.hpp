@@ -21,7 +21,6 @@
 #pragma once
 
 #include <array>
-#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -64,14 +63,9 @@ class OffsetFreeMpc {
   OffsetFreeMpc(const Disturbances& disturbances, const MpcSettings<NX, NU, Scalar, NS>& mpc_settings,
                 const Settings& settings)
       : disturbances_(disturbances), estimate_(disturbances, settings), mpc_(disturbances_.model, mpc_settings) {
-    // T_r's input rows: zero for a plant that holds any set point with u = 0 (an integrator in
-    // each tracked channel); entries at rounding level of an exact zero are taken as zero so
-    // such plants skip the input reference.
-    reference_input_map_ = target().reference_map().template bottomRows<NU>();
-    const Scalar scale = target().reference_map().cwiseAbs().maxCoeff();
-    reference_input_map_ =
-        (reference_input_map_.array().abs() <= Scalar(64) * std::numeric_limits<Scalar>::epsilon() * scale)
-            .select(Scalar(0), reference_input_map_);
+    // T_r's input rows: zero for a plant that holds any set point with u = 0, which then skips
+    // the input reference.
+    reference_input_map_ = target().steady_input_map();
     uses_input_reference_ = (reference_input_map_.array() != Scalar(0)).any();
     reset();
   }

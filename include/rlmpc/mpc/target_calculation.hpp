@@ -11,6 +11,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -90,6 +91,14 @@ class TargetCalculation {
 
   [[nodiscard]] const DisturbanceMap& disturbance_map() const { return disturbance_map_; }  // T_d
   [[nodiscard]] const ReferenceMap& reference_map() const { return reference_map_; }       // T_r
+  // T_r's input rows (the steady input a set point needs), entries at rounding level of an exact
+  // zero (|t| <= 64 eps max|T_r|) taken as zero: all zero for a plant that holds any set point of
+  // the tracked components with u = 0 (an integrator in each tracked channel).
+  [[nodiscard]] Eigen::Matrix<Scalar, NU, NU> steady_input_map() const {
+    const Scalar scale = reference_map_.cwiseAbs().maxCoeff();
+    const Eigen::Matrix<Scalar, NU, NU> map = reference_map_.template bottomRows<NU>();
+    return (map.array().abs() <= Scalar(64) * std::numeric_limits<Scalar>::epsilon() * scale).select(Scalar(0), map);
+  }
   [[nodiscard]] const std::array<int, NU>& tracked_states() const { return tracked_; }
 
  private:
