@@ -179,6 +179,20 @@ TEST(HostileStabilizability, TinyInputMatrixStillControls) {
   EXPECT_NEAR(part->spectral_radius, 1.2, 1e-12);
 }
 
+// Entries so large that the Frobenius norm of A22 overflows (1e200^2): a nilpotent part is
+// still found stable and a huge unstable one still unstable.
+TEST(HostileStabilizability, HugeEntriesDoNotOverflowTheRadius) {
+  DiscreteLtiModel<3, 1> m;
+  m.A << 0.0, 1e200, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5;  // x1, x2: nilpotent, rho = 0
+  m.B << 0.0, 0.0, 1.0;
+  EXPECT_TRUE(is_stabilizable(m));
+  m.A(0, 0) = 1e200;  // now an eigenvalue 1e200 the input cannot move
+  const auto part = uncontrollable_unstable_part(m);
+  ASSERT_TRUE(part.has_value());
+  EXPECT_EQ(part->dimension, 2);
+  EXPECT_NEAR(part->spectral_radius / 1e200, 1.0, 1e-9);
+}
+
 TEST(HostileStabilizability, NonFiniteModelIsNotStabilisable) {
   DiscreteLtiModel<2, 1> m;
   m.A(0, 1) = std::numeric_limits<double>::quiet_NaN();

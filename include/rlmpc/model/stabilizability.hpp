@@ -99,12 +99,18 @@ template <int NX>
   double log_scale = 0.0;  // L_j
   double power = 1.0;      // 2^j
   for (int j = 0; j <= 60; ++j) {
-    const double norm = m.norm();
-    if (!(norm > 0.0)) return norm == 0.0 ? 0.0 : std::numeric_limits<double>::quiet_NaN();
-    bound = std::min(bound, std::exp((log_scale + std::log(norm)) / power));
-    log_scale = 2.0 * (log_scale + std::log(norm));
+    // ||m|| as largest * ||m / largest||: the Frobenius norm of entries above ~1e154 would
+    // overflow (and m / inf would look nilpotent).
+    const double largest = m.cwiseAbs().maxCoeff();
+    if (!(largest > 0.0)) return largest == 0.0 ? 0.0 : std::numeric_limits<double>::quiet_NaN();
+    if (!std::isfinite(largest)) return std::numeric_limits<double>::quiet_NaN();
+    const Eigen::Matrix<double, NX, NX> scaled = m / largest;
+    const double scaled_norm = scaled.norm();
+    const double log_norm = std::log(largest) + std::log(scaled_norm);
+    bound = std::min(bound, std::exp((log_scale + log_norm) / power));
+    log_scale = 2.0 * (log_scale + log_norm);
     power *= 2.0;
-    const Eigen::Matrix<double, NX, NX> normalized = m / norm;
+    const Eigen::Matrix<double, NX, NX> normalized = scaled / scaled_norm;
     m.noalias() = normalized * normalized;
   }
   return bound;
