@@ -36,7 +36,10 @@ using TanhNet = Mlp<S, Dense<3, 9, TanhExact>, Dense<9, 1, Tanh>>;
 template <typename S>
 using Linear = Mlp<S, Dense<5, 2, Identity>>;
 template <typename S>
-using Wide = Mlp<S, Dense<6, 16, ReLU>, Dense<16, 16, ReLU>, Dense<16, 1, Identity>>;
+// A hidden layer wider than kNarrowInputs, in register blocks (mlp.hpp register_blocked_product:
+// rows a multiple of 2 packets, 40 inputs and batch 8 multiples of the block columns): the float
+// config runs both products there, the double one (batch 6) its forward through Eigen's GEMM.
+using Wide = Mlp<S, Dense<6, 40, ReLU>, Dense<40, 32, ReLU>, Dense<32, 1, Identity>>;
 template <typename S>
 using Paper = Mlp<S, Dense<10, 128, ReLU>, Dense<128, 1, Tanh>>;
 template <typename S>
@@ -53,7 +56,7 @@ using Configs = ::testing::Types<Config<Deep<double>, 3, true>, Config<Deep<floa
 using Configs = ::testing::Types<Config<TanhNet<double>, 5, true>, Config<TanhNet<float>, 5, true>,
                                  Config<ExactTanhOut<double>, 3, false>, Config<ExactTanhOut<float>, 1, false>>;
 #else
-using Configs = ::testing::Types<Config<Wide<double>, 4, false>, Config<Wide<float>, 4, false>,
+using Configs = ::testing::Types<Config<Wide<double>, 6, false>, Config<Wide<float>, 8, false>,
                                  Config<Paper<double>, 4, true>, Config<Paper<float>, 4, true>>;
 #endif
 TYPED_TEST_SUITE(Gradients, Configs);

@@ -128,6 +128,44 @@ inline void multiply_activation_derivative(Scalar* delta, const Scalar* outputs,
   }
 }
 
+// The register-blocked product of the wide batch layers (issue 20):
+//   C (M x N) = A (M x K) B,   A column-major with contiguous columns, B(k, n) = b[k SK + n SN],
+// in blocks of kProductRows x kProductCols that stay in vector registers over all K (one column
+// segment of A loaded per k, each B element broadcast into kProductRows / packet FMAs), handed to
+// store(row, col, block) when complete: the caller adds the bias and activates in registers
+// (forward) or just stores (weight gradient). No packing, no temporaries: at 128 x 128 x 64
+// (float, AVX-512) 222-232 GFLOP/s against 140 for Eigen's GEMM, 233 peak (docs/nn.md).
+template <typename Scalar>
+inline constexpr int kProductPacket = Eigen::internal::packet_traits<Scalar>::size;
+template <typename Scalar>
+inline constexpr int kProductRows = 2 * kProductPacket<Scalar>;
+// 16 accumulators with 32 vector registers (AVX-512), 8 with 16 (AVX2, SSE).
+template <typename Scalar>
+inline constexpr int kProductCols = EIGEN_ARCH_DEFAULT_NUMBER_OF_REGISTERS >= 32 ? 8 : 4;
+
+template <typename Scalar, int M, int N>
+constexpr bool fits_register_blocks() {
+  return M % kProductRows<Scalar> == 0 && N % kProductCols<Scalar> == 0;
+}
+
+template <typename Scalar, int M, int N, int K, int SK, int SN, typename Store>
+RLMPC_FLATTEN inline void register_blocked_product(const Scalar* a, const Scalar* b, const Store& store) noexcept {
+  constexpr int kR = kProductRows<Scalar>;
+  constexpr int kC = kProductCols<Scalar>;
+  static_assert(fits_register_blocks<Scalar, M, N>(), "register_blocked_product: sizes must fit the blocks");
+  using Column = Eigen::Map<const Eigen::Matrix<Scalar, kR, 1>>;
+  for (int r = 0; r < M; r += kR) {
+    for (int n = 0; n < N; n += kC) {
+      Eigen::Matrix<Scalar, kR, kC> acc = Eigen::Matrix<Scalar, kR, kC>::Zero();
+      for (int k = 0; k < K; ++k) {
+        const Eigen::Matrix<Scalar, kR, 1> column = Column(a + k * M + r);
+        for (int c = 0; c < kC; ++c) acc.col(c) += column * b[k * SK + (n + c) * SN];
+      }
+      store(r, n, acc);
+    }
+  }
+}
+
 }  // namespace detail
 
 template <typename Scalar, typename... Layers>
@@ -524,11 +562,26 @@ class Mlp {
         // A single output after a wide layer (the two-hidden-layer critic): one vectorized dot
         // product per sample (affine), instead of Eigen's matrix-vector product for this shape.
         for (int j = 0; j < Batch; ++j) out.col(j) = affine<L>(in.col(j));
+      } else if constexpr (detail::fits_register_blocks<Scalar, LayerL::kOutputs, Batch>()) {
+        // W in through the register-blocked product, the bias and the activation applied to
+        // each block while it is in registers (one pass over the output instead of three).
+        constexpr int kR = detail::kProductRows<Scalar>;
+        constexpr int kC = detail::kProductCols<Scalar>;
+        const auto b = bias<L>();
+        detail::register_blocked_product<Scalar, LayerL::kOutputs, Batch, LayerL::kInputs, 1, LayerL::kInputs>(
+            parameters_.data() + kLayerOffsets[L], in.data(), [&](int r, int n, Eigen::Matrix<Scalar, kR, kC>& z) {
+              z.colwise() += b.template segment<kR>(r);
+              detail::activate_in_registers<typename LayerL::ActivationType>(z);
+              out.template block<kR, kC>(r, n) = z;
+            });
       } else {
         out.noalias() = weights<L>() * in;
         out.colwise() += bias<L>();
+        detail::apply_activation<typename LayerL::ActivationType>(out.data(), LayerL::kOutputs * Batch);
       }
-      detail::apply_activation<typename LayerL::ActivationType>(out.data(), LayerL::kOutputs * Batch);
+      if constexpr (LayerL::kOutputs == 1) {
+        detail::apply_activation<typename LayerL::ActivationType>(out.data(), Batch);
+      }
     }
     forward_batch_after<L>(tape);
   }
@@ -699,6 +752,16 @@ class Mlp {
         narrow_parameter_gradient<L, Batch>(
             [&](int j, int r) { return delta.col(j).template segment<narrow_gradient_rows<L>()>(r); }, in, grad_w,
             grad_b);
+      } else if constexpr (detail::fits_register_blocks<Scalar, kOut, kIn>()) {
+        // grad_W = delta in^T through the register-blocked product: B(j, i) = in(i, j), read
+        // in place (no transposed temporary, no packing).
+        constexpr int kR = detail::kProductRows<Scalar>;
+        constexpr int kC = detail::kProductCols<Scalar>;
+        detail::register_blocked_product<Scalar, kOut, kIn, Batch, kIn, 1>(
+            delta.data(), in.data(), [&](int r, int n, const Eigen::Matrix<Scalar, kR, kC>& g) {
+              grad_w.template block<kR, kC>(r, n) = g;
+            });
+        grad_b.noalias() = delta.rowwise().sum();
       } else {
         grad_w.noalias() = delta * in.transpose();
         grad_b.noalias() = delta.rowwise().sum();
