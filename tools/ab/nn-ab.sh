@@ -14,9 +14,9 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 git archive "$baseline" include | tar -x -C "$work"
 flags=(-O3 -march=native -DNDEBUG -std=c++20 -isystem /usr/include/eigen3 -w)
-g++ "${flags[@]}" -Drlmpc=rlmpc_baseline -Drlmpc_bench=rlmpc_bench_baseline -DRUN_NAME=run_baseline \
+g++ "${flags[@]}" -Drlmpc=rlmpc_baseline -Drlmpc_bench=rlmpc_bench_baseline -DRUN_NAME=run_baseline -DHASH_NAME=hash_baseline \
   -I"$work/include" -c tools/ab/nn_ab.cpp -o "$work/baseline.o" &
-g++ "${flags[@]}" -DRUN_NAME=run_candidate -Iinclude -c tools/ab/nn_ab.cpp -o "$work/candidate.o"
+g++ "${flags[@]}" -DRUN_NAME=run_candidate -DHASH_NAME=hash_candidate -Iinclude -c tools/ab/nn_ab.cpp -o "$work/candidate.o"
 wait
 g++ "${flags[@]}" -DAB_DRIVER -Iinclude tools/ab/nn_ab.cpp "$work/baseline.o" "$work/candidate.o" -lbenchmark -pthread -o "$work/ab"
 echo "baseline $(git rev-parse --short "$baseline"), candidate: working tree ($(git rev-parse --short HEAD)$(git diff --quiet -- include || echo ', modified')); $(lscpu | sed -n 's/^Model name: *//p'), g++ $(g++ -dumpversion) -O3 -march=native"

@@ -12,7 +12,8 @@
 // three chunks. The report per case: the median over the rounds of each version, the share of
 // the FMA peak (bench/fma_peak.hpp, measured in this process) of each median, and the median of
 // the per-round ratios baseline / candidate (> 1: the candidate is faster). The load average is
-// printed before and after.
+// printed before and after, and for the DDPG cases whether the two versions' learners hold
+// bit-identical parameters after the same updates (a kernel that only reorders work keeps them).
 //
 // Latency cases: "x0" feeds the output back into x(0) only (bench_nn's ForwardLatency); "all"
 // adds it to every input, so that no part of the first layer can start before the previous
@@ -21,6 +22,8 @@
 #include <array>
 #include <chrono>
 #include <cstdio>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <vector>
@@ -44,6 +47,7 @@ enum Case : int {
 
 #ifdef AB_DRIVER
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <fstream>
 #include <string>
@@ -55,6 +59,8 @@ enum Case : int {
 
 extern "C" double run_baseline(int which, int calls);
 extern "C" double run_candidate(int which, int calls);
+extern "C" std::uint64_t hash_baseline(int which);
+extern "C" std::uint64_t hash_candidate(int which);
 
 namespace {
 std::string load_average() {
@@ -153,6 +159,10 @@ int main(int argc, char** argv) {
     std::printf("%-50s %9.2f %s %9.2f %s %7.1f%% %7.1f%% %7.3f\n", s.name, b * s.scale, s.unit, k * s.scale,
                 s.unit, 100 * s.flops / (b * peak), 100 * s.flops / (k * peak), median(ratio[c]));
     if (skipped_rounds[c] > 0) std::printf("  (%d rounds left out: an update was skipped)\n", skipped_rounds[c]);
+    if (hash_baseline(c) != 0) {
+      std::printf("  learners after the same updates: %s\n",
+                  hash_baseline(c) == hash_candidate(c) ? "bit-identical parameters" : "parameters DIFFER");
+    }
   }
 }
 #else
@@ -277,6 +287,20 @@ class Learner {
     // A skipped update (non-finite batch) costs a fraction of a real one: not an update time.
     return skipped == 0 ? s / updates : std::numeric_limits<double>::quiet_NaN();
   }
+  // FNV-1a over the bits of the actor's and the critic's parameters.
+  std::uint64_t hash() const {
+    std::uint64_t h = 1469598103934665603ULL;
+    const auto add = [&](const float* p, int n) {
+      for (int i = 0; i < n; ++i) {
+        std::uint32_t bits;
+        std::memcpy(&bits, p + i, sizeof bits);
+        h = (h ^ bits) * 1099511628211ULL;
+      }
+    };
+    add(learner_->actor().parameter_data(), Actor::kParameterCount);
+    add(learner_->critic().parameter_data(), Critic::kParameterCount);
+    return h;
+  }
 
  private:
   std::unique_ptr<Ddpg> learner_;
@@ -288,6 +312,18 @@ T& lazy() {
   return instance;
 }
 }  // namespace
+
+// The learners' parameters after every update this process ran (both versions run the same
+// number): equal hashes mean the two versions trained bit for bit the same; 0 for the other cases.
+extern "C" std::uint64_t HASH_NAME(int which) {
+  switch (which) {
+    case ab::kDdpg2x128B64: return lazy<Learner<Critic2, 64>>().hash();
+    case ab::kDdpg1x128B64: return lazy<Learner<rlmpc::DdpgCriticOneHidden<float, 10>, 64>>().hash();
+    case ab::kDdpg2x128B128: return lazy<Learner<Critic2, 128>>().hash();
+    case ab::kDdpg1x128B128: return lazy<Learner<rlmpc::DdpgCriticOneHidden<float, 10>, 128>>().hash();
+    default: return 0;
+  }
+}
 
 extern "C" double RUN_NAME(int which, int calls) {
   static const auto net = make_net<Actor>(1);
