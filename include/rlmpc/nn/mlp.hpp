@@ -775,7 +775,11 @@ class Mlp {
       backward_layer<L - 1, kParameters, First>(tape, gradient, input_gradient);
     } else {
       if (input_gradient != nullptr) {
-        input_gradient->noalias() = weights<0>().template middleCols<Rows>(First).transpose() * delta;
+        // A coefficient-wise product (Rows dot products per sample, Rows = 1 for dQ/da): Eigen's
+        // out-of-line matrix-vector kernel, which `*` picks for a 1-row result, draws a false
+        // -Waggressive-loop-optimizations error from g++ 12 in train_rlmpc once the wide layers
+        // use the register-blocked product (the inlining decisions change).
+        input_gradient->noalias() = weights<0>().template middleCols<Rows>(First).transpose().lazyProduct(delta);
         input_gradient->array().colwise() *= input_scale_.template segment<Rows>(First).array();
       }
     }
