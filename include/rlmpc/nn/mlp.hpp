@@ -133,8 +133,9 @@ inline void multiply_activation_derivative(Scalar* delta, const Scalar* outputs,
 // in blocks of kProductRows x kProductCols that stay in vector registers over all K (one column
 // segment of A loaded per k, each B element broadcast into kProductRows / packet FMAs), handed to
 // store(row, col, block) when complete: the caller adds the bias and activates in registers
-// (forward) or just stores (weight gradient). No packing, no temporaries: at 128 x 128 x 64
-// (float, AVX-512) 222-232 GFLOP/s against 140 for Eigen's GEMM, 233 peak (docs/nn.md).
+// (forward) or just stores (weight gradient). No packing, no temporaries: the 11-128-128-1
+// critic's batch-64 forward + backward runs 1.33x faster than through Eigen's GEMM, at 75 % of
+// the FMA peak (docs/benchmarks.md, session 13).
 template <typename Scalar>
 inline constexpr int kProductPacket = Eigen::internal::packet_traits<Scalar>::size;
 template <typename Scalar>
