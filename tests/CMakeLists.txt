@@ -70,6 +70,7 @@ rlmpc_add_test(allocation_tests
 rlmpc_count_allocations(allocation_tests)
 
 add_subdirectory(architecture)
+add_subdirectory(freestanding)
 
 # The consumers build with their own flags, never this build's: a sanitizer build skips them
 # (RLMPC_DOWNSTREAM_TESTS=OFF in the sanitize preset) rather than repeat the release build's.

@@ -17,6 +17,7 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/detail/message.hpp"
 
 namespace rlmpc {
@@ -26,7 +27,7 @@ inline constexpr double kDefaultInputRange = 100.0;  // normalised units (standa
 // Throws std::invalid_argument unless range is finite and > 0. Set-up code.
 inline void validate_input_range(double range, const char* who) {
   if (!(range > 0) || !std::isfinite(range)) {
-    throw std::invalid_argument(detail::message(who, ": input_range must be finite and > 0, got ",
+    RLMPC_THROW(std::invalid_argument, detail::message(who, ": input_range must be finite and > 0, got ",
                                                 range));
   }
 }

@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 #include <Eigen/LU>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/model/lti_model.hpp"
 #include "rlmpc/nn/mlp.hpp"
 
@@ -38,7 +39,7 @@ template <int NX, int NU, typename Scalar>
   auto gain = [&](const Eigen::Matrix<Scalar, NX, NX>& pk) {
     const Eigen::Matrix<Scalar, NU, NU> s = r + b.transpose() * pk * b;
     const Eigen::FullPivLU<Eigen::Matrix<Scalar, NU, NU>> lu(s);
-    if (!lu.isInvertible()) throw std::invalid_argument("discrete_lqr_gain: R + B' P B is singular");
+    if (!lu.isInvertible()) RLMPC_THROW(std::invalid_argument, "discrete_lqr_gain: R + B' P B is singular");
     return Eigen::Matrix<Scalar, NU, NX>(lu.solve(b.transpose() * pk * a));
   };
   for (int i = 0; i < max_iterations; ++i) {
@@ -48,7 +49,8 @@ template <int NX, int NU, typename Scalar>
     p = next;
     if (change <= tolerance * (Scalar(1) + p.cwiseAbs().maxCoeff())) return gain(p);
   }
-  throw std::runtime_error("discrete_lqr_gain: the Riccati iteration did not converge (is (A, B) stabilisable?)");
+  RLMPC_THROW(std::runtime_error,
+      "discrete_lqr_gain: the Riccati iteration did not converge (is (A, B) stabilisable?)");
 }
 
 // The LQR tracking law of the header comment as `Net` (an rlmpc::Mlp of two layers: ReLU hidden
@@ -71,10 +73,10 @@ template <typename Net>
   static_assert(Net::template Layer<0>::kOutputs >= 2 && Net::kOutputs == 1 && Net::kInputs >= 5,
                 "lqr_tracking_network: >= 5 inputs ([x, c0, ...]), >= 2 hidden units, one output");
   if (!(bound > 0) || !std::isfinite(static_cast<double>(bound))) {
-    throw std::invalid_argument("lqr_tracking_network: the bound must be finite and > 0");
+    RLMPC_THROW(std::invalid_argument, "lqr_tracking_network: the bound must be finite and > 0");
   }
   if (!(input_scale.array() > Scalar(0)).all() || !input_scale.allFinite()) {
-    throw std::invalid_argument("lqr_tracking_network: the input scale must be finite and > 0");
+    RLMPC_THROW(std::invalid_argument, "lqr_tracking_network: the input scale must be finite and > 0");
   }
   Net net;  // every parameter 0, offset 0
   net.input_scale() = input_scale;

@@ -20,6 +20,7 @@
 #include <Eigen/Core>
 
 #include "rlmpc/control/input_range.hpp"
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/core/policy.hpp"
 #include "rlmpc/nn/mlp.hpp"
 #include "rlmpc/nn/weight_file.hpp"
@@ -94,7 +95,7 @@ class Nnmpc {
   void set_network(const Network& network) {
     if (!network.parameters().allFinite() || !network.input_offset().allFinite() ||
         !network.input_scale().allFinite() || !network.output_scale().allFinite()) {
-      throw std::invalid_argument("Nnmpc: the network has non-finite parameters");
+      RLMPC_THROW(std::invalid_argument, "Nnmpc: the network has non-finite parameters");
     }
     network_ = network;
     ready_ = true;
@@ -162,7 +163,7 @@ class Nnmpc {
  private:
   static void check_tracked_state(int tracked_state) {
     if (tracked_state < 0 || tracked_state >= NX) {
-      throw std::invalid_argument("Nnmpc: tracked state out of range");
+      RLMPC_THROW(std::invalid_argument, "Nnmpc: tracked state out of range");
     }
   }
 

@@ -30,6 +30,7 @@
 #include <Eigen/Core>
 
 #include "rlmpc/control/nnmpc.hpp"
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/core/policy.hpp"
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/eval/plant.hpp"
@@ -136,7 +137,8 @@ class NnmpcDataset {
   }
   // Throws std::invalid_argument (nothing added) if s or label is NaN/Inf.
   void add(const FeatureVector& s, Scalar label) {
-    if (!s.allFinite() || !std::isfinite(label)) throw std::invalid_argument("NnmpcDataset::add: NaN/Inf feature or label");
+    if (!s.allFinite() || !std::isfinite(label))
+      RLMPC_THROW(std::invalid_argument, "NnmpcDataset::add: NaN/Inf feature or label");
     features_.insert(features_.end(), s.data(), s.data() + Features);
     labels_.push_back(label);
   }
@@ -197,36 +199,36 @@ class NnmpcDatasetGenerator {
     const auto& s = settings;
     const auto finite = [](Scalar v) { return std::isfinite(static_cast<double>(v)); };
     if (!(s.sample_time > 0) || !finite(s.sample_time)) {
-      throw std::invalid_argument("NnmpcDatasetGenerator: sample time must be finite and > 0");
+      RLMPC_THROW(std::invalid_argument, "NnmpcDatasetGenerator: sample time must be finite and > 0");
     }
     if (!finite(s.amplitude_max) || !finite(s.frequency_max) || !(s.step_level_max >= 0) || !finite(s.step_level_max)) {
-      throw std::invalid_argument("NnmpcDatasetGenerator: amplitude, frequency and step ranges must be finite");
+      RLMPC_THROW(std::invalid_argument, "NnmpcDatasetGenerator: amplitude, frequency and step ranges must be finite");
     }
     if (!(s.abort_tracked_state > 0) || !(s.abort_pendulum_angle > 0)) {
-      throw std::invalid_argument("NnmpcDatasetGenerator: the abort limits must be > 0");
+      RLMPC_THROW(std::invalid_argument, "NnmpcDatasetGenerator: the abort limits must be > 0");
     }
     if (!s.state_half_range.allFinite() || !s.rollout_initial_half_range.allFinite() || !s.label_noise_std.allFinite()) {
-      throw std::invalid_argument("NnmpcDatasetGenerator: ranges and noise must be finite");
+      RLMPC_THROW(std::invalid_argument, "NnmpcDatasetGenerator: ranges and noise must be finite");
     }
     if (s.tracked_state < 0 || s.tracked_state >= kStates) {
-      throw std::invalid_argument("NnmpcDatasetGenerator: tracked state out of range");
+      RLMPC_THROW(std::invalid_argument, "NnmpcDatasetGenerator: tracked state out of range");
     }
     if (!(s.amplitude_min >= 0 && s.amplitude_max >= s.amplitude_min)) {
-      throw std::invalid_argument("NnmpcDatasetGenerator: need 0 <= amplitude_min <= amplitude_max");
+      RLMPC_THROW(std::invalid_argument, "NnmpcDatasetGenerator: need 0 <= amplitude_min <= amplitude_max");
     }
     if (!(s.frequency_min > 0 && s.frequency_max >= s.frequency_min)) {
-      throw std::invalid_argument("NnmpcDatasetGenerator: need 0 < frequency_min <= frequency_max");
+      RLMPC_THROW(std::invalid_argument, "NnmpcDatasetGenerator: need 0 < frequency_min <= frequency_max");
     }
     if (!(s.sine_fraction >= 0 && s.square_fraction >= 0 && s.sine_fraction + s.square_fraction <= 1)) {
-      throw std::invalid_argument("NnmpcDatasetGenerator: reference fractions must lie in [0, 1]");
+      RLMPC_THROW(std::invalid_argument, "NnmpcDatasetGenerator: reference fractions must lie in [0, 1]");
     }
     if (!(s.zero_start_fraction >= 0 && s.zero_start_fraction <= 1)) {
-      throw std::invalid_argument("NnmpcDatasetGenerator: zero_start_fraction must lie in [0, 1]");
+      RLMPC_THROW(std::invalid_argument, "NnmpcDatasetGenerator: zero_start_fraction must lie in [0, 1]");
     }
-    if (s.rollout_steps < 1) throw std::invalid_argument("NnmpcDatasetGenerator: rollout_steps must be >= 1");
+    if (s.rollout_steps < 1) RLMPC_THROW(std::invalid_argument, "NnmpcDatasetGenerator: rollout_steps must be >= 1");
     if (!(s.state_half_range.array() >= 0).all() || !(s.rollout_initial_half_range.array() >= 0).all() ||
         !(s.label_noise_std.array() >= 0).all()) {
-      throw std::invalid_argument("NnmpcDatasetGenerator: ranges and noise must be >= 0");
+      RLMPC_THROW(std::invalid_argument, "NnmpcDatasetGenerator: ranges and noise must be >= 0");
     }
   }
 
@@ -354,10 +356,12 @@ class NnmpcDatasetGenerator {
  private:
   // Throws std::invalid_argument for a negative count or a dataset that would pass kMaxSamples.
   static void check_growth(const char* what, int count, int per_count, const Dataset& out) {
-    if (count < 0) throw std::invalid_argument(detail::message("NnmpcDatasetGenerator::", what, ": negative count"));
+    if (count < 0)
+      RLMPC_THROW(std::invalid_argument, detail::message("NnmpcDatasetGenerator::", what, ": negative count"));
     const long long total = static_cast<long long>(out.size()) + static_cast<long long>(count) * per_count;
     if (total > kMaxSamples) {
-      throw std::invalid_argument(detail::message("NnmpcDatasetGenerator::", what, ": the dataset would hold ", total,
+      RLMPC_THROW(std::invalid_argument,
+          detail::message("NnmpcDatasetGenerator::", what, ": the dataset would hold ", total,
                                                   " samples, more than ", kMaxSamples));
     }
   }

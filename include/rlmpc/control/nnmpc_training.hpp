@@ -17,6 +17,7 @@
 
 #include "rlmpc/control/nnmpc.hpp"
 #include "rlmpc/control/nnmpc_dataset.hpp"
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/eval/plant.hpp"
 #include "rlmpc/nn/parameter_check.hpp"
 
@@ -57,7 +58,7 @@ NnmpcTrainingReport train_nnmpc(NnmpcDatasetGenerator<DrmpcT>& generator, DrmpcT
                                 Fit&& fit, OnStage&& on_stage) {
   if (settings.random_samples < 0 || settings.expert_rollouts < 0 || settings.dagger_rounds < 0 ||
       settings.dagger_rollouts < 0) {
-    throw std::invalid_argument("train_nnmpc: sample and rollout counts must be >= 0");
+    RLMPC_THROW(std::invalid_argument, "train_nnmpc: sample and rollout counts must be >= 0");
   }
   auto add = [](NnmpcDatasetReport& total, const NnmpcDatasetReport& r) {
     total.added += r.added;
@@ -67,7 +68,7 @@ NnmpcTrainingReport train_nnmpc(NnmpcDatasetGenerator<DrmpcT>& generator, DrmpcT
   const auto check_fit = [&network](int round) {
     const std::string problem = parameter_problem(network);
     if (!problem.empty()) {
-      throw std::runtime_error(detail::message("train_nnmpc: the fit of round ", round, " left ", problem));
+      RLMPC_THROW(std::runtime_error, detail::message("train_nnmpc: the fit of round ", round, " left ", problem));
     }
   };
   NnmpcTrainingReport report;

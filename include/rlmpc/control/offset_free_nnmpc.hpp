@@ -26,6 +26,7 @@
 #include <Eigen/Core>
 
 #include "rlmpc/control/input_range.hpp"
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/core/policy.hpp"
 #include "rlmpc/mpc/disturbance_model.hpp"
 #include "rlmpc/mpc/offset_free_estimator.hpp"
@@ -58,12 +59,12 @@ class OffsetFreeNnmpc {
         input_limit_(input_limit),
         input_range_(input_range) {
     if (!(input_limit > 0) || !std::isfinite(input_limit)) {
-      throw std::invalid_argument("OffsetFreeNnmpc: input_limit must be finite and > 0");
+      RLMPC_THROW(std::invalid_argument, "OffsetFreeNnmpc: input_limit must be finite and > 0");
     }
     validate_input_range(input_range, "OffsetFreeNnmpc");
     // The steady input a set point needs: nonzero means no integrator in the tracked channel.
     if (estimate_.target().steady_input_map()(0, 0) != 0.0) {
-      throw std::invalid_argument(
+      RLMPC_THROW(std::invalid_argument, 
           "OffsetFreeNnmpc: the tracked set point needs a steady input (no integrator in the tracked "
           "channel); use OffsetFreeMpc");
     }

@@ -30,6 +30,7 @@
 #include "rlmpc/control/input_range.hpp"
 #include "rlmpc/control/rl_policy_types.hpp"
 #include "rlmpc/control/rlmpc_observation.hpp"
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/model/qube_servo2.hpp"
 #include "rlmpc/model/rk4.hpp"
 #include "rlmpc/nn/mlp.hpp"
@@ -75,19 +76,20 @@ template <typename Scalar>
 void validate(const RecoveryShieldSettings<Scalar>& s, Scalar hard_alpha, Scalar hard_theta) {
   if (!s.enabled) return;
   validate_input_range(s.input_range, "RecoveryShieldSettings");
-  if (s.horizon < 1 || s.horizon > 10000) throw std::invalid_argument("RecoveryShieldSettings: horizon must lie in [1, 10000]");
+  if (s.horizon < 1 || s.horizon > 10000)
+    RLMPC_THROW(std::invalid_argument, "RecoveryShieldSettings: horizon must lie in [1, 10000]");
   if (!(s.alpha_limit > 0 && s.alpha_limit <= hard_alpha) || !(s.theta_limit > 0 && s.theta_limit <= hard_theta)) {
-    throw std::invalid_argument("RecoveryShieldSettings: limits must lie in (0, hard limit]");
+    RLMPC_THROW(std::invalid_argument, "RecoveryShieldSettings: limits must lie in (0, hard limit]");
   }
   if (s.actuation_delay < 0 || s.actuation_delay > 1) {
-    throw std::invalid_argument("RecoveryShieldSettings: actuation_delay must be 0 or 1");
+    RLMPC_THROW(std::invalid_argument, "RecoveryShieldSettings: actuation_delay must be 0 or 1");
   }
   if (s.nonlinear) {
     if (!(s.sample_time > 0) || !std::isfinite(s.sample_time)) {
-      throw std::invalid_argument("RecoveryShieldSettings: sample_time must be finite and > 0");
+      RLMPC_THROW(std::invalid_argument, "RecoveryShieldSettings: sample_time must be finite and > 0");
     }
   } else if (!s.a.allFinite() || !s.b.allFinite() || s.b.isZero()) {
-    throw std::invalid_argument("RecoveryShieldSettings: the model (a, b) must be finite with b != 0");
+    RLMPC_THROW(std::invalid_argument, "RecoveryShieldSettings: the model (a, b) must be finite with b != 0");
   }
 }
 

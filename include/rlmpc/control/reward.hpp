@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/eval/average_cost.hpp"
 
 namespace rlmpc {
@@ -45,17 +46,17 @@ void validate(const RlmpcConstraints<Scalar>& c) {
                       std::isfinite(c.soft_theta) && std::isfinite(c.hard_theta) &&
                       std::isfinite(c.penalty) && std::isfinite(c.soft_lookahead);
   if (!finite) {
-    throw std::invalid_argument(
+    RLMPC_THROW(std::invalid_argument, 
         "RlmpcConstraints: every limit, the penalty and soft_lookahead must be finite");
   }
   if (!(c.reset_alpha > 0 && c.reset_alpha < c.soft_alpha && c.soft_alpha <= c.hard_alpha) ||
       !(c.reset_theta > 0 && c.reset_theta < c.soft_theta && c.soft_theta <= c.hard_theta)) {
-    throw std::invalid_argument("RlmpcConstraints: need 0 < reset < soft <= hard for alpha and theta");
+    RLMPC_THROW(std::invalid_argument, "RlmpcConstraints: need 0 < reset < soft <= hard for alpha and theta");
   }
-  if (!(c.soft_lookahead >= 0)) throw std::invalid_argument("RlmpcConstraints: soft_lookahead must be >= 0");
+  if (!(c.soft_lookahead >= 0)) RLMPC_THROW(std::invalid_argument, "RlmpcConstraints: soft_lookahead must be >= 0");
   const Scalar boundary = 5 * c.soft_theta * c.soft_theta + 5 * c.soft_alpha * c.soft_alpha;
   if (!(c.penalty > boundary)) {
-    throw std::invalid_argument("RlmpcConstraints: penalty must exceed the stage cost at the soft boundary");
+    RLMPC_THROW(std::invalid_argument, "RlmpcConstraints: penalty must exceed the stage cost at the soft boundary");
   }
 }
 

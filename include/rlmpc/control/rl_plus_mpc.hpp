@@ -17,6 +17,7 @@
 #include "rlmpc/control/input_range.hpp"
 #include "rlmpc/control/rl_policy_types.hpp"
 #include "rlmpc/control/rlmpc_observation.hpp"
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/core/policy.hpp"
 #include "rlmpc/nn/mlp.hpp"
 
@@ -50,7 +51,7 @@ class RlPlusMpc : public RlObservationPolicy<RlPlusMpc<Network, Actor, N, Factor
             double input_range = kDefaultInputRange)
       : nnmpc_(nnmpc), actor_(actor), saturation_(saturation), input_range_(input_range) {
     if (!(saturation > 0) || !std::isfinite(static_cast<double>(saturation))) {
-      throw std::invalid_argument("RlPlusMpc: saturation must be finite and > 0");
+      RLMPC_THROW(std::invalid_argument, "RlPlusMpc: saturation must be finite and > 0");
     }
     validate_input_range(input_range, "RlPlusMpc");
   }

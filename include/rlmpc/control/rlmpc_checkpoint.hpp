@@ -27,6 +27,7 @@
 #include <utility>
 #include <vector>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/detail/message.hpp"
 
 namespace rlmpc {
@@ -59,7 +60,9 @@ struct CheckpointSettings {
 
 // std::invalid_argument naming the field ("CheckpointSettings: eval_every must be >= 1").
 inline void validate(const CheckpointSettings& s) {
-  const auto fail = [](const char* what) { throw std::invalid_argument(detail::message("CheckpointSettings: ", what)); };
+  const auto fail = [](const char* what) {
+    RLMPC_THROW_DETAIL(std::invalid_argument, what, detail::message("CheckpointSettings: ", what));
+  };
   if (s.selection != CheckpointSelection::Evaluation && s.selection != CheckpointSelection::Return &&
       s.selection != CheckpointSelection::Last) {
     fail("selection must be Evaluation, Return or Last");
@@ -176,7 +179,7 @@ class RlmpcCheckpoint {
   static CheckpointSettings checked(const CheckpointSettings& s, double revert) {
     validate(s);
     if (!(revert >= 0) || !std::isfinite(revert)) {
-      throw std::invalid_argument("RlmpcCheckpoint: revert must be finite and >= 0");
+      RLMPC_THROW(std::invalid_argument, "RlmpcCheckpoint: revert must be finite and >= 0");
     }
     return s;
   }

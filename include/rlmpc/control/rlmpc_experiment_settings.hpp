@@ -15,6 +15,7 @@
 
 #include "rlmpc/control/rlmpc_checkpoint.hpp"
 #include "rlmpc/control/rlmpc_trainer.hpp"
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/io/lab_profile.hpp"
 #include "rlmpc/io/simulated_qube.hpp"
@@ -65,7 +66,7 @@ struct RlmpcExperimentSettings {
 // std::invalid_argument naming the field ("RlmpcExperimentSettings: tau must lie in (0, 1]").
 inline void validate(const RlmpcExperimentSettings& s) {
   const auto fail = [](const char* what) {
-    throw std::invalid_argument(detail::message("RlmpcExperimentSettings: ", what));
+    RLMPC_THROW_DETAIL(std::invalid_argument, what, detail::message("RlmpcExperimentSettings: ", what));
   };
   const auto in = [](float v, float lo, float hi, bool lo_open) {
     return std::isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi;
@@ -86,11 +87,15 @@ inline void validate(const RlmpcExperimentSettings& s) {
   if (!(s.recovery_rate > 0)) fail("recovery_rate must be > 0 (infinity: the paper's reset)");
   if (!(s.shield_alpha > 0) || !std::isfinite(s.shield_alpha)) fail("shield_alpha must be finite and > 0");
   if (!(s.shield_theta > 0) || !std::isfinite(s.shield_theta)) fail("shield_theta must be finite and > 0");
+#ifdef RLMPC_NO_EXCEPTIONS
+  validate(s.checkpoint);  // the handler names the checkpoint's own check
+#else
   try {
     validate(s.checkpoint);
   } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(detail::message("RlmpcExperimentSettings: checkpoint: ", e.what()));
+    RLMPC_THROW(std::invalid_argument, detail::message("RlmpcExperimentSettings: checkpoint: ", e.what()));
   }
+#endif
 }
 
 // The learner of one phase: train_actor false in phase 1 (the actor frozen).

@@ -30,6 +30,7 @@
 #include "rlmpc/control/rlmpc_experiment_settings.hpp"
 #include "rlmpc/control/rlmpc_lab_evaluation.hpp"
 #include "rlmpc/control/rlmpc_training_run.hpp"
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/eval/csv_log.hpp"
 #include "rlmpc/model/qube_servo2.hpp"
@@ -49,14 +50,14 @@ struct RlmpcTable3Settings {
 
 // std::invalid_argument naming the field.
 inline void validate(const RlmpcTable3Settings& s) {
-  if (s.amplitudes.empty()) throw std::invalid_argument("RlmpcTable3Settings: amplitudes must not be empty");
+  if (s.amplitudes.empty()) RLMPC_THROW(std::invalid_argument, "RlmpcTable3Settings: amplitudes must not be empty");
   for (double a : s.amplitudes) {
     if (!(a >= 0) || !std::isfinite(a)) {
-      throw std::invalid_argument("RlmpcTable3Settings: amplitudes must be finite and >= 0");
+      RLMPC_THROW(std::invalid_argument, "RlmpcTable3Settings: amplitudes must be finite and >= 0");
     }
   }
-  if (s.seeds < 1) throw std::invalid_argument("RlmpcTable3Settings: seeds must be >= 1");
-  if (s.first_seed < 0) throw std::invalid_argument("RlmpcTable3Settings: first_seed must be >= 0");
+  if (s.seeds < 1) RLMPC_THROW(std::invalid_argument, "RlmpcTable3Settings: seeds must be >= 1");
+  if (s.first_seed < 0) RLMPC_THROW(std::invalid_argument, "RlmpcTable3Settings: first_seed must be >= 0");
 }
 
 struct CostSpread {
@@ -69,10 +70,10 @@ struct CostSpread {
 // there is no seed or a seed lacks that amplitude.
 [[nodiscard]] inline CostSpread rlmpc_cost_spread(const std::vector<std::vector<double>>& per_seed,
                                                   std::size_t amplitude) {
-  if (per_seed.empty()) throw std::invalid_argument("rlmpc_cost_spread: no seed");
+  if (per_seed.empty()) RLMPC_THROW(std::invalid_argument, "rlmpc_cost_spread: no seed");
   CostSpread s{0, std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
   for (const auto& v : per_seed) {
-    if (amplitude >= v.size()) throw std::invalid_argument("rlmpc_cost_spread: amplitude index out of range");
+    if (amplitude >= v.size()) RLMPC_THROW(std::invalid_argument, "rlmpc_cost_spread: amplitude index out of range");
     s.mean += v[amplitude] / static_cast<double>(per_seed.size());
     s.min = std::min(s.min, v[amplitude]);
     s.max = std::max(s.max, v[amplitude]);

@@ -50,6 +50,7 @@
 #include "rlmpc/control/rl_policy_types.hpp"
 #include "rlmpc/control/rlmpc_observation.hpp"
 #include "rlmpc/control/safety_supervisor.hpp"
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/eval/average_cost.hpp"
 #include "rlmpc/io/plant_io.hpp"
 #include "rlmpc/io/state_estimator.hpp"
@@ -338,26 +339,29 @@ class RlmpcTrainer : public RlPolicyTypes<Network, N, Factor> {
     validate(s.shield, s.supervisor.constraints.hard_alpha, s.supervisor.constraints.hard_theta);
     const auto finite = [](Scalar v) { return std::isfinite(static_cast<double>(v)); };
     if (!(s.sample_time > 0) || !finite(s.sample_time)) {
-      throw std::invalid_argument("RlmpcTrainerSettings: sample_time must be finite and > 0");
+      RLMPC_THROW(std::invalid_argument, "RlmpcTrainerSettings: sample_time must be finite and > 0");
     }
     if (s.updates_per_step < 0 || s.updates_per_step > 1000) {
-      throw std::invalid_argument("RlmpcTrainerSettings: updates_per_step must lie in [0, 1000]");
+      RLMPC_THROW(std::invalid_argument, "RlmpcTrainerSettings: updates_per_step must lie in [0, 1000]");
     }
-    if (s.max_recovery_steps < 1) throw std::invalid_argument("RlmpcTrainerSettings: max_recovery_steps must be >= 1");
+    if (s.max_recovery_steps < 1)
+      RLMPC_THROW(std::invalid_argument, "RlmpcTrainerSettings: max_recovery_steps must be >= 1");
     if (!(s.saturation > 0) || !finite(s.saturation)) {
-      throw std::invalid_argument("RlmpcTrainerSettings: saturation must be finite and > 0");
+      RLMPC_THROW(std::invalid_argument, "RlmpcTrainerSettings: saturation must be finite and > 0");
     }
     if (!(s.recovery_reference_rate > 0)) {
-      throw std::invalid_argument("RlmpcTrainerSettings: recovery_reference_rate must be > 0 (infinity: the paper's reset)");
+      RLMPC_THROW(std::invalid_argument,
+          "RlmpcTrainerSettings: recovery_reference_rate must be > 0 (infinity: the paper's reset)");
     }
     if (!(s.reward_scale > 0) || !finite(s.reward_scale)) {
-      throw std::invalid_argument("RlmpcTrainerSettings: reward_scale must be finite and > 0");
+      RLMPC_THROW(std::invalid_argument, "RlmpcTrainerSettings: reward_scale must be finite and > 0");
     }
     if (!(s.reference.amplitude_spread >= 0) || !finite(s.reference.amplitude_spread)) {
-      throw std::invalid_argument("RlmpcTrainerSettings: reference.amplitude_spread must be finite and >= 0");
+      RLMPC_THROW(std::invalid_argument, "RlmpcTrainerSettings: reference.amplitude_spread must be finite and >= 0");
     }
     if (!finite(s.reference.amplitude) || !finite(s.reference.angular_frequency) || !finite(s.reference.offset)) {
-      throw std::invalid_argument("RlmpcTrainerSettings: reference amplitude, angular_frequency and offset must be finite");
+      RLMPC_THROW(std::invalid_argument,
+          "RlmpcTrainerSettings: reference amplitude, angular_frequency and offset must be finite");
     }
     return s;
   }

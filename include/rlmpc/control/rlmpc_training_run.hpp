@@ -46,6 +46,7 @@
 #include "rlmpc/control/rlmpc_trainer.hpp"
 #include "rlmpc/control/safety_supervisor.hpp"
 #include "rlmpc/control/warm_start_rl.hpp"
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/io/simulated_qube.hpp"
 #include "rlmpc/model/qube_servo2.hpp"
 #include "rlmpc/model/zoh_discretization.hpp"
@@ -341,7 +342,7 @@ void write_returns_csv(const RlmpcTrainingRun<Net>& run, const std::filesystem::
     }
   }
   f.close();
-  if (!f) throw std::runtime_error(detail::message("writing ", path.string(), " failed"));
+  if (!f) RLMPC_THROW(std::runtime_error, detail::message("writing ", path.string(), " failed"));
 }
 
 }  // namespace rlmpc

@@ -26,6 +26,7 @@
 #include <Eigen/Core>
 
 #include "rlmpc/control/reward.hpp"
+#include "rlmpc/core/error.hpp"
 
 namespace rlmpc {
 
@@ -87,10 +88,10 @@ struct SupervisorSettings {
 template <typename Scalar>
 void validate(const SupervisorSettings<Scalar>& s) {
   validate(s.constraints);
-  if (s.episode_steps < 1) throw std::invalid_argument("SupervisorSettings: episode_steps must be >= 1");
-  if (s.settle_steps < 1) throw std::invalid_argument("SupervisorSettings: settle_steps must be >= 1");
+  if (s.episode_steps < 1) RLMPC_THROW(std::invalid_argument, "SupervisorSettings: episode_steps must be >= 1");
+  if (s.settle_steps < 1) RLMPC_THROW(std::invalid_argument, "SupervisorSettings: settle_steps must be >= 1");
   if (!(s.settle_velocity > 0)) {
-    throw std::invalid_argument("SupervisorSettings: settle_velocity must be > 0 (+inf: no check)");
+    RLMPC_THROW(std::invalid_argument, "SupervisorSettings: settle_velocity must be > 0 (+inf: no check)");
   }
 }
 

@@ -21,6 +21,7 @@
 #include "rlmpc/control/input_range.hpp"
 #include "rlmpc/control/rl_policy_types.hpp"
 #include "rlmpc/control/rlmpc_observation.hpp"
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/core/policy.hpp"
 #include "rlmpc/nn/mlp.hpp"
 
@@ -43,7 +44,7 @@ template <typename Net>
                     std::is_same_v<typename LastLayer::ActivationType, TanhExact>,
                 "warm_start_actor: the output layer must be tanh");
   if (!(bound > 0) || !std::isfinite(static_cast<double>(bound))) {
-    throw std::invalid_argument("warm_start_actor: the bound must be finite and > 0");
+    RLMPC_THROW(std::invalid_argument, "warm_start_actor: the bound must be finite and > 0");
   }
   Net actor = nnmpc;
   actor.output_scale().setConstant(bound);
@@ -52,7 +53,7 @@ template <typename Net>
   constexpr int kOut = LastLayer::kOutputs;
   const Eigen::Index m = observations.cols();
   if (m < 4 * (kHidden + 1)) {
-    throw std::invalid_argument("warm_start_actor: need at least 4 (hidden + 1) observations for the refit");
+    RLMPC_THROW(std::invalid_argument, "warm_start_actor: need at least 4 (hidden + 1) observations for the refit");
   }
   // Hidden features h (the last layer's input) and the wanted pre-activations, in double.
   using MatrixXd = Eigen::MatrixXd;

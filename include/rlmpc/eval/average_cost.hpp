@@ -10,6 +10,8 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/core/error.hpp"
+
 namespace rlmpc {
 
 // Weights of the stage cost; defaults are the paper's (arm-angle tracking error, pendulum
@@ -54,22 +56,23 @@ class AverageCost {
               StageCostWeights<Scalar> weights = {})
       : start_(window_start), end_(window_end), sample_time_(sample_time), weights_(weights) {
     if (!std::isfinite(window_start) || !std::isfinite(window_end) || !(window_start < window_end)) {
-      throw std::invalid_argument("AverageCost: the cost window must be finite with t_s < t_f");
+      RLMPC_THROW(std::invalid_argument, "AverageCost: the cost window must be finite with t_s < t_f");
     }
     if (!(sample_time > 0) || !std::isfinite(sample_time)) {
-      throw std::invalid_argument("AverageCost: the sample time must be finite and > 0");
+      RLMPC_THROW(std::invalid_argument, "AverageCost: the sample time must be finite and > 0");
     }
     if (!std::isfinite(weights.tracking) || !std::isfinite(weights.regulation) ||
         !std::isfinite(weights.input) || weights.tracking < 0 || weights.regulation < 0 ||
         weights.input < 0 || weights.tracked_state < 0 || weights.regulated_state < 0) {
-      throw std::invalid_argument("AverageCost: weights must be finite and >= 0, indices >= 0");
+      RLMPC_THROW(std::invalid_argument, "AverageCost: weights must be finite and >= 0, indices >= 0");
     }
     // Samples k Ts with t_s - Ts/2 <= k Ts < t_f - Ts/2, k >= 0 (the classification of add()).
     const double half = static_cast<double>(sample_time) / 2;
     const double first = std::max(0.0, std::ceil((static_cast<double>(window_start) - half) /
                                                  static_cast<double>(sample_time)));
     const double end = std::ceil((static_cast<double>(window_end) - half) / static_cast<double>(sample_time));
-    if (!(end < 2147483647.0)) throw std::invalid_argument("AverageCost: the cost window holds too many samples");
+    if (!(end < 2147483647.0))
+      RLMPC_THROW(std::invalid_argument, "AverageCost: the cost window holds too many samples");
     window_samples_ = end > first ? static_cast<int>(end - first) : 0;
   }
 

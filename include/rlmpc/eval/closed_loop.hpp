@@ -16,6 +16,7 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/core/policy.hpp"
 #include "rlmpc/eval/average_cost.hpp"
 #include "rlmpc/eval/plant.hpp"
@@ -90,21 +91,21 @@ class ClosedLoopSimulator {
 
   explicit ClosedLoopSimulator(const ClosedLoopSettings<Scalar>& settings) : settings_(settings) {
     if (settings.steps < 1 || settings.steps > kMaxSteps) {
-      throw std::invalid_argument("ClosedLoopSimulator: steps must lie in [1, 1e7]");
+      RLMPC_THROW(std::invalid_argument, "ClosedLoopSimulator: steps must lie in [1, 1e7]");
     }
     if (!(settings.sample_time > 0) || !std::isfinite(settings.sample_time)) {
-      throw std::invalid_argument("ClosedLoopSimulator: sample time must be finite and positive");
+      RLMPC_THROW(std::invalid_argument, "ClosedLoopSimulator: sample time must be finite and positive");
     }
     if (!std::isfinite(settings.cost_window_start) || !std::isfinite(settings.cost_window_end) ||
         !(settings.cost_window_end > settings.cost_window_start)) {
-      throw std::invalid_argument("ClosedLoopSimulator: cost window must be finite with t_s < t_f");
+      RLMPC_THROW(std::invalid_argument, "ClosedLoopSimulator: cost window must be finite with t_s < t_f");
     }
     if (settings.tracked_state < 0 || settings.tracked_state >= NX) {
-      throw std::invalid_argument("ClosedLoopSimulator: tracked state out of range");
+      RLMPC_THROW(std::invalid_argument, "ClosedLoopSimulator: tracked state out of range");
     }
     const StageCostWeights<Scalar>& w = settings.weights;
     if (w.tracked_state < 0 || w.tracked_state >= NX || w.regulated_state < 0 || w.regulated_state >= NX) {
-      throw std::invalid_argument("ClosedLoopSimulator: a stage-cost weight index is out of range");
+      RLMPC_THROW(std::invalid_argument, "ClosedLoopSimulator: a stage-cost weight index is out of range");
     }
     (void)AverageCost<Scalar>(settings.cost_window_start, settings.cost_window_end,
                               settings.sample_time, settings.weights);  // its checks, at set-up

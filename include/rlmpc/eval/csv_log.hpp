@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/eval/closed_loop.hpp"
 
@@ -21,10 +22,10 @@ void write_csv(const ClosedLoopLog<NX, NU, Scalar>& log, const std::filesystem::
   if (log.steps < 0 || log.steps > log.capacity() || log.state.cols() < log.steps ||
       log.input.cols() < log.steps || log.reference.cols() < log.steps ||
       log.status.size() < static_cast<std::size_t>(log.steps)) {
-    throw std::invalid_argument("write_csv: log.steps exceeds the log's storage");
+    RLMPC_THROW(std::invalid_argument, "write_csv: log.steps exceeds the log's storage");
   }
   std::FILE* file = std::fopen(path.string().c_str(), "w");
-  if (file == nullptr) throw std::runtime_error(detail::message("write_csv: cannot open ", path.string()));
+  if (file == nullptr) RLMPC_THROW(std::runtime_error, detail::message("write_csv: cannot open ", path.string()));
   std::fprintf(file, "t");
   for (int i = 0; i < NX; ++i) std::fprintf(file, ",x%d", i + 1);
   for (int i = 0; i < NU; ++i) std::fprintf(file, ",u%d", i + 1);
@@ -38,7 +39,7 @@ void write_csv(const ClosedLoopLog<NX, NU, Scalar>& log, const std::filesystem::
   }
   const bool ok = std::ferror(file) == 0;
   if (std::fclose(file) != 0 || !ok) {
-    throw std::runtime_error(detail::message("write_csv: error writing ", path.string()));
+    RLMPC_THROW(std::runtime_error, detail::message("write_csv: error writing ", path.string()));
   }
 }
 

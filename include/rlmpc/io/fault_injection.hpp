@@ -10,6 +10,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "rlmpc/core/error.hpp"
+
 namespace rlmpc {
 
 enum class FaultKind : std::uint8_t {
@@ -56,7 +58,7 @@ struct FaultSchedule {
 
   // Set-up only: throws std::length_error when full.
   FaultSchedule& add(const FaultEvent<Scalar>& event) {
-    if (count >= kCapacity) throw std::length_error("FaultSchedule: at most 8 faults");
+    if (count >= kCapacity) RLMPC_THROW(std::length_error, "FaultSchedule: at most 8 faults");
     events[static_cast<std::size_t>(count++)] = event;
     return *this;
   }

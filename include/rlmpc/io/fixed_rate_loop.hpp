@@ -34,6 +34,7 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/core/policy.hpp"
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/eval/average_cost.hpp"
@@ -279,7 +280,7 @@ class FixedRateLoop {
   // Returns the shape's settings, from which the estimator is built.
   static const typename Shape::Settings& validated(const Settings& s) {
     const auto require = [](bool ok, const auto&... what) {
-      if (!ok) throw std::invalid_argument(detail::message("FixedRateLoop: ", what...));
+      if (!ok) RLMPC_THROW(std::invalid_argument, detail::message("FixedRateLoop: ", what...));
     };
     const auto finite_positive = [](auto v) {
       return v > decltype(v)(0) && std::isfinite(static_cast<double>(v));

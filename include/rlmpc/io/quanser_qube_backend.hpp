@@ -18,6 +18,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/io/loop_clock.hpp"
 #include "rlmpc/io/plant_io.hpp"
@@ -83,7 +84,7 @@ class QuanserQubeBackend {
   // Throws std::runtime_error with the failing call's name.
   explicit QuanserQubeBackend(const QuanserQubeSettings& settings = {}) : settings_(settings) {
     if (Hil::open(settings.card_type.c_str(), settings.card_identifier.c_str(), &card_) < 0) {
-      throw std::runtime_error(detail::message("QuanserQubeBackend: hil_open(", settings.card_type, ", ",
+      RLMPC_THROW(std::runtime_error, detail::message("QuanserQubeBackend: hil_open(", settings.card_type, ", ",
                                                settings.card_identifier, ") failed (is the QUBE connected?)"));
     }
     const std::int32_t zero_counts[2] = {0, 0};
@@ -93,7 +94,7 @@ class QuanserQubeBackend {
         Hil::watchdog_set_expiration_state(card_, kAnalog, 1, safe_volts, kDigital, 1, safe_enable) < 0 ||
         Hil::watchdog_start(card_, settings.watchdog_timeout) < 0) {
       Hil::close(card_);
-      throw std::runtime_error("QuanserQubeBackend: encoder reset or watchdog set-up failed");
+      RLMPC_THROW(std::runtime_error, "QuanserQubeBackend: encoder reset or watchdog set-up failed");
     }
   }
   QuanserQubeBackend(const QuanserQubeBackend&) = delete;

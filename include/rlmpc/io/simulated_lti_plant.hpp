@@ -20,6 +20,7 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/io/loop_clock.hpp"
 #include "rlmpc/io/loop_plant_shape.hpp"
 #include "rlmpc/io/plant_io.hpp"
@@ -55,13 +56,13 @@ class SimulatedLtiPlant {
       : settings_(settings), clock_(clock) {
     const auto& s = settings_;
     if (!s.model.A.allFinite() || !s.model.B.allFinite() || !s.output.allFinite()) {
-      throw std::invalid_argument("SimulatedLtiPlant: model.A, model.B and output must be finite");
+      RLMPC_THROW(std::invalid_argument, "SimulatedLtiPlant: model.A, model.B and output must be finite");
     }
     if (!(s.max_integration_step > 0) || !std::isfinite(s.max_integration_step)) {
-      throw std::invalid_argument("SimulatedLtiPlant: max_integration_step must be finite and > 0");
+      RLMPC_THROW(std::invalid_argument, "SimulatedLtiPlant: max_integration_step must be finite and > 0");
     }
     if (!(s.input_limit > 0) || !std::isfinite(static_cast<double>(s.input_limit))) {
-      throw std::invalid_argument("SimulatedLtiPlant: input_limit must be finite and > 0");
+      RLMPC_THROW(std::invalid_argument, "SimulatedLtiPlant: input_limit must be finite and > 0");
     }
     reset(State::Zero());
   }

@@ -35,6 +35,7 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/io/fault_injection.hpp"
 #include "rlmpc/io/loop_clock.hpp"
 #include "rlmpc/io/plant_io.hpp"
@@ -87,26 +88,26 @@ class SimulatedQube {
     if (!(s.sample_time > 0) || !(s.max_integration_step > 0) ||
         !std::isfinite(static_cast<double>(s.sample_time)) ||
         !std::isfinite(static_cast<double>(s.max_integration_step))) {
-      throw std::invalid_argument("SimulatedQube: sample_time and max_integration_step must be finite and > 0");
+      RLMPC_THROW(std::invalid_argument, "SimulatedQube: sample_time and max_integration_step must be finite and > 0");
     }
     if (s.faults.count < 0 || s.faults.count > FaultSchedule<Scalar>::kCapacity) {
-      throw std::invalid_argument("SimulatedQube: faults.count must lie in [0, FaultSchedule::kCapacity]");
+      RLMPC_THROW(std::invalid_argument, "SimulatedQube: faults.count must lie in [0, FaultSchedule::kCapacity]");
     }
     if (!std::isfinite(static_cast<double>(s.amplifier_limit)) ||
         !std::isfinite(static_cast<double>(s.measurement_noise)) ||
         !std::isfinite(static_cast<double>(s.encoder_resolution))) {
-      throw std::invalid_argument("SimulatedQube: amplifier_limit, noise and resolution must be finite");
+      RLMPC_THROW(std::invalid_argument, "SimulatedQube: amplifier_limit, noise and resolution must be finite");
     }
     if (s.actuation_delay < 0 || s.actuation_delay > kMaxDelay) {
-      throw std::invalid_argument("SimulatedQube: actuation_delay must be within 0..32 samples");
+      RLMPC_THROW(std::invalid_argument, "SimulatedQube: actuation_delay must be within 0..32 samples");
     }
     if (!(s.amplifier_limit > 0) || !(s.parameters.back_emf_constant > 0) ||
         !(s.parameters.motor_resistance > 0)) {
-      throw std::invalid_argument("SimulatedQube: amplifier_limit, k_m and R_m must be > 0");
+      RLMPC_THROW(std::invalid_argument, "SimulatedQube: amplifier_limit, k_m and R_m must be > 0");
     }
     if (s.arm_coulomb_friction < 0 || s.arm_viscous_friction < 0 || s.measurement_noise < 0 ||
         s.encoder_resolution < 0 || !(s.friction_smoothing_velocity > 0)) {
-      throw std::invalid_argument(
+      RLMPC_THROW(std::invalid_argument, 
           "SimulatedQube: friction, noise and resolution must be >= 0, smoothing velocity > 0");
     }
     reset(State::Zero());

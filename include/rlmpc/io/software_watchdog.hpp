@@ -20,6 +20,8 @@
 #include <thread>
 #include <utility>
 
+#include "rlmpc/core/error.hpp"
+
 namespace rlmpc {
 
 class SoftwareWatchdog {
@@ -72,7 +74,7 @@ class SoftwareWatchdog {
   static std::chrono::nanoseconds checked(std::chrono::nanoseconds timeout,
                                           const std::function<void()>& on_expire) {
     if (timeout < std::chrono::nanoseconds(4) || !on_expire) {
-      throw std::invalid_argument("SoftwareWatchdog: need a timeout >= 4 ns and an on_expire action");
+      RLMPC_THROW(std::invalid_argument, "SoftwareWatchdog: need a timeout >= 4 ns and an on_expire action");
     }
     return timeout;
   }

@@ -17,6 +17,8 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/core/error.hpp"
+
 namespace rlmpc {
 
 // Returns e^m. Throws std::invalid_argument if m is not square or has NaN/Inf entries.
@@ -24,8 +26,8 @@ namespace rlmpc {
 template <int N>
 [[nodiscard]] Eigen::Matrix<double, N, N> matrix_exponential(const Eigen::Matrix<double, N, N>& m) {
   using Matrix = Eigen::Matrix<double, N, N>;
-  if (m.rows() != m.cols()) throw std::invalid_argument("matrix_exponential: the matrix must be square");
-  if (!m.allFinite()) throw std::invalid_argument("matrix_exponential: the matrix contains NaN or Inf");
+  if (m.rows() != m.cols()) RLMPC_THROW(std::invalid_argument, "matrix_exponential: the matrix must be square");
+  if (!m.allFinite()) RLMPC_THROW(std::invalid_argument, "matrix_exponential: the matrix contains NaN or Inf");
   const auto inf_norm = [](const Matrix& x) { return x.cwiseAbs().rowwise().sum().maxCoeff(); };
   const double norm = m.size() == 0 ? 0.0 : inf_norm(m);
   int squarings = 0;

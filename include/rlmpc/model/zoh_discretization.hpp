@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/model/lti_model.hpp"
 #include "rlmpc/model/matrix_exponential.hpp"
@@ -26,10 +27,10 @@ template <int NX, int NU, typename Scalar>
 [[nodiscard]] DiscreteLtiModel<NX, NU, Scalar> discretize_zoh(
     const ContinuousLtiModel<NX, NU, Scalar>& model, Scalar sample_time) {
   if (!(sample_time > Scalar(0)) || !std::isfinite(static_cast<double>(sample_time))) {
-    throw std::invalid_argument("discretize_zoh: sample time must be positive and finite");
+    RLMPC_THROW(std::invalid_argument, "discretize_zoh: sample time must be positive and finite");
   }
   if (!model.A.allFinite() || !model.B.allFinite()) {
-    throw std::invalid_argument("discretize_zoh: model matrices contain NaN or Inf");
+    RLMPC_THROW(std::invalid_argument, "discretize_zoh: model matrices contain NaN or Inf");
   }
   constexpr int kAugmented = NX + NU;
   using Augmented = Eigen::Matrix<double, kAugmented, kAugmented>;
@@ -44,7 +45,7 @@ template <int NX, int NU, typename Scalar>
   // An unstable mode over a long sample time overflows e^{A_s T} (the QUBE's pendulum pole,
   // 13.6 rad/s, does at T = 60 s: e^{816}); so can the cast to a narrower Scalar.
   if (!discrete.A.allFinite() || !discrete.B.allFinite()) {
-    throw std::invalid_argument(detail::message(
+    RLMPC_THROW(std::invalid_argument, detail::message(
         "discretize_zoh: the discretized matrices overflow (non-finite A or B) at sample time ",
         static_cast<double>(sample_time),
         " s; an unstable mode grows beyond the floating-point range over one sample"));

@@ -36,6 +36,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/model/lti_model.hpp"
 #include "rlmpc/mpc/mpc_settings.hpp"
@@ -359,8 +360,8 @@ class CondensedQp {
   }
 
  private:
-  static void require(bool ok, const std::string& what) {
-    if (!ok) throw std::invalid_argument(detail::message("Mpc settings: ", what));
+  static void require(bool ok, const char* what) {
+    if (!ok) RLMPC_THROW_DETAIL(std::invalid_argument, what, detail::message("Mpc settings: ", what));
   }
 
   static bool symmetric(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& m) {
@@ -503,7 +504,7 @@ class CondensedQp {
     // The unconstrained plan (eps = 0): U* = -H_UU^{-1} f_U, X_c* = e_c'(Phi x0 + Gamma U*).
     const Eigen::LLT<DynamicMatrix> llt(huu);
     if (llt.info() != Eigen::Success) {
-      throw std::invalid_argument("Mpc settings: the condensed Hessian is not positive definite");
+      RLMPC_THROW(std::invalid_argument, "Mpc settings: the condensed Hessian is not positive definite");
     }
     const DynamicMatrix kx = -llt.solve(DynamicMatrix(state_gain_));
     const DynamicMatrix kr = -llt.solve(reference_gain_);

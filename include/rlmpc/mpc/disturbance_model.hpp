@@ -18,6 +18,7 @@
 #include <Eigen/Core>
 #include <Eigen/QR>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/model/lti_model.hpp"
 
@@ -77,11 +78,11 @@ struct DisturbanceModel {
   // detectable (rank condition above).
   void require_detectable() const {
     if (!model.A.allFinite() || !model.B.allFinite() || !Bd.allFinite() || !Cd.allFinite()) {
-      throw std::invalid_argument("DisturbanceModel: A, B, Bd and Cd must be finite");
+      RLMPC_THROW(std::invalid_argument, "DisturbanceModel: A, B, Bd and Cd must be finite");
     }
     const int rank = detectability_rank();
     if (rank < NX + ND) {
-      throw std::invalid_argument(detail::message(
+      RLMPC_THROW(std::invalid_argument, detail::message(
           "DisturbanceModel: the augmented model is not detectable: rank [I - A, -Bd; C, Cd] = ",
           rank, " < NX + ND = ", NX + ND,
           " (Pannocchia and Rawlings 2003); e.g. an output disturbance on a state that the model "
@@ -110,7 +111,7 @@ template <int ND, int NX, int NU, typename Scalar>
   for (int s = 0; s < ND; ++s) {
     const int c = components[static_cast<std::size_t>(s)];
     if (c < 0 || c >= NX || (dm.Cd.row(c).array() != Scalar(0)).any()) {
-      throw std::invalid_argument(detail::message(
+      RLMPC_THROW(std::invalid_argument, detail::message(
           "output_disturbance_model: component ", c, " is outside [0, ", NX, ") or repeated"));
     }
     dm.Cd(c, s) = Scalar(1);

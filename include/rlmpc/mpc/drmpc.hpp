@@ -17,6 +17,7 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/core/policy.hpp"
 #include "rlmpc/mpc/linear_mpc.hpp"
 #include "rlmpc/reference/downsampler.hpp"
@@ -126,7 +127,7 @@ Drmpc<NX, NU, N, Factor, ScalarType, NS>::Drmpc(const Model& model, const Settin
                                                 const DrmpcSettings& drmpc)
     : mpc_(model, settings), extrapolator_(drmpc.method), drmpc_(drmpc) {
   if (drmpc.tracked_state < 0 || drmpc.tracked_state >= NX) {
-    throw std::invalid_argument("Drmpc: tracked state out of range");
+    RLMPC_THROW(std::invalid_argument, "Drmpc: tracked state out of range");
   }
   const auto& problem = mpc_.problem();
   // Window columns 1..N enter the MPC (column 0 is the reference of the measured x(0)).

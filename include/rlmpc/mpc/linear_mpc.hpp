@@ -20,6 +20,7 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/core/policy.hpp"
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/model/lti_model.hpp"
@@ -454,7 +455,7 @@ Mpc<NX, NU, N, ScalarType, NS, RateBounds>::Mpc(const Model& model, const Settin
     : problem_(model, settings) {
   if (settings.require_stabilizable) {
     if (const auto part = uncontrollable_unstable_part(model)) {
-      throw std::invalid_argument(detail::message(
+      RLMPC_THROW(std::invalid_argument, detail::message(
           "Mpc: the model (A, B) is not stabilisable: the input cannot move a part of the state "
           "of dimension ", part->dimension, " whose spectral radius ", part->spectral_radius,
           " is >= 1; set MpcSettings::require_stabilizable = false to accept it"));
@@ -466,11 +467,11 @@ Mpc<NX, NU, N, ScalarType, NS, RateBounds>::Mpc(const Model& model, const Settin
                    problem_.settings().state_lower.allFinite() &&
                    problem_.settings().state_upper.allFinite();
   if (solver_.set_hessian(problem_.hessian()) != QpStatus::Optimal) {
-    throw std::runtime_error("Mpc: the condensed Hessian is not positive definite");
+    RLMPC_THROW(std::runtime_error, "Mpc: the condensed Hessian is not positive definite");
   }
   if constexpr (kRows > 0) {
     if (solver_.set_constraints(problem_.constraint_matrix()) != QpStatus::Optimal) {
-      throw std::runtime_error("Mpc: the solver rejected the constraint matrix");
+      RLMPC_THROW(std::runtime_error, "Mpc: the solver rejected the constraint matrix");
     }
   }
   solver_.settings().max_iterations = settings.max_iterations;

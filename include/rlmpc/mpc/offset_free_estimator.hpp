@@ -12,6 +12,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/mpc/disturbance_model.hpp"
 #include "rlmpc/mpc/steady_state_kalman.hpp"
 #include "rlmpc/mpc/target_calculation.hpp"
@@ -42,7 +43,7 @@ template <int NX, int NU, int ND, typename Scalar>
     const OffsetFreeSettings<NX, NU, ND, Scalar>& s) {
   if (!s.disturbance_noise.allFinite() || !(s.disturbance_noise == s.disturbance_noise.transpose()) ||
       Eigen::LLT<Eigen::Matrix<Scalar, ND, ND>>(s.disturbance_noise).info() != Eigen::Success) {
-    throw std::invalid_argument(
+    RLMPC_THROW(std::invalid_argument, 
         "OffsetFreeSettings: disturbance_noise must be finite, symmetric positive definite (a "
         "disturbance state without noise is never re-estimated)");
   }

@@ -22,6 +22,7 @@
 #include <Eigen/Core>
 #include <Eigen/LU>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/detail/message.hpp"
 
 namespace rlmpc {
@@ -66,7 +67,7 @@ class SteadyStateKalman {
         return;
       }
     }
-    throw std::runtime_error(
+    RLMPC_THROW(std::runtime_error, 
         "SteadyStateKalman: the Riccati iteration did not converge (is (C, A) detectable, and "
         "does W excite every marginally stable mode, e.g. each disturbance state?)");
   }
@@ -91,7 +92,7 @@ class SteadyStateKalman {
 
  private:
   static void require(bool ok, const char* what) {
-    if (!ok) throw std::invalid_argument(detail::message("SteadyStateKalman: ", what));
+    if (!ok) RLMPC_THROW_DETAIL(std::invalid_argument, what, detail::message("SteadyStateKalman: ", what));
   }
   template <typename M>
   static bool symmetric(const M& m) {

@@ -18,6 +18,7 @@
 #include <Eigen/Core>
 #include <Eigen/LU>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/mpc/disturbance_model.hpp"
 
@@ -43,14 +44,14 @@ class TargetCalculation {
     for (int k = 0; k < NU; ++k) {
       const int c = tracked_[static_cast<std::size_t>(k)];
       if (c < 0 || c >= NX || (h.col(c).array() != Scalar(0)).any()) {
-        throw std::invalid_argument(detail::message(
+        RLMPC_THROW(std::invalid_argument, detail::message(
             "TargetCalculation: tracked state ", c, " is outside [0, ", NX, ") or repeated"));
       }
       h(k, c) = Scalar(1);
     }
     if (!dm.model.A.allFinite() || !dm.model.B.allFinite() || !dm.Bd.allFinite() ||
         !dm.Cd.allFinite()) {
-      throw std::invalid_argument("TargetCalculation: A, B, Bd and Cd must be finite");
+      RLMPC_THROW(std::invalid_argument, "TargetCalculation: A, B, Bd and Cd must be finite");
     }
     Eigen::Matrix<Scalar, kSize, kSize> m = Eigen::Matrix<Scalar, kSize, kSize>::Zero();
     m.template topLeftCorner<NX, NX>() = Eigen::Matrix<Scalar, NX, NX>::Identity() - dm.model.A;
@@ -59,7 +60,7 @@ class TargetCalculation {
     Eigen::FullPivLU<Eigen::Matrix<Scalar, kSize, kSize>> lu(m);
     lu.setThreshold(Scalar(1e-9));
     if (lu.rank() < kSize) {
-      throw std::invalid_argument(detail::message(
+      RLMPC_THROW(std::invalid_argument, detail::message(
           "TargetCalculation: the steady-state target problem is singular: rank [I - A, -B; H, 0] = ",
           static_cast<int>(lu.rank()), " < NX + NU = ", kSize,
           ": the inputs cannot hold the tracked states at arbitrary set points"));

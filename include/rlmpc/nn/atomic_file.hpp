@@ -31,6 +31,7 @@
 #define RLMPC_ATOMIC_FILE_POSIX 1
 #endif
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/detail/message.hpp"
 
 namespace rlmpc {
@@ -54,7 +55,7 @@ inline std::string temporary_path_for(const std::string& path) {
 // Replaces path by the `size` bytes at `data` (header comment).
 inline void write_file_atomically(const std::string& path, const void* data, std::size_t size) {
   namespace fs = std::filesystem;
-  const auto error = [&](const std::string& why) { throw std::runtime_error(detail::message(path, ": ", why)); };
+  const auto error = [&](const std::string& why) { RLMPC_THROW(std::runtime_error, detail::message(path, ": ", why)); };
   std::error_code ec;
   if (fs::is_directory(path, ec)) error("is a directory, cannot write a file over it");
 

@@ -21,6 +21,7 @@
 #include <string>
 #include <system_error>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/nn/atomic_file.hpp"
 #include "rlmpc/nn/mlp.hpp"
@@ -37,7 +38,7 @@ std::string hex_literal(Scalar v) {
   char buffer[64];
   const bool negative = std::signbit(v);
   const auto r = std::to_chars(buffer, buffer + sizeof(buffer), negative ? -v : v, std::chars_format::hex);
-  if (r.ec != std::errc()) throw std::runtime_error("export_weights_header: cannot format a value");
+  if (r.ec != std::errc()) RLMPC_THROW(std::runtime_error, "export_weights_header: cannot format a value");
   std::string s = (negative ? "-0x" : "0x") + std::string(buffer, r.ptr);
   if constexpr (std::is_same_v<Scalar, float>) s += "f";
   return s;
@@ -78,11 +79,12 @@ template <typename Scalar, typename... Layers>
 std::string weights_header_text(const Mlp<Scalar, Layers...>& net, const std::string& identifier) {
   using Net = Mlp<Scalar, Layers...>;
   if (!detail::valid_identifier(identifier)) {
-    throw std::invalid_argument(detail::message("export_weights_header: '", identifier, "' is not a C++ identifier"));
+    RLMPC_THROW(std::invalid_argument,
+        detail::message("export_weights_header: '", identifier, "' is not a C++ identifier"));
   }
   const std::string problem = parameter_problem(net);
   if (!problem.empty()) {
-    throw std::runtime_error(detail::message("export_weights_header: refusing a network whose ", problem));
+    RLMPC_THROW(std::runtime_error, detail::message("export_weights_header: refusing a network whose ", problem));
   }
   std::ostringstream out;
   const char* scalar = std::is_same_v<Scalar, float> ? "float" : "double";

@@ -25,6 +25,7 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/nn/mlp.hpp"
 #include "rlmpc/nn/optimizer.hpp"
@@ -74,7 +75,8 @@ void check_finite_data(const Matrix& m, const char* what) {
   for (Eigen::Index c = 0; c < m.cols(); ++c) {
     for (Eigen::Index r = 0; r < m.rows(); ++r) {
       if (!std::isfinite(m(r, c))) {
-        throw std::invalid_argument(message(what, " column ", static_cast<long>(c), " row ", static_cast<long>(r), " is ",
+        RLMPC_THROW(std::invalid_argument,
+            message(what, " column ", static_cast<long>(c), " row ", static_cast<long>(r), " is ",
                                             non_finite_name(m(r, c))));
       }
     }
@@ -100,7 +102,7 @@ void fit_input_normalization(Mlp<Scalar, Layers...>& net,
                              const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& inputs) {
   using Net = Mlp<Scalar, Layers...>;
   if (inputs.rows() != Net::kInputs || inputs.cols() < 1) {
-    throw std::invalid_argument(
+    RLMPC_THROW(std::invalid_argument, 
         detail::message("fit_input_normalization: inputs must be ", Net::kInputs, " x N with N >= 1"));
   }
   detail::check_finite_data(inputs, "fit_input_normalization: inputs");
@@ -139,24 +141,24 @@ TrainingResult train_supervised(Mlp<Scalar, Layers...>& net,
   using Net = Mlp<Scalar, Layers...>;
   static_assert(Batch > 0, "train_supervised: Batch must be positive");
   if (inputs.rows() != Net::kInputs || targets.rows() != Net::kOutputs || inputs.cols() != targets.cols()) {
-    throw std::invalid_argument(detail::message("train_supervised: inputs must be ", Net::kInputs,
+    RLMPC_THROW(std::invalid_argument, detail::message("train_supervised: inputs must be ", Net::kInputs,
                                                 " x N and targets ", Net::kOutputs, " x N"));
   }
   if (!(settings.validation_fraction >= 0 && settings.validation_fraction < 1) || settings.max_epochs < 1) {
-    throw std::invalid_argument("train_supervised: need 0 <= validation_fraction < 1 and max_epochs >= 1");
+    RLMPC_THROW(std::invalid_argument, "train_supervised: need 0 <= validation_fraction < 1 and max_epochs >= 1");
   }
   if (!(settings.min_relative_improvement >= 0 && settings.min_relative_improvement < 1)) {
-    throw std::invalid_argument("train_supervised: need 0 <= min_relative_improvement < 1");
+    RLMPC_THROW(std::invalid_argument, "train_supervised: need 0 <= min_relative_improvement < 1");
   }
   const auto& adam_settings = settings.adam;
   if (!(adam_settings.learning_rate >= 0 && std::isfinite(adam_settings.learning_rate)) ||
       !(adam_settings.beta1 >= 0 && adam_settings.beta1 < 1) || !(adam_settings.beta2 >= 0 && adam_settings.beta2 < 1) ||
       !(adam_settings.epsilon > 0 && std::isfinite(adam_settings.epsilon))) {
-    throw std::invalid_argument(
+    RLMPC_THROW(std::invalid_argument, 
         "train_supervised: Adam needs a finite learning rate >= 0, betas in [0, 1) and a finite epsilon > 0");
   }
   if (!(settings.max_gradient_norm >= 0 && std::isfinite(settings.max_gradient_norm))) {
-    throw std::invalid_argument("train_supervised: max_gradient_norm must be finite and >= 0 (0: no clipping)");
+    RLMPC_THROW(std::invalid_argument, "train_supervised: max_gradient_norm must be finite and >= 0 (0: no clipping)");
   }
   detail::check_finite_data(inputs, "train_supervised: inputs");
   detail::check_finite_data(targets, "train_supervised: targets");
@@ -164,7 +166,7 @@ TrainingResult train_supervised(Mlp<Scalar, Layers...>& net,
   const int n = static_cast<int>(inputs.cols());
   const int n_validation = static_cast<int>(std::floor(settings.validation_fraction * n));
   const int n_train = n - n_validation;
-  if (n_train < 1) throw std::invalid_argument("train_supervised: no training samples");
+  if (n_train < 1) RLMPC_THROW(std::invalid_argument, "train_supervised: no training samples");
 
   detail::SplitMix64 rng(settings.seed);
   auto shuffle = [&rng](std::vector<int>& v) {

@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/nn/atomic_file.hpp"
 #include "rlmpc/nn/mlp.hpp"
@@ -139,7 +140,7 @@ inline constexpr std::size_t kWeightFileFixedHeader = 8 + 4 * 4;  // magic, vers
 inline constexpr std::size_t kWeightFileLayerEntry = 3 * 4;         // In, Out, activation code
 
 [[noreturn]] inline void weight_file_error(const std::string& source, const std::string& why) {
-  throw std::runtime_error(message(source, ": ", why));
+  RLMPC_THROW(std::runtime_error, message(source, ": ", why));
 }
 
 inline std::uint32_t read_u32(const unsigned char* p) noexcept {

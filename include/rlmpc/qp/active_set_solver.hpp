@@ -38,6 +38,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/qp/constraint_state.hpp"
 #include "rlmpc/qp/qp_settings.hpp"
@@ -101,10 +102,10 @@ class ActiveSetSolver {
   ActiveSetSolver(int num_variables, int num_constraints)
       : n_(num_variables), m_(num_constraints) {
     if (n_ < 1 || m_ < 0) {
-      throw std::invalid_argument("ActiveSetSolver: need num_variables >= 1 and num_constraints >= 0");
+      RLMPC_THROW(std::invalid_argument, "ActiveSetSolver: need num_variables >= 1 and num_constraints >= 0");
     }
     if ((NV != Eigen::Dynamic && n_ != NV) || (NC != Eigen::Dynamic && m_ != NC)) {
-      throw std::invalid_argument(
+      RLMPC_THROW(std::invalid_argument, 
           detail::message("ActiveSetSolver: sizes ", n_, ", ", m_, " differ from the compile-time sizes"));
     }
     const int items = n_ + m_;

@@ -35,6 +35,7 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/nn/activation.hpp"
 #include "rlmpc/nn/dense.hpp"
 #include "rlmpc/nn/flush_denormals.hpp"
@@ -326,7 +327,7 @@ class Ddpg {
     check_parameters(source, "Ddpg::set_actor");
     if (!((source.output_scale().array() - settings_.action_bound).abs() <=
           Scalar(1e-6) * settings_.action_bound).all()) {
-      throw std::invalid_argument("Ddpg::set_actor: the source's output_scale differs from action_bound");
+      RLMPC_THROW(std::invalid_argument, "Ddpg::set_actor: the source's output_scale differs from action_bound");
     }
     learned_.actor = source;
     learned_.target_actor = source;
@@ -339,7 +340,7 @@ class Ddpg {
     check_parameters(anchor, "Ddpg::set_anchor");
     if (!((anchor.output_scale().array() - settings_.action_bound).abs() <=
           Scalar(1e-6) * settings_.action_bound).all()) {
-      throw std::invalid_argument("Ddpg::set_anchor: the anchor's output_scale differs from action_bound");
+      RLMPC_THROW(std::invalid_argument, "Ddpg::set_anchor: the anchor's output_scale differs from action_bound");
     }
     anchor_ = anchor;
   }
@@ -360,7 +361,7 @@ class Ddpg {
   // Throws std::invalid_argument (nothing changed) unless offset is finite and scale finite > 0.
   void set_observation_normalization(const State& offset, const State& scale) {
     if (!offset.allFinite() || !scale.allFinite() || !(scale.array() > Scalar(0)).all()) {
-      throw std::invalid_argument(
+      RLMPC_THROW(std::invalid_argument, 
           "Ddpg::set_observation_normalization: the offset must be finite and the scale finite and > 0");
     }
     for (Actor* a : {&learned_.actor, &learned_.target_actor, &anchor_}) {
@@ -387,7 +388,7 @@ class Ddpg {
   void set_learning_rates(Scalar actor, Scalar critic) {
     if (!(actor >= 0 && critic >= 0 && actor < std::numeric_limits<Scalar>::infinity() &&
           critic < std::numeric_limits<Scalar>::infinity())) {
-      throw std::invalid_argument("Ddpg::set_learning_rates: learning rates must be finite and >= 0");
+      RLMPC_THROW(std::invalid_argument, "Ddpg::set_learning_rates: learning rates must be finite and >= 0");
     }
     apply_learning_rates(actor, critic);
   }

@@ -10,6 +10,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/rl/exploration_noise.hpp"
 
 namespace rlmpc {
@@ -71,7 +72,7 @@ struct DdpgSettings {
 template <typename Scalar>
 void validate(const DdpgSettings<Scalar>& s) {
   auto require = [](bool ok, const char* message) {
-    if (!ok) throw std::invalid_argument(message);
+    if (!ok) RLMPC_THROW(std::invalid_argument, message);
   };
   require(s.discount >= 0 && s.discount <= 1, "DdpgSettings: discount must lie in [0, 1]");
   require(s.target_smoothing > 0 && s.target_smoothing <= 1,

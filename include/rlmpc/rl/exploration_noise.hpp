@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 
+#include "rlmpc/core/error.hpp"
 #include "rlmpc/rl/random.hpp"
 
 namespace rlmpc {
@@ -58,14 +59,14 @@ class ExplorationNoise {
   explicit ExplorationNoise(const NoiseSettings<Scalar>& settings = {}, std::uint64_t seed = 0)
       : settings_(settings), scale_(settings.scale), rng_(seed) {
     if (!(settings.scale >= 0) || !(settings.min_scale >= 0)) {
-      throw std::invalid_argument("ExplorationNoise: scale and min_scale must be >= 0");
+      RLMPC_THROW(std::invalid_argument, "ExplorationNoise: scale and min_scale must be >= 0");
     }
     if (!(settings.time_step > 0) || !(settings.theta >= 0)) {
-      throw std::invalid_argument("ExplorationNoise: time_step must be > 0 and theta >= 0");
+      RLMPC_THROW(std::invalid_argument, "ExplorationNoise: time_step must be > 0 and theta >= 0");
     }
     if (!(settings.step_decay > 0 && settings.step_decay <= 1) ||
         !(settings.episode_decay > 0 && settings.episode_decay <= 1)) {
-      throw std::invalid_argument("ExplorationNoise: decay factors must lie in (0, 1]");
+      RLMPC_THROW(std::invalid_argument, "ExplorationNoise: decay factors must lie in (0, 1]");
     }
     state_.setConstant(settings.mean);
   }

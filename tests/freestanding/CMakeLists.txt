@@ -1,0 +1,37 @@
+# The freestanding configuration (include/rlmpc/core/error.hpp, docs/embedded.md): the library
+# compiled without exceptions, RTTI or heap, on the host. One small executable (not GoogleTest:
+# GoogleTest is built with exceptions), three ctest entries.
+add_executable(freestanding_check freestanding_check.cpp)
+rlmpc_project_target(freestanding_check)
+# Its own instantiations: rlmpc_instances is compiled with exceptions, and mixing the two
+# versions of an inline function in one program would break the one-definition rule.
+set_target_properties(freestanding_check PROPERTIES RLMPC_OWN_INSTANTIATIONS ON)
+target_compile_options(freestanding_check PRIVATE -fno-exceptions -fno-rtti)
+target_compile_definitions(freestanding_check PRIVATE EIGEN_NO_MALLOC)
+# Heap use counted by link time: the program's own references to the allocation functions go to
+# the counting wrappers in freestanding_check.cpp (references inside the shared C and C++ runtimes
+# are not affected: their start-up is not ours). The sanitizers replace malloc themselves, so
+# their build checks the behaviour without the count.
+if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  target_compile_definitions(freestanding_check PRIVATE RLMPC_FREESTANDING_COUNT_HEAP=1)
+  foreach(symbol malloc calloc realloc _Znwm)
+    target_link_options(freestanding_check PRIVATE "LINKER:--wrap=${symbol}")
+  endforeach()
+endif()
+add_test(NAME freestanding.closed_loop COMMAND freestanding_check)
+set(closed_loop_output "freestanding closed loop: 200 steps Ok")
+if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  # The count must have seen the construction's allocations: proof that the wrappers are live.
+  set(closed_loop_output "heap: [1-9][0-9]* allocations while constructing, 0 during the steps\n${closed_loop_output}")
+endif()
+set_tests_properties(freestanding.closed_loop PROPERTIES
+  PASS_REGULAR_EXPRESSION "${closed_loop_output}"
+  FAIL_REGULAR_EXPRESSION "during the control steps")
+add_test(NAME freestanding.error_handler_mpc COMMAND freestanding_check bad-mpc)
+set_tests_properties(freestanding.error_handler_mpc PROPERTIES
+  PASS_REGULAR_EXPRESSION "rlmpc_error_handler: std::invalid_argument at [^ ]*mpc/[a-z_]+\\.hpp:[0-9]+ in [a-z_]+: input weight R must be symmetric positive definite")
+add_test(NAME freestanding.error_handler_network COMMAND freestanding_check bad-network)
+set_tests_properties(freestanding.error_handler_network PROPERTIES
+  PASS_REGULAR_EXPRESSION "rlmpc_error_handler: std::invalid_argument at [^ ]*nn/parameter_check\\.hpp:[0-9]+ in check_parameters: freestanding_check")
+set_tests_properties(freestanding.closed_loop freestanding.error_handler_mpc freestanding.error_handler_network
+  PROPERTIES LABELS freestanding)

@@ -1,0 +1,156 @@
+// The library in its freestanding configuration (core/error.hpp): compiled with -fno-exceptions
+// -fno-rtti and EIGEN_NO_MALLOC (tests/freestanding/CMakeLists.txt). What it shows:
+//   no argument   a float MPC and a float network run a 200-step closed loop, every step Ok,
+//                 and no heap allocation happens after construction: the program's references to
+//                 malloc, calloc, realloc and operator new are routed through the counting
+//                 wrappers below (the linker's --wrap); a step that allocates ends the run.
+//                 The count of construction-time allocations is printed: the Mpc's condensing
+//                 and the solver's set-up still use dynamic Eigen matrices (docs/embedded.md).
+//   "bad-mpc"     an Mpc constructed with R = -1: the validation that throws in the hosted build
+//                 calls rlmpc_error_handler instead, with the exception type, file and line;
+//   "bad-network" check_parameters on an Mlp with a NaN weight (the same, from nn/).
+// The ctest entries check each mode's output (PASS_REGULAR_EXPRESSION).
+#include <cstddef>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+
+#include <Eigen/Core>
+
+#include <rlmpc/model/lti_model.hpp>
+#include <rlmpc/model/zoh_discretization.hpp>
+#include <rlmpc/mpc/linear_mpc.hpp>
+#include <rlmpc/nn/mlp.hpp>
+#include <rlmpc/nn/parameter_check.hpp>
+
+// The application's handler: what a board would do (0 V, report, stop), here print and exit.
+void rlmpc_error_handler(const rlmpc::ErrorInfo& error) noexcept {
+  std::printf("rlmpc_error_handler: %s at %s:%d in %s: %s\n", error.type, error.file, error.line, error.function,
+              error.detail != nullptr ? error.detail : error.message);
+  std::fflush(stdout);
+  std::_Exit(3);
+}
+
+#if RLMPC_FREESTANDING_COUNT_HEAP
+// The linker sends the program's own calls here (--wrap=malloc etc.); __real_* is the C
+// library's. After construction (g_steps_running) any allocation is a failure of the check.
+namespace {
+int g_allocations = 0;
+bool g_steps_running = false;
+void count_allocation(const char* what) {
+  ++g_allocations;
+  if (g_steps_running) {
+    std::printf("heap allocation (%s) during the control steps\n", what);
+    std::fflush(stdout);
+    std::_Exit(4);
+  }
+}
+}  // namespace
+extern "C" {
+void* __real_malloc(std::size_t size);
+void* __real_calloc(std::size_t count, std::size_t size);
+void* __real_realloc(void* pointer, std::size_t size);
+void* __wrap_malloc(std::size_t size) {
+  count_allocation("malloc");
+  return __real_malloc(size);
+}
+void* __wrap_calloc(std::size_t count, std::size_t size) {
+  count_allocation("calloc");
+  return __real_calloc(count, size);
+}
+void* __wrap_realloc(void* pointer, std::size_t size) {
+  count_allocation("realloc");
+  return __real_realloc(pointer, size);
+}
+// operator new(std::size_t), by its mangled name: the linker wraps symbols, not C++ names.
+void* __real__Znwm(std::size_t size);
+void* __wrap__Znwm(std::size_t size) {
+  count_allocation("operator new");
+  return __real__Znwm(size);
+}
+}
+#endif
+
+namespace {
+
+using Mpc = rlmpc::Mpc<2, 1, 10, float>;
+using Network = rlmpc::Mlp<float, rlmpc::Dense<2, 16, rlmpc::ReLU>, rlmpc::Dense<16, 1, rlmpc::Tanh>>;
+
+rlmpc::DiscreteLtiModel<2, 1, float> cart() {
+  rlmpc::ContinuousLtiModel<2, 1, double> continuous;
+  continuous.A << 0, 1, 0, 0;
+  continuous.B << 0, 1;
+  const auto model = rlmpc::discretize_zoh(continuous, 0.02);
+  return {model.A.cast<float>(), model.B.cast<float>()};
+}
+
+Mpc::Settings cart_settings() {
+  Mpc::Settings s;
+  s.state_weight = Eigen::Vector2f(10.0f, 0.0f).asDiagonal();
+  s.input_weight(0, 0) = 0.01f;
+  s.input_lower(0) = -2.0f;
+  s.input_upper(0) = 2.0f;
+  s.constrained_states = {1};
+  s.state_lower(0) = -1.0f;
+  s.state_upper(0) = 1.0f;
+  return s;
+}
+
+int closed_loop() {
+  const auto model = cart();
+  static Mpc mpc(model, cart_settings());  // static: 10 steps of a 10-horizon QP do not fit a small stack
+  static Network network;
+  network.initialize(7);
+  Eigen::Vector2f x = Eigen::Vector2f::Zero();
+  Mpc::ReferenceWindow window = Mpc::ReferenceWindow::Zero();
+  int solver_steps = 0;
+  float network_sum = 0.0f;
+#if RLMPC_FREESTANDING_COUNT_HEAP
+  const int construction_allocations = g_allocations;
+  g_steps_running = true;
+#endif
+  for (int k = 0; k < 200; ++k) {
+    window.row(0).setConstant((k / 50) % 2 == 0 ? 2.0f : -2.0f);  // a square wave: |a| <= 2 and |v| <= 1 bind
+    const Mpc::Step step = mpc.step(x, window);
+    if (step.status != rlmpc::MpcStatus::Optimal) {
+      std::printf("step %d: status %d\n", k, static_cast<int>(step.status));
+      return 1;
+    }
+    solver_steps += step.unconstrained ? 0 : 1;
+    network_sum += network.forward(x)(0);
+    x = model.A * x + model.B * step.u;
+  }
+  if (!(std::abs(network_sum) < 200.0f) || solver_steps == 0) {
+    std::printf("network sum %g, solver steps %d\n", static_cast<double>(network_sum), solver_steps);
+    return 1;
+  }
+#if RLMPC_FREESTANDING_COUNT_HEAP
+  g_steps_running = false;
+  std::printf("heap: %d allocations while constructing, 0 during the steps\n", construction_allocations);
+#endif
+  std::printf("freestanding closed loop: 200 steps Ok, %d solver steps, final position %.4f\n", solver_steps,
+              static_cast<double>(x(0)));
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc > 1 && std::strcmp(argv[1], "bad-mpc") == 0) {
+    Mpc::Settings s = cart_settings();
+    s.input_weight(0, 0) = -1.0f;
+    static Mpc mpc(cart(), s);  // must not return
+    std::printf("the Mpc accepted R = -1\n");
+    return 1;
+  }
+  if (argc > 1 && std::strcmp(argv[1], "bad-network") == 0) {
+    static Network network;
+    network.initialize(7);
+    network.parameters()(3) = std::numeric_limits<float>::quiet_NaN();
+    rlmpc::check_parameters(network, "freestanding_check");  // must not return
+    std::printf("the network check accepted a NaN parameter\n");
+    return 1;
+  }
+  return closed_loop();
+}
