@@ -22,7 +22,7 @@ add_test(NAME freestanding.closed_loop COMMAND freestanding_check)
 set(closed_loop_output "freestanding closed loop: 200 steps Ok")
 if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
   # The count must have seen the construction's allocations: proof that the wrappers are live.
-  set(closed_loop_output "heap: [1-9][0-9]* allocations while constructing, 0 during the steps\n${closed_loop_output}")
+  set(closed_loop_output "heap: network 0, Mpc [1-9][0-9]* allocations while constructing, 0 during the steps\n${closed_loop_output}")
 endif()
 set_tests_properties(freestanding.closed_loop PROPERTIES
   PASS_REGULAR_EXPRESSION "${closed_loop_output}"

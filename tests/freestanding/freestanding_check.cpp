@@ -98,10 +98,13 @@ Mpc::Settings cart_settings() {
 }
 
 int closed_loop() {
-  const auto model = cart();
-  static Mpc mpc(model, cart_settings());  // static: 10 steps of a 10-horizon QP do not fit a small stack
-  static Network network;
+  static Network network;  // static: the objects do not belong on a small stack
   network.initialize(7);
+#if RLMPC_FREESTANDING_COUNT_HEAP
+  const int network_allocations = g_allocations;
+#endif
+  const auto model = cart();
+  static Mpc mpc(model, cart_settings());
   Eigen::Vector2f x = Eigen::Vector2f::Zero();
   Mpc::ReferenceWindow window = Mpc::ReferenceWindow::Zero();
   int solver_steps = 0;
@@ -127,7 +130,8 @@ int closed_loop() {
   }
 #if RLMPC_FREESTANDING_COUNT_HEAP
   g_steps_running = false;
-  std::printf("heap: %d allocations while constructing, 0 during the steps\n", construction_allocations);
+  std::printf("heap: network %d, Mpc %d allocations while constructing, 0 during the steps\n", network_allocations,
+              construction_allocations - network_allocations);
 #endif
   std::printf("freestanding closed loop: 200 steps Ok, %d solver steps, final position %.4f\n", solver_steps,
               static_cast<double>(x(0)));
