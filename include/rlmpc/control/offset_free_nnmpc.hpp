@@ -64,7 +64,7 @@ class OffsetFreeNnmpc {
     validate_input_range(input_range, "OffsetFreeNnmpc");
     // The steady input a set point needs: nonzero means no integrator in the tracked channel.
     if (estimate_.target().steady_input_map()(0, 0) != 0.0) {
-      RLMPC_THROW(std::invalid_argument, 
+      RLMPC_THROW(std::invalid_argument,
           "OffsetFreeNnmpc: the tracked set point needs a steady input (no integrator in the tracked "
           "channel); use OffsetFreeMpc");
     }

@@ -46,7 +46,7 @@ void validate(const RlmpcConstraints<Scalar>& c) {
                       std::isfinite(c.soft_theta) && std::isfinite(c.hard_theta) &&
                       std::isfinite(c.penalty) && std::isfinite(c.soft_lookahead);
   if (!finite) {
-    RLMPC_THROW(std::invalid_argument, 
+    RLMPC_THROW(std::invalid_argument,
         "RlmpcConstraints: every limit, the penalty and soft_lookahead must be finite");
   }
   if (!(c.reset_alpha > 0 && c.reset_alpha < c.soft_alpha && c.soft_alpha <= c.hard_alpha) ||

@@ -107,7 +107,7 @@ class SimulatedQube {
     }
     if (s.arm_coulomb_friction < 0 || s.arm_viscous_friction < 0 || s.measurement_noise < 0 ||
         s.encoder_resolution < 0 || !(s.friction_smoothing_velocity > 0)) {
-      RLMPC_THROW(std::invalid_argument, 
+      RLMPC_THROW(std::invalid_argument,
           "SimulatedQube: friction, noise and resolution must be >= 0, smoothing velocity > 0");
     }
     reset(State::Zero());

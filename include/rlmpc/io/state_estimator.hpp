@@ -44,7 +44,7 @@ class DerivativeFilter {
     const double ts = static_cast<double>(settings.sample_time);
     if (!(ts > 0) || !std::isfinite(ts) || !(wn > 0) || !(wn * ts < 3.141592653589793) ||
         !(zeta > 0) || !std::isfinite(zeta)) {
-      RLMPC_THROW(std::invalid_argument, 
+      RLMPC_THROW(std::invalid_argument,
           "DerivativeFilter: need finite sample_time > 0, 0 < bandwidth < pi / sample_time, "
           "finite damping > 0");
     }

@@ -43,7 +43,7 @@ template <int NX, int NU, int ND, typename Scalar>
     const OffsetFreeSettings<NX, NU, ND, Scalar>& s) {
   if (!s.disturbance_noise.allFinite() || !(s.disturbance_noise == s.disturbance_noise.transpose()) ||
       Eigen::LLT<Eigen::Matrix<Scalar, ND, ND>>(s.disturbance_noise).info() != Eigen::Success) {
-    RLMPC_THROW(std::invalid_argument, 
+    RLMPC_THROW(std::invalid_argument,
         "OffsetFreeSettings: disturbance_noise must be finite, symmetric positive definite (a "
         "disturbance state without noise is never re-estimated)");
   }

@@ -67,7 +67,7 @@ class SteadyStateKalman {
         return;
       }
     }
-    RLMPC_THROW(std::runtime_error, 
+    RLMPC_THROW(std::runtime_error,
         "SteadyStateKalman: the Riccati iteration did not converge (is (C, A) detectable, and "
         "does W excite every marginally stable mode, e.g. each disturbance state?)");
   }

@@ -102,7 +102,7 @@ void fit_input_normalization(Mlp<Scalar, Layers...>& net,
                              const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& inputs) {
   using Net = Mlp<Scalar, Layers...>;
   if (inputs.rows() != Net::kInputs || inputs.cols() < 1) {
-    RLMPC_THROW(std::invalid_argument, 
+    RLMPC_THROW(std::invalid_argument,
         detail::message("fit_input_normalization: inputs must be ", Net::kInputs, " x N with N >= 1"));
   }
   detail::check_finite_data(inputs, "fit_input_normalization: inputs");
@@ -154,7 +154,7 @@ TrainingResult train_supervised(Mlp<Scalar, Layers...>& net,
   if (!(adam_settings.learning_rate >= 0 && std::isfinite(adam_settings.learning_rate)) ||
       !(adam_settings.beta1 >= 0 && adam_settings.beta1 < 1) || !(adam_settings.beta2 >= 0 && adam_settings.beta2 < 1) ||
       !(adam_settings.epsilon > 0 && std::isfinite(adam_settings.epsilon))) {
-    RLMPC_THROW(std::invalid_argument, 
+    RLMPC_THROW(std::invalid_argument,
         "train_supervised: Adam needs a finite learning rate >= 0, betas in [0, 1) and a finite epsilon > 0");
   }
   if (!(settings.max_gradient_norm >= 0 && std::isfinite(settings.max_gradient_norm))) {

@@ -105,7 +105,7 @@ class ActiveSetSolver {
       RLMPC_THROW(std::invalid_argument, "ActiveSetSolver: need num_variables >= 1 and num_constraints >= 0");
     }
     if ((NV != Eigen::Dynamic && n_ != NV) || (NC != Eigen::Dynamic && m_ != NC)) {
-      RLMPC_THROW(std::invalid_argument, 
+      RLMPC_THROW(std::invalid_argument,
           detail::message("ActiveSetSolver: sizes ", n_, ", ", m_, " differ from the compile-time sizes"));
     }
     const int items = n_ + m_;

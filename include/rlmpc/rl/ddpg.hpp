@@ -361,7 +361,7 @@ class Ddpg {
   // Throws std::invalid_argument (nothing changed) unless offset is finite and scale finite > 0.
   void set_observation_normalization(const State& offset, const State& scale) {
     if (!offset.allFinite() || !scale.allFinite() || !(scale.array() > Scalar(0)).all()) {
-      RLMPC_THROW(std::invalid_argument, 
+      RLMPC_THROW(std::invalid_argument,
           "Ddpg::set_observation_normalization: the offset must be finite and the scale finite and > 0");
     }
     for (Actor* a : {&learned_.actor, &learned_.target_actor, &anchor_}) {
