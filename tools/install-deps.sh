@@ -4,13 +4,18 @@
 # examples' command lines; the library itself needs only Eigen). Pass extra package names as
 # arguments (tools/regenerate-results.sh passes its plotting package this way); --sanitizer
 # adds clang and its sanitizer runtimes, which the sanitize presets build with (CI's
-# sanitizer build; docs/architecture.md, "Build time").
+# sanitizer build; docs/architecture.md, "Build time"); --torch adds libtorch-dev, only for the
+# optional side-by-side benchmark bench_torch (-DRLMPC_BENCH_TORCH=ON, docs/benchmarks.md), and
+# --torch-openblas also OpenBLAS, which the alternatives system then gives libtorch as its BLAS
+# instead of the reference one (docs/benchmarks.md measures both).
 set -euo pipefail
 extra=()
 for a in "$@"; do
   case "$a" in
     --sanitizer) extra+=(clang libclang-rt-dev) ;;
-    -*) echo "install-deps: unknown option $a (known: --sanitizer)" >&2; exit 2 ;;
+    --torch) extra+=(libtorch-dev) ;;
+    --torch-openblas) extra+=(libtorch-dev libopenblas0-pthread) ;;
+    -*) echo "install-deps: unknown option $a (known: --sanitizer, --torch, --torch-openblas)" >&2; exit 2 ;;
     *) extra+=("$a") ;;
   esac
 done
