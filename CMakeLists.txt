@@ -50,6 +50,9 @@ endforeach()
 option(RLMPC_BUILD_TESTS "Build the rlmpc test suite (needs GoogleTest)" OFF)
 option(RLMPC_BUILD_EXAMPLES "Build the rlmpc examples (needs CLI11)" OFF)
 option(RLMPC_BUILD_BENCHMARKS "Build the rlmpc benchmarks (needs Google Benchmark)" OFF)
+# The libtorch side-by-side benchmark (bench/bench_torch.cpp, docs/benchmarks.md): off unless
+# asked for, so the default configure never looks for Torch.
+option(RLMPC_BENCH_TORCH "Build bench_torch, rlmpc against libtorch (needs Torch: tools/install-deps.sh --torch)" OFF)
 option(RLMPC_INSTALL "Generate the install target" ${RLMPC_IS_TOP_LEVEL})
 option(RLMPC_NATIVE "Build the project's own targets with -march=native (never forced on users)" ON)
 
@@ -79,6 +82,8 @@ if(RLMPC_BUILD_EXAMPLES)
 endif()
 if(RLMPC_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+elseif(RLMPC_BENCH_TORCH)
+  message(FATAL_ERROR "rlmpc: RLMPC_BENCH_TORCH=ON needs the benchmarks (RLMPC_BUILD_BENCHMARKS, Google Benchmark)")
 endif()
 
 if(RLMPC_INSTALL)
