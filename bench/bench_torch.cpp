@@ -94,6 +94,10 @@ std::string torch_blas_info() {
   benchmark::AddCustomContext("libtorch_threads", std::to_string(torch::get_num_threads()));
   benchmark::AddCustomContext("libtorch_blas", loaded_blas());
   benchmark::AddCustomContext("libtorch_blas_info", torch_blas_info());
+  // OpenBLAS's version, build options and the kernels it chose for this CPU (openblas_get_config).
+  using Config = const char* (*)();
+  void* config = dlsym(RTLD_DEFAULT, "openblas_get_config");
+  benchmark::AddCustomContext("openblas", config ? reinterpret_cast<Config>(config)() : "not loaded");
   benchmark::AddCustomContext("openblas_threads_set_to_1",
                               dlsym(RTLD_DEFAULT, "openblas_set_num_threads") ? "yes" : "no (not OpenBLAS)");
   return true;
