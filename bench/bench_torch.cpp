@@ -170,8 +170,10 @@ void BM_ForwardTorch(benchmark::State& state) {
   }
   rlmpc_bench::flop_counters(state, rlmpc_bench::forward_flops<Actor>(), peak);
 }
-BENCHMARK(BM_ForwardRlmpc)->Name("Forward/10-128-1/float/rlmpc");
-BENCHMARK(BM_ForwardTorch)->Name("Forward/10-128-1/float/libtorch");
+// Process CPU time (all threads), so that work a library hands to a thread of its own (an
+// OpenBLAS or OpenMP pool the settings above missed) is counted; on one thread it is the same.
+BENCHMARK(BM_ForwardRlmpc)->Name("Forward/10-128-1/float/rlmpc")->MeasureProcessCPUTime();
+BENCHMARK(BM_ForwardTorch)->Name("Forward/10-128-1/float/libtorch")->MeasureProcessCPUTime();
 
 // ---- the DDPG update ----
 
@@ -280,9 +282,11 @@ void BM_DdpgUpdateTorch(benchmark::State& state) {
 #define RLMPC_TORCH_UPDATE_ROWS(Critic, name, Batch)                                                 \
   BENCHMARK(BM_DdpgUpdateRlmpc<Critic, Batch>)                                                       \
       ->Name("DdpgUpdate/" name "/batch_" #Batch "/rlmpc")                                         \
+      ->MeasureProcessCPUTime()                                                                    \
       ->Unit(benchmark::kMicrosecond);                                                             \
   BENCHMARK(BM_DdpgUpdateTorch<Critic, Batch>)                                                       \
       ->Name("DdpgUpdate/" name "/batch_" #Batch "/libtorch")                                      \
+      ->MeasureProcessCPUTime()                                                                    \
       ->Unit(benchmark::kMicrosecond)
 RLMPC_TORCH_UPDATE_ROWS(Critic2, "critic_2x128", 64);
 RLMPC_TORCH_UPDATE_ROWS(Critic2, "critic_2x128", 128);

@@ -20,7 +20,8 @@ def medians(benchmarks):
     for b in benchmarks:
         if b.get("run_type") == "aggregate" and b.get("aggregate_name") != "median":
             continue
-        out[b["run_name"]] = (b["cpu_time"] * UNIT[b["time_unit"]], b.get("peak_share", float("nan")))
+        name = b["run_name"].removesuffix("/process_time")  # MeasureProcessCPUTime's suffix
+        out[name] = (b["cpu_time"] * UNIT[b["time_unit"]], b.get("peak_share", float("nan")))
     return out
 
 
