@@ -22,7 +22,9 @@
 // The libtorch side is written as a careful libtorch user would: torch::nn::Linear layers,
 // torch::optim::Adam, one packed replay tensor sampled with a single index_select, parameters
 // cached for the soft updates (lerp_), the actor's backward restricted to the actor's parameters
-// (backward(inputs = ...), so the critic's parameter gradient is skipped as in rlmpc), the
+// (backward(inputs = ...), so the critic's parameter gradient is skipped as in rlmpc; its input
+// gradient through the critic's first layer covers all 11 inputs where rlmpc computes the action
+// row only: 1.2 % more FLOPs for libtorch at the 2x128 critic), the
 // forward under torch::InferenceMode and the TD targets under torch::NoGradGuard. It leaves out
 // rlmpc's input normalization (x - offset) .* scale, an element-wise op rlmpc does and libtorch
 // is spared. Subnormals are flushed in both (rlmpc's DdpgSettings::flush_denormals default;
