@@ -119,8 +119,10 @@ class ActiveSetSolver {
     g_.setZero(items);
     lo_.setZero(items);
     up_.setZero(items);
-    scale_lo_.setZero(items);
-    scale_up_.setZero(items);
+    limit_lo_.setZero(items);
+    limit_up_.setZero(items);
+    verify_lo_.setZero(items);
+    verify_up_.setZero(items);
     below_.setZero(items);
     above_.setZero(items);
     y_.setZero(items);
@@ -300,7 +302,7 @@ class ActiveSetSolver {
     }
     // Finite data can still overflow here (|f| near the top of the range times H^{-1}): the
     // iteration would then compare infinities and report a meaningless status.
-    if (!g_.allFinite()) {
+    if (!all_finite(g_.data(), n_ + m_)) {
       result.status = QpStatus::NumericalFailure;
       return result;
     }
@@ -314,7 +316,7 @@ class ActiveSetSolver {
     Violation violation;
     for (;;) {
       update_constraint_values();
-      violation = most_violated(settings_.feasibility_tolerance);
+      violation = most_violated<false>();
       if (violation.item < 0) {
         // Optimal up to the drift of the incremental dual steps: re-solve the working set's
         // equations once from the factor (O(q^2)) and re-check before declaring optimality.
@@ -333,7 +335,7 @@ class ActiveSetSolver {
           // Still violated after the re-entries: Optimal only within the feasibility tolerance.
           // The cap, not the rounds, stopped the re-entries: IterationLimit (a dual feasible
           // iterate, resumable), as anywhere else the cap is reached.
-          violation = most_violated(settings_.feasibility_tolerance);
+          violation = most_violated<false>();
           if (violation.item >= 0) {
             status = rounds < settings_.verification_rounds ? QpStatus::IterationLimit
                                                             : QpStatus::NumericalFailure;
@@ -357,7 +359,7 @@ class ActiveSetSolver {
       if (!add_constraint(violation, bounds, iterations)) {
         status = QpStatus::Infeasible;
         update_constraint_values();
-        violation = most_violated(settings_.feasibility_tolerance);
+        violation = most_violated<false>();
         break;
       }
     }
@@ -365,7 +367,7 @@ class ActiveSetSolver {
     finish(f, violation, status, iterations, result);
     // Breakdown inside the iteration (an overflowing dual step, a NaN from inf - inf): never
     // report it as a solution. O(NV), once per solve.
-    if (!x_.allFinite() || !std::isfinite(result.objective)) result.status = QpStatus::NumericalFailure;
+    if (!all_finite(x_.data(), n_) || !std::isfinite(result.objective)) result.status = QpStatus::NumericalFailure;
     return result;
   }
 
@@ -377,6 +379,17 @@ class ActiveSetSolver {
   using ActiveVector = Eigen::Matrix<Scalar, NV, 1>;  // at most NV independent constraints
 
   static constexpr Scalar kInf = std::numeric_limits<Scalar>::infinity();
+  // Flags of the branch-free loops (checks, scans): an integer as wide as Scalar, so that the
+  // compiler ORs comparison masks lane by lane (a narrower flag costs lane shuffles per packet).
+  using Lane = std::conditional_t<sizeof(Scalar) == 8, std::uint64_t, std::uint32_t>;
+
+  // Whether v[0..n) is finite: v - v is 0 for a finite entry and NaN for +-inf or NaN. (Eigen's
+  // allFinite on a fixed-size vector is a scalar loop with an exit per entry; this is vectorized.)
+  static bool all_finite(const Scalar* v, int n) noexcept {
+    Lane bad = 0;
+    for (int i = 0; i < n; ++i) bad |= static_cast<Lane>(!(v[i] - v[i] == Scalar(0)));
+    return bad == 0;
+  }
 
   // Lower and upper bound of item c (a bound on z or a row of A).
   // (Views of lo_ and up_, which solve() fills once per call.)
@@ -451,7 +464,7 @@ class ActiveSetSolver {
     if (f.size() != n_ || lb.size() != n_ || ub.size() != n_ || lbA.size() != m_ || ubA.size() != m_) {
       return false;
     }
-    if (!f.allFinite()) return false;
+    if (!all_finite(f.data(), n_)) return false;
     if constexpr (kDynamic) {
       lo_.head(n_) = lb;
       up_.head(n_) = ub;
@@ -471,26 +484,36 @@ class ActiveSetSolver {
       }
     }
     // One branch-free pass (vectorized by the compiler): the checks (NaN fails every comparison,
-    // so `lo <= up` also rejects it) and the threshold scales. (l - a'z)/||a|| > tol (1 + |l|/||a||)
-    // is a violation; +-inf bounds give +inf thresholds. The scale 1 + |l|/||a|| is kept, tol
-    // applied by the scan (feasibility or verification).
+    // so `lo <= up` also rejects it) and the scan's limits for the feasibility tolerance.
+    const int items = n_ + m_;
+    const Scalar* lo = lo_.data();
+    const Scalar* up = up_.data();
+    Lane bad = 0;
+    Lane equalities = 0;
+    for (int c = 0; c < items; ++c) {
+      equalities |= static_cast<Lane>(lo[c] == up[c]);
+      bad |= static_cast<Lane>(!(lo[c] <= up[c])) | static_cast<Lane>(!(lo[c] < kInf)) |
+             static_cast<Lane>(!(up[c] > -kInf));
+    }
+    has_equalities_ = equalities != 0;
+    fill_limits(settings_.feasibility_tolerance, limit_lo_, limit_up_);
+    return bad == 0;
+  }
+
+  // The scan's thresholds for tolerance tol: (l - a'z)/||a|| > tol (1 + |l|/||a||) is a
+  // violation of a lower side, (a'z - u)/||a|| > tol (1 + |u|/||a||) of an upper side; +-inf
+  // bounds give +inf thresholds. Formed once per solve (per tolerance), not in every scan.
+  void fill_limits(Scalar tol, ItemVector& limit_lo, ItemVector& limit_up) const noexcept {
     const int items = n_ + m_;
     const Scalar* lo = lo_.data();
     const Scalar* up = up_.data();
     const Scalar* inv = inv_norm_.data();
-    Scalar* scale_lo = scale_lo_.data();
-    Scalar* scale_up = scale_up_.data();
-    unsigned bad = 0;
-    unsigned equalities = 0;
+    Scalar* out_lo = limit_lo.data();
+    Scalar* out_up = limit_up.data();
     for (int c = 0; c < items; ++c) {
-      equalities |= static_cast<unsigned>(lo[c] == up[c]);
-      bad |= static_cast<unsigned>(!(lo[c] <= up[c])) | static_cast<unsigned>(!(lo[c] < kInf)) |
-             static_cast<unsigned>(!(up[c] > -kInf));
-      scale_lo[c] = Scalar(1) + std::abs(lo[c]) * inv[c];
-      scale_up[c] = Scalar(1) + std::abs(up[c]) * inv[c];
+      out_lo[c] = tol * (Scalar(1) + std::abs(lo[c]) * inv[c]);
+      out_up[c] = tol * (Scalar(1) + std::abs(up[c]) * inv[c]);
     }
-    has_equalities_ = equalities != 0;
-    return bad == 0;
   }
 
   // Appends item c on side sign (n = sign a_c, b = sign * bound) to the working set if it is
@@ -711,31 +734,38 @@ class ActiveSetSolver {
   }
 
   // The most violated item outside the working set at the values y_: the largest scaled
-  // violation (l - a'z)/||a|| or (a'z - u)/||a|| above its threshold tol (1 + |bound|/||a||); the
-  // first such item, its lower side first, on ties. One branch-free pass over all items
-  // (vectorized by the compiler) into below_, the working set masked in O(q), one max and a
-  // search up to the chosen item. The largest violation without thresholds (the result's
-  // max_violation) is computed once, at the end (largest_violation).
-  Violation most_violated(Scalar tol) {
+  // violation (l - a'z)/||a|| or (a'z - u)/||a|| above its threshold (fill_limits: the
+  // feasibility or the verification tolerance); the first such item, its lower side first,
+  // on ties. One branch-free pass over all items (vectorized by the compiler) into below_, the
+  // working set masked in O(q), one max and a search up to the chosen item. The largest
+  // violation without thresholds (the result's max_violation) is computed once, at the end
+  // (largest_violation).
+  // (The limits are chosen at compile time: through pointers the compiler cannot see that
+  // they do not alias excess, and does not vectorize.)
+  template <bool kVerificationLimits>
+  Violation most_violated() {
     Violation v;
     const int items = n_ + m_;
     const Scalar* lo = lo_.data();
     const Scalar* up = up_.data();
     const Scalar* y = y_.data();
     const Scalar* inv = inv_norm_.data();
-    const Scalar* scale_lo = scale_lo_.data();
-    const Scalar* scale_up = scale_up_.data();
+    const Scalar* beyond_lo = kVerificationLimits ? verify_lo_.data() : limit_lo_.data();
+    const Scalar* beyond_up = kVerificationLimits ? verify_up_.data() : limit_up_.data();
     Scalar* excess = below_.data();
     // -inf / +inf bounds give -inf here, never above a threshold. lo <= up (inputs_valid), so
     // at most one side of an item is violated and the excess is the sum of the two (one is 0).
-    unsigned any = 0;
+    // g++ 12 vectorizes this loop only in this form: each side selected on a comparison of its
+    // own value (a select on another comparison is left as branches), and the flag an integer
+    // as wide as Scalar (a narrower one costs lane shuffles; a floating-point max reduction is
+    // not vectorized without -ffinite-math-only).
+    Lane any = 0;
     for (int c = 0; c < items; ++c) {
       const Scalar lower = (lo[c] - y[c]) * inv[c];
       const Scalar upper = (y[c] - up[c]) * inv[c];
-      const Scalar e = (lower > tol * scale_lo[c] ? lower : Scalar(0)) +
-                       (upper > tol * scale_up[c] ? upper : Scalar(0));
+      const Scalar e = (lower > beyond_lo[c] ? lower : Scalar(0)) + (upper > beyond_up[c] ? upper : Scalar(0));
       excess[c] = e;
-      any |= static_cast<unsigned>(e > Scalar(0));
+      any |= static_cast<Lane>(e > Scalar(0));
     }
     // Nothing above its threshold (the last scans of every solve): no masking, max or search.
     if (any == 0) return v;
@@ -780,7 +810,11 @@ class ActiveSetSolver {
     if constexpr (NC != 0) {
       if (m_ > 0) y_.tail(m_).noalias() = A_ * x_;
     }
-    return most_violated(std::min(settings_.verification_tolerance, settings_.feasibility_tolerance));
+    const Scalar tol = std::min(settings_.verification_tolerance, settings_.feasibility_tolerance);
+    // (The defaults for double use one tolerance for both: the feasibility limits serve.)
+    if (tol == settings_.feasibility_tolerance) return most_violated<false>();
+    fill_limits(tol, verify_lo_, verify_up_);
+    return most_violated<true>();
   }
 
   // One GI addition of the violated item p: dual steps that drop blocking members (partial
@@ -871,8 +905,10 @@ class ActiveSetSolver {
   ItemVector g_;         // N' z0
   ItemVector lo_;        // lower bounds of all items (this solve)
   ItemVector up_;        // upper bounds of all items (this solve)
-  ItemVector scale_lo_;  // threshold scales 1 + |lo| / ||a|| (a violation is > tol x this)
-  ItemVector scale_up_;
+  ItemVector limit_lo_;  // thresholds (fill_limits) at the feasibility tolerance, this solve
+  ItemVector limit_up_;
+  ItemVector verify_lo_;  // fill_limits at the verification tolerance, when it is tighter
+  ItemVector verify_up_;
   ItemVector below_;     // scan scratch: thresholded violations; scaled violations of the
   ItemVector above_;     // lower / upper sides (largest_violation)
   ItemVector y_;         // N' z at the current iterate
