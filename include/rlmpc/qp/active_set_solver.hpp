@@ -544,7 +544,7 @@ class ActiveSetSolver {
 
   // Appends the column [work_(0..q-1); sqrt(squared)] to R.
   void push(int c, Scalar sign, Scalar bound, bool equality, Scalar squared, Scalar multiplier) {
-    R_.col(q_).head(q_) = work_.head(q_);
+    for (int i = 0; i < q_; ++i) R_(i, q_) = work_(i);
     R_(q_, q_) = std::sqrt(squared);
     active_[q_] = c;
     sign_[q_] = sign;
@@ -560,7 +560,7 @@ class ActiveSetSolver {
   void remove(int k) {
     in_set_[active_[k]] = 0;
     for (int l = k; l + 1 < q_; ++l) {
-      R_.col(l).head(l + 2) = R_.col(l + 1).head(l + 2);
+      for (int i = 0; i < l + 2; ++i) R_(i, l) = R_(i, l + 1);
       active_[l] = active_[l + 1];
       sign_[l] = sign_[l + 1];
       equality_[l] = equality_[l + 1];
@@ -619,7 +619,11 @@ class ActiveSetSolver {
       // Product first, negation after: a negated product would need a temporary for Dynamic
       // sizes (found by the allocation test in the Debug/sanitizer build).
       rho_.noalias() = H_ * x_;
-      rho_ = -rho_ - f;
+      // (Plain loops over the NV entries: Eigen's fixed-size vectors of odd length take 2-wide
+      // packets, these loops the full width plus a scalar tail.)
+      Scalar* rho = rho_.data();
+      const Scalar* fv = f.data();
+      for (int i = 0; i < n_; ++i) rho[i] = -rho[i] - fv[i];
       for (int j = 0; j < q_; ++j) add_normal(rho_, active_[j], sign_[j] * u_(j));
       w_.noalias() = G_.topLeftCorner(n_, n_) * rho_;  // H^{-1} rho
       for (int j = 0; j < q_; ++j) {
@@ -631,21 +635,29 @@ class ActiveSetSolver {
         u_(j) += du;
         w_.noalias() += (sign_[j] * du) * G_.col(active_[j]).head(n_);
       }
-      x_ += w_;
+      Scalar* x = x_.data();
+      const Scalar* w = w_.data();
+      for (int i = 0; i < n_; ++i) x[i] += w[i];
     }
   }
 
   // a_c' v and v += alpha a_c for item c (a unit vector for a bound, a row of A otherwise).
+  // (Run-time-sized views and plain loops: full-width packets for an odd NV, see polish.)
   Scalar normal_dot(int c, const Vector& v) const {
     if constexpr (NC != 0) {
-      if (c >= n_) return At_.col(c - n_).dot(v);
+      if (c >= n_) {
+        using Map = Eigen::Map<const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>>;
+        return Map(At_.col(c - n_).data(), n_).dot(Map(v.data(), n_));
+      }
     }
     return v(c);
   }
   void add_normal(Vector& v, int c, Scalar alpha) const {
     if constexpr (NC != 0) {
       if (c >= n_) {
-        v.noalias() += alpha * At_.col(c - n_);
+        const Scalar* a = At_.col(c - n_).data();
+        Scalar* out = v.data();
+        for (int i = 0; i < n_; ++i) out[i] += alpha * a[i];
         return;
       }
     }
@@ -710,27 +722,46 @@ class ActiveSetSolver {
   }
 
   // y = N'z for all items at z = z0 + H^{-1} N_W u: y = g + G(:, W) (sign .* u). Four
-  // columns per pass over y (one load and store of y per four columns, not per column).
+  // columns per pass over y (one load and store of y per four columns, not per column); the
+  // first pass reads g itself, so that y is not first copied from g.
   void update_constraint_values() {
-    const int items = n_ + m_;
-    y_ = g_;
-    Scalar* y = y_.data();
+    if (q_ == 0) {
+      y_ = g_;
+      return;
+    }
     int j = 0;
-    for (; j + 4 <= q_; j += 4) {
-      const Scalar a0 = sign_[j] * u_(j), a1 = sign_[j + 1] * u_(j + 1);
-      const Scalar a2 = sign_[j + 2] * u_(j + 2), a3 = sign_[j + 3] * u_(j + 3);
-      const Scalar* g0 = G_.col(active_[j]).data();
-      const Scalar* g1 = G_.col(active_[j + 1]).data();
-      const Scalar* g2 = G_.col(active_[j + 2]).data();
-      const Scalar* g3 = G_.col(active_[j + 3]).data();
-      // The same order of operations as four single-column updates (identical rounding).
-      for (int c = 0; c < items; ++c) y[c] = y[c] + a0 * g0[c] + a1 * g1[c] + a2 * g2[c] + a3 * g3[c];
+    if (q_ >= 4) {
+      add_four_columns<true>(0);
+      for (j = 4; j + 4 <= q_; j += 4) add_four_columns<false>(j);
+    } else {
+      add_column<true>(0);
+      j = 1;
     }
-    for (; j < q_; ++j) {
-      const Scalar a = sign_[j] * u_(j);
-      const Scalar* g0 = G_.col(active_[j]).data();
-      for (int c = 0; c < items; ++c) y[c] += a * g0[c];
-    }
+    for (; j < q_; ++j) add_column<false>(j);
+  }
+  // y = from + the columns of members j..j+3 (from: g for the first pass, else y itself). The
+  // same order of operations as four single-column updates (identical rounding).
+  template <bool kFromUnconstrained>
+  void add_four_columns(int j) {
+    const int items = n_ + m_;
+    Scalar* y = y_.data();
+    const Scalar* from = kFromUnconstrained ? g_.data() : y_.data();
+    const Scalar a0 = sign_[j] * u_(j), a1 = sign_[j + 1] * u_(j + 1);
+    const Scalar a2 = sign_[j + 2] * u_(j + 2), a3 = sign_[j + 3] * u_(j + 3);
+    const Scalar* g0 = G_.col(active_[j]).data();
+    const Scalar* g1 = G_.col(active_[j + 1]).data();
+    const Scalar* g2 = G_.col(active_[j + 2]).data();
+    const Scalar* g3 = G_.col(active_[j + 3]).data();
+    for (int c = 0; c < items; ++c) y[c] = from[c] + a0 * g0[c] + a1 * g1[c] + a2 * g2[c] + a3 * g3[c];
+  }
+  template <bool kFromUnconstrained>
+  void add_column(int j) {
+    const int items = n_ + m_;
+    Scalar* y = y_.data();
+    const Scalar* from = kFromUnconstrained ? g_.data() : y_.data();
+    const Scalar a = sign_[j] * u_(j);
+    const Scalar* g0 = G_.col(active_[j]).data();
+    for (int c = 0; c < items; ++c) y[c] = from[c] + a * g0[c];
   }
 
   // The most violated item outside the working set at the values y_: the largest scaled
@@ -799,7 +830,8 @@ class ActiveSetSolver {
       violation[c] = lower < upper ? upper : lower;
     }
     for (int j = 0; j < q_; ++j) violation[active_[j]] = -kInf;
-    return std::max(Scalar(0), below_.maxCoeff());
+    // (A run-time-sized view, vectorized; see most_violated.)
+    return std::max(Scalar(0), Eigen::Map<const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>>(violation, items).maxCoeff());
   }
 
   // y_ = [z; A z] at the refined z from the data (O(NC NV)) and the most violated item outside
@@ -829,7 +861,7 @@ class ActiveSetSolver {
     Scalar entering = Scalar(0);                 // multiplier of p
     for (;;) {
       const Scalar squared = fill_direction(p, sign);
-      dir_.head(q_) = work_.head(q_);
+      for (int j = 0; j < q_; ++j) dir_(j) = work_(j);  // (q is small: no Eigen head of run-time length)
       back_substitute(dir_);  // r = R^{-1} d1: how u_W changes per unit of p's multiplier
       Scalar t_dual = kInf;
       int blocking = -1;
@@ -844,7 +876,7 @@ class ActiveSetSolver {
       const Scalar t_primal = independent(p, squared) ? -slack / squared : kInf;
       const Scalar t = std::min(t_dual, t_primal);
       if (!(t < kInf)) return false;
-      u_.head(q_) -= t * dir_.head(q_);
+      for (int j = 0; j < q_; ++j) u_(j) -= t * dir_(j);
       entering += t;
       ++iterations;
       if (t_primal <= t_dual) {
@@ -863,7 +895,8 @@ class ActiveSetSolver {
     std::fill(bound_states_.begin(), bound_states_.end(), ConstraintState::Inactive);
     std::fill(row_states_.begin(), row_states_.end(), ConstraintState::Inactive);
     // H z + f = N_W u and N_W' z = b_W, so z'Hz = -f'z + u'b_W.
-    Scalar curvature = -f.dot(x_);
+    const Scalar linear = f.dot(x_);
+    Scalar curvature = -linear;
     for (int j = 0; j < q_; ++j) {
       const int c = active_[j];
       const Scalar y = -sign_[j] * u_(j);
@@ -882,7 +915,7 @@ class ActiveSetSolver {
     }
     result.status = status;
     result.iterations = iterations;
-    result.objective = Scalar(0.5) * curvature + f.dot(x_);
+    result.objective = Scalar(0.5) * curvature + linear;
     result.max_violation = largest_violation();
     result.primal_feasible = violation.item < 0;
   }
