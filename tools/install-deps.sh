@@ -4,13 +4,17 @@
 # examples' command lines; the library itself needs only Eigen). Pass extra package names as
 # arguments (tools/regenerate-results.sh passes its plotting package this way); --sanitizer
 # adds clang and its sanitizer runtimes, which the sanitize presets build with (CI's
-# sanitizer build; docs/architecture.md, "Build time").
+# sanitizer build; docs/architecture.md, "Build time"); --embedded adds the bare-metal Arm
+# toolchain (GCC, newlib, its libstdc++) and qemu-system-arm, which tools/test-cortex-m.sh
+# builds and runs the Cortex-M closed loops with (docs/embedded.md).
 set -euo pipefail
 extra=()
 for a in "$@"; do
   case "$a" in
     --sanitizer) extra+=(clang libclang-rt-dev) ;;
-    -*) echo "install-deps: unknown option $a (known: --sanitizer)" >&2; exit 2 ;;
+    --embedded) extra+=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib
+                        qemu-system-arm) ;;
+    -*) echo "install-deps: unknown option $a (known: --sanitizer, --embedded)" >&2; exit 2 ;;
     *) extra+=("$a") ;;
   esac
 done
