@@ -1,0 +1,57 @@
+# The Cortex-M closed loops (closed_loops.cpp), a project of its own, outside the main build:
+# tools/test-cortex-m.sh configures it twice, with cmake/toolchains/arm-none-eabi-cortex-m7.cmake
+# (the bare-metal executables, run under qemu-system-arm's mps2-an500) and without (the host
+# build of the same source, whose output the target's is compared with). docs/embedded.md.
+cmake_minimum_required(VERSION 3.20)
+project(rlmpc_cortex_m LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O2")
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+get_filename_component(rlmpc_root "${CMAKE_CURRENT_SOURCE_DIR}/../.." ABSOLUTE)
+
+# RLMPC_MCU_STRICT_FP: the same floating-point operations in the same order on both machines,
+# no fused multiply-adds (-ffp-contract=off; g++'s default for GNU C++ is =fast, which on the
+# Cortex-M7 turns a*b + c into vfma) and, on the host, no SIMD (Eigen's SSE/AVX kernels sum
+# dot products in another order than its scalar code, the only code it has for Cortex-M).
+option(RLMPC_MCU_STRICT_FP "no FMA contraction, no host SIMD" OFF)
+
+function(rlmpc_mcu_executable name)
+  add_executable(${name} closed_loops.cpp)
+  target_compile_definitions(${name} PRIVATE ${ARGN})
+  target_include_directories(${name} PRIVATE "${rlmpc_root}/include" "${rlmpc_root}/examples")
+  target_link_libraries(${name} PRIVATE Eigen3::Eigen)
+  target_compile_options(${name} PRIVATE -Wall -Wextra -Wpedantic -Werror)
+  if(RLMPC_MCU_STRICT_FP)
+    target_compile_options(${name} PRIVATE -ffp-contract=off)
+    if(NOT CMAKE_CROSSCOMPILING)
+      target_compile_definitions(${name} PRIVATE EIGEN_DONT_VECTORIZE)
+    endif()
+  endif()
+  if(CMAKE_CROSSCOMPILING)
+    target_sources(${name} PRIVATE startup.cpp)
+    target_compile_options(${name} PRIVATE -ffunction-sections -fdata-sections -fstack-usage)
+    target_link_options(${name} PRIVATE -nostartfiles --specs=nosys.specs
+      "-T${CMAKE_CURRENT_SOURCE_DIR}/mps2-an500.ld" -Wl,--gc-sections
+      "-Wl,-Map=$<TARGET_FILE:${name}>.map")
+    set_target_properties(${name} PROPERTIES SUFFIX ".elf")
+  endif()
+endfunction()
+
+# Every controller in one program (the host comparison; the RAM of all of them together) and
+# one program per controller (its own flash and RAM).
+rlmpc_mcu_executable(closed_loops_all)
+if(CMAKE_CROSSCOMPILING)
+  foreach(controller MPC DRMPC NNMPC WARMSTART RLPLUSMPC)
+    string(TOLOWER ${controller} lower)
+    rlmpc_mcu_executable(closed_loops_${lower} RLMPC_MCU_${controller}=1)
+  endforeach()
+  # The footprint of the start-up code, the runtime and the output alone (no controller).
+  rlmpc_mcu_executable(closed_loops_none RLMPC_MCU_NONE=1)
+endif()
