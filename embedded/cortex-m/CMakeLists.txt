@@ -11,7 +11,7 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
-set(CMAKE_CXX_FLAGS_RELEASE "-O2")
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")  # as the main build's tests
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 get_filename_component(rlmpc_root "${CMAKE_CURRENT_SOURCE_DIR}/../.." ABSOLUTE)
@@ -19,7 +19,9 @@ get_filename_component(rlmpc_root "${CMAKE_CURRENT_SOURCE_DIR}/../.." ABSOLUTE)
 # RLMPC_MCU_STRICT_FP: the same floating-point operations in the same order on both machines,
 # no fused multiply-adds (-ffp-contract=off; g++'s default for GNU C++ is =fast, which on the
 # Cortex-M7 turns a*b + c into vfma) and, on the host, no SIMD (Eigen's SSE/AVX kernels sum
-# dot products in another order than its scalar code, the only code it has for Cortex-M).
+# dot products in another order than its scalar code, the only code it has for Cortex-M), and
+# Eigen's product blocking fixed to the same cache sizes (closed_loops.cpp), and glibc's
+# hypotf on the target (startup.cpp).
 option(RLMPC_MCU_STRICT_FP "no FMA contraction, no host SIMD" OFF)
 
 function(rlmpc_mcu_executable name)
@@ -30,6 +32,7 @@ function(rlmpc_mcu_executable name)
   target_compile_options(${name} PRIVATE -Wall -Wextra -Wpedantic -Werror)
   if(RLMPC_MCU_STRICT_FP)
     target_compile_options(${name} PRIVATE -ffp-contract=off)
+    target_compile_definitions(${name} PRIVATE RLMPC_MCU_FIXED_CACHE_SIZES)
     if(NOT CMAKE_CROSSCOMPILING)
       target_compile_definitions(${name} PRIVATE EIGEN_DONT_VECTORIZE)
     endif()
@@ -38,9 +41,10 @@ function(rlmpc_mcu_executable name)
     target_sources(${name} PRIVATE startup.cpp)
     target_compile_options(${name} PRIVATE -ffunction-sections -fdata-sections -fstack-usage)
     target_link_options(${name} PRIVATE -nostartfiles --specs=nosys.specs
-      "-T${CMAKE_CURRENT_SOURCE_DIR}/mps2-an500.ld" -Wl,--gc-sections
+      "-T${CMAKE_CURRENT_SOURCE_DIR}/mps2-an500.ld" -Wl,--gc-sections -Wl,--wrap=malloc
       "-Wl,-Map=$<TARGET_FILE:${name}>.map")
-    set_target_properties(${name} PROPERTIES SUFFIX ".elf")
+    set_target_properties(${name} PROPERTIES SUFFIX ".elf"
+      LINK_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/mps2-an500.ld")
   endif()
 endfunction()
 

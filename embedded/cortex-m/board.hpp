@@ -30,6 +30,7 @@ void paint_stack_below(const void* sp);
 std::size_t stack_high_water();
 std::size_t stack_size();
 std::size_t heap_used();
+std::size_t malloc_calls();  // calls of malloc so far (the link wraps it)
 
 inline void write(const char* text) { semihost_write(text); }
 

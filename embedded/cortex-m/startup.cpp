@@ -5,6 +5,7 @@
 // heap region of the linker script). The symbols come from mps2-an500.ld.
 #include <cstddef>
 #include <cstdint>
+#include <exception>
 
 #include "board.hpp"
 #include "semihosting.hpp"
@@ -45,7 +46,52 @@ void bus_fault() { fault("BusFault\n"); }
 void usage_fault() { fault("UsageFault\n"); }
 void unexpected() { fault("unexpected exception\n"); }
 
+// An exception nobody caught (a constructor's std::invalid_argument, std::bad_alloc): say what
+// it was, then end with status 4.
+[[noreturn]] void uncaught() {
+  rlmpc_mcu::semihost_write("terminate: uncaught exception: ");
+  try {
+    if (const auto e = std::current_exception()) std::rethrow_exception(e);
+    rlmpc_mcu::semihost_write("none");
+  } catch (const std::exception& e) {
+    rlmpc_mcu::semihost_write(e.what());
+  } catch (...) {
+    rlmpc_mcu::semihost_write("not a std::exception");
+  }
+  rlmpc_mcu::semihost_write("\n");
+  rlmpc_mcu::semihost_exit(4);
+}
+
 }  // namespace
+
+// A failed assert() (Eigen's eigen_assert without NDEBUG): file, line and expression, status 5.
+// newlib's own prints to stderr, which has no device here, and spins in _exit.
+extern "C" [[noreturn]] void __assert_func(const char* file, int line, const char*, const char* expression) {
+  rlmpc_mcu::semihost_write("assertion failed: ");
+  rlmpc_mcu::semihost_write(expression);
+  rlmpc_mcu::semihost_write(" at ");
+  rlmpc_mcu::semihost_write(file);
+  char number[12];
+  int n = 0;
+  char digits[12];
+  do {
+    digits[n++] = static_cast<char>('0' + line % 10);
+    line /= 10;
+  } while (line > 0);
+  int i = 0;
+  number[i++] = ':';
+  while (n > 0) number[i++] = digits[--n];
+  number[i++] = '\n';
+  number[i] = '\0';
+  rlmpc_mcu::semihost_write(number);
+  rlmpc_mcu::semihost_exit(5);
+}
+
+// abort() and exit() (libgloss's nosys _exit spins forever): end the emulation instead.
+extern "C" [[noreturn]] void _exit(int code) {
+  rlmpc_mcu::semihost_write("_exit\n");
+  rlmpc_mcu::semihost_exit(code == 0 ? 6 : code);
+}
 
 namespace rlmpc_mcu {
 
@@ -69,6 +115,9 @@ std::size_t stack_size() {
 
 std::size_t heap_used() { return static_cast<std::size_t>(heap_break - __heap_start); }
 
+std::size_t g_malloc_calls = 0;
+std::size_t malloc_calls() { return g_malloc_calls; }
+
 }  // namespace rlmpc_mcu
 
 // newlib's malloc grows its arena here; a request beyond the heap region fails (malloc returns
@@ -82,6 +131,28 @@ extern "C" void* _sbrk(std::ptrdiff_t increment) {
   return previous;
 }
 
+// The link wraps malloc (-Wl,--wrap=malloc): every allocation of the program, operator new's
+// included, is counted, so the closed loops can show that no control step allocates.
+extern "C" void* __real_malloc(std::size_t size);
+extern "C" void* __wrap_malloc(std::size_t size) {
+  ++rlmpc_mcu::g_malloc_calls;
+  return __real_malloc(size);
+}
+
+#if defined(RLMPC_MCU_FIXED_CACHE_SIZES)
+#include <cmath>
+// The strict builds' hypotf is glibc's (the square root of a^2 + b^2 formed in double, rounded
+// once to float), not newlib's fdlibm one, which can differ in the last bit: the active-set
+// solver's Givens rotations call std::hypot, and the strict comparison is meant to see the
+// arithmetic of rlmpc, not of two libms (docs/embedded.md). The other libm functions the
+// loops use (the plant's double sin and cos) stay newlib's.
+extern "C" float hypotf(float a, float b) {
+  const double x = a;
+  const double y = b;
+  return static_cast<float>(std::sqrt(x * x + y * y));
+}
+#endif
+
 extern "C" [[noreturn]] void Reset_Handler() {
   for (std::uint32_t *src = __data_load, *dst = __data_start; dst < __data_end;) *dst++ = *src++;
   for (std::uint32_t* dst = __bss_start; dst < __bss_end;) *dst++ = 0;
@@ -92,6 +163,7 @@ extern "C" [[noreturn]] void Reset_Handler() {
   std::uint32_t sp;
   asm volatile("mov %0, sp" : "=r"(sp));
   rlmpc_mcu::paint_stack_below(reinterpret_cast<const void*>(sp));
+  std::set_terminate(uncaught);
   for (auto f = __preinit_array_start; f < __preinit_array_end; ++f) (*f)();
   for (auto f = __init_array_start; f < __init_array_end; ++f) (*f)();
   rlmpc_mcu::semihost_exit(application_main());

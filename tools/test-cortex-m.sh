@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# The paper's float controllers (MPC, DRMPC, NNMPC, Warm Start RL, RL + MPC) in closed loop with
+# the QUBE model on a Cortex-M7, emulated by QEMU's mps2-an500, each step compared with the host
+# build of the same source; guest instructions per step (-icount shift=0), flash, RAM and stack
+# per controller (embedded/cortex-m/, docs/embedded.md).
+#   tools/test-cortex-m.sh       install what is missing, build, run, compare, report
+# Two configurations, each built for both machines: "default" (g++'s defaults: FMA contraction
+# on the Cortex-M7, Eigen's SSE2 kernels on the host) and "strict" (-ffp-contract=off on both,
+# no SIMD on the host: the same operations in the same order). Builds in build/cortex-m/.
+# Exit status 0 only if every step agrees within the tolerances below.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+tools/install-deps.sh --embedded
+start=$(date +%s)
+out=build/cortex-m
+toolchain=$PWD/cmake/toolchains/arm-none-eabi-cortex-m7.cmake
+# The strict builds must agree to the bit on every step given the same state (the closed loops
+# part only where the plant's double sin/cos, glibc's on the host and newlib's on the target,
+# differ in a last bit); the default builds' differences are reported, not judged (FMA
+# contraction on one side, SIMD on the other: docs/embedded.md has the figures).
+for mode in default strict; do
+  strict=OFF
+  [ "$mode" = strict ] && strict=ON
+  cmake -S embedded/cortex-m -B "$out/target-$mode" -DCMAKE_TOOLCHAIN_FILE="$toolchain" \
+    -DRLMPC_MCU_STRICT_FP=$strict > /dev/null
+  cmake -S embedded/cortex-m -B "$out/host-$mode" -DRLMPC_MCU_STRICT_FP=$strict > /dev/null
+done
+cmake --build "$out/target-default" -j2
+cmake --build "$out/target-strict" -j2 --target closed_loops_all
+cmake --build "$out/host-default" -j2
+cmake --build "$out/host-strict" -j2
+run() {  # elf -> log next to it (the guest's semihosting console)
+  qemu-system-arm -M mps2-an500 -nographic -monitor none -serial none \
+    -chardev file,id=console,path="${1%.elf}.log" \
+    -semihosting-config enable=on,target=native,chardev=console -icount shift=0 -kernel "$1"
+}
+status=0
+for elf in "$out"/target-default/closed_loops_*.elf "$out/target-strict/closed_loops_all.elf"; do
+  run "$elf" || { echo "test-cortex-m: $elf exited with status $?"; status=1; }
+done
+for mode in default strict; do
+  "$out/host-$mode/closed_loops_all" > "$out/host-$mode/closed_loops_all.log" || status=1
+done
+echo "== default builds: target against host"
+tools/cortex_m_report.py compare "$out/target-default/closed_loops_all.log" \
+  "$out/host-default/closed_loops_all.log"
+echo "== strict builds: target against host, bit-identical required on the same state"
+tools/cortex_m_report.py compare "$out/target-strict/closed_loops_all.log" \
+  "$out/host-strict/closed_loops_all.log" 0 || status=1
+echo "== guest instructions per control step (default build, all controllers in one program)"
+tools/cortex_m_report.py work "$out/target-default/closed_loops_all.log"
+echo "== footprint (default build)"
+tools/cortex_m_report.py footprint "$out/target-default/closed_loops_none.elf" \
+  "$out"/target-default/closed_loops_{mpc,drmpc,nnmpc,warmstart,rlplusmpc,all}.elf
+echo "test-cortex-m: $(( $(date +%s) - start )) s wall (build and runs), status $status"
+exit $status
