@@ -51,6 +51,6 @@ echo "== guest instructions per control step (default build, all controllers in 
 tools/cortex_m_report.py work "$out/target-default/closed_loops_all.log"
 echo "== footprint (default build)"
 tools/cortex_m_report.py footprint "$out/target-default/closed_loops_none.elf" \
-  "$out"/target-default/closed_loops_{mpc,drmpc,nnmpc,warmstart,rlplusmpc,all}.elf
+  "$out"/target-default/closed_loops_{mpc,drmpc,nnmpc,warmstart,rlplusmpc,mpc_nnmpc_rlplusmpc,all}.elf
 echo "test-cortex-m: $(( $(date +%s) - start )) s wall (build and runs), status $status"
 exit $status

@@ -56,6 +56,8 @@ if(CMAKE_CROSSCOMPILING)
     string(TOLOWER ${controller} lower)
     rlmpc_mcu_executable(closed_loops_${lower} RLMPC_MCU_${controller}=1)
   endforeach()
+  # The issue's RAM goal: MPC, NNMPC and RL + MPC inference in one program.
+  rlmpc_mcu_executable(closed_loops_mpc_nnmpc_rlplusmpc RLMPC_MCU_MPC=1 RLMPC_MCU_NNMPC=1 RLMPC_MCU_RLPLUSMPC=1)
   # The footprint of the start-up code, the runtime and the output alone (no controller).
   rlmpc_mcu_executable(closed_loops_none RLMPC_MCU_NONE=1)
 endif()

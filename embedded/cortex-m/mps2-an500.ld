@@ -2,8 +2,10 @@
    SSRAM1 at 0x0 stands in for the flash (code, constants, .data's initial values), 4 MB of ZBT
    SSRAM 2/3 at 0x20000000 for the RAM. A real Cortex-M7 part has less: put its flash and SRAM
    sizes here and the build fails at link time if the program does not fit (docs/embedded.md).
-   RAM holds .data, .bss (the controllers live there, constructed in place), the heap (only
-   construction's error messages and the C++ runtime use it) and the main stack at the top. */
+   RAM holds .data, .bss (the controllers live there, constructed in place), the heap (the C++
+   runtime's exception pool, and the MPC constructors' temporaries: about 229 kB for the
+   paper's float MPC, freed when construction ends; no control step allocates) and the main
+   stack at the top (about 25 kB during an MPC's construction, 4-5 kB during the loops). */
 MEMORY
 {
   FLASH (rx)  : ORIGIN = 0x00000000, LENGTH = 4M
