@@ -11,7 +11,9 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
-set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")  # as the main build's tests
+# -O3 as the main build's examples and benchmarks, whose figures docs/ reports (the NNMPC step
+# takes about 26 % fewer instructions than at -O2: docs/embedded.md).
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 get_filename_component(rlmpc_root "${CMAKE_CURRENT_SOURCE_DIR}/../.." ABSOLUTE)
@@ -30,6 +32,12 @@ function(rlmpc_mcu_executable name)
   target_include_directories(${name} PRIVATE "${rlmpc_root}/include" "${rlmpc_root}/examples")
   target_link_libraries(${name} PRIVATE Eigen3::Eigen)
   target_compile_options(${name} PRIVATE -Wall -Wextra -Wpedantic -Werror)
+  # GCC 12 at -O3 reports false maybe-uninitialized warnings on fixed-size Eigen temporaries
+  # (cmake/rlmpc_project_options.cmake turns off the same ones for its -O3 targets).
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    target_compile_options(${name} PRIVATE -Wno-uninitialized -Wno-maybe-uninitialized
+      -Wno-aggressive-loop-optimizations)
+  endif()
   if(RLMPC_MCU_STRICT_FP)
     target_compile_options(${name} PRIVATE -ffp-contract=off)
     target_compile_definitions(${name} PRIVATE RLMPC_MCU_FIXED_CACHE_SIZES)
