@@ -4,18 +4,22 @@
 # examples' command lines; the library itself needs only Eigen). Pass extra package names as
 # arguments (tools/regenerate-results.sh passes its plotting package this way); --sanitizer
 # adds clang and its sanitizer runtimes, which the sanitize presets build with (CI's
-# sanitizer build; docs/architecture.md, "Build time"); --torch adds libtorch-dev, only for the
-# optional side-by-side benchmark bench_torch (-DRLMPC_BENCH_TORCH=ON, docs/benchmarks.md), and
-# --torch-openblas also OpenBLAS, which the alternatives system then gives libtorch as its BLAS
-# instead of the reference one (docs/benchmarks.md measures both).
+# sanitizer build; docs/architecture.md, "Build time"); --embedded adds the bare-metal Arm
+# toolchain (GCC, newlib, its libstdc++) and qemu-system-arm, which tools/test-cortex-m.sh
+# builds and runs the Cortex-M closed loops with (docs/embedded.md); --torch adds libtorch-dev,
+# only for the optional side-by-side benchmark bench_torch (-DRLMPC_BENCH_TORCH=ON,
+# docs/benchmarks.md), and --torch-openblas also OpenBLAS, which the alternatives system then
+# gives libtorch as its BLAS instead of the reference one (docs/benchmarks.md measures both).
 set -euo pipefail
 extra=()
 for a in "$@"; do
   case "$a" in
     --sanitizer) extra+=(clang libclang-rt-dev) ;;
+    --embedded) extra+=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib
+                        qemu-system-arm) ;;
     --torch) extra+=(libtorch-dev) ;;
     --torch-openblas) extra+=(libtorch-dev libopenblas0-pthread) ;;
-    -*) echo "install-deps: unknown option $a (known: --sanitizer, --torch, --torch-openblas)" >&2; exit 2 ;;
+    -*) echo "install-deps: unknown option $a (known: --sanitizer, --embedded, --torch, --torch-openblas)" >&2; exit 2 ;;
     *) extra+=("$a") ;;
   esac
 done
