@@ -46,6 +46,9 @@ function(rlmpc_mcu_executable name)
     endif()
   endif()
   if(CMAKE_CROSSCOMPILING)
+    # The freestanding configuration (include/rlmpc/core/error.hpp): no exceptions, no RTTI;
+    # the library's errors reach rlmpc_error_handler in startup.cpp.
+    target_compile_options(${name} PRIVATE -fno-exceptions -fno-rtti)
     target_sources(${name} PRIVATE startup.cpp)
     target_compile_options(${name} PRIVATE -ffunction-sections -fdata-sections -fstack-usage)
     target_link_options(${name} PRIVATE -nostartfiles --specs=nosys.specs

@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <exception>
 
+#include <rlmpc/core/error.hpp>
+
 #include "board.hpp"
 #include "semihosting.hpp"
 
@@ -46,23 +48,31 @@ void bus_fault() { fault("BusFault\n"); }
 void usage_fault() { fault("UsageFault\n"); }
 void unexpected() { fault("unexpected exception\n"); }
 
-// An exception nobody caught (a constructor's std::invalid_argument, std::bad_alloc): say what
-// it was, then end with status 4.
+// terminate(): only the C++ runtime can still get here (the program is built with
+// -fno-exceptions, but newlib's prebuilt operator new throws std::bad_alloc when the heap is
+// exhausted, and nothing can catch it): say so, then end with status 4.
 [[noreturn]] void uncaught() {
-  rlmpc_mcu::semihost_write("terminate: uncaught exception: ");
-  try {
-    if (const auto e = std::current_exception()) std::rethrow_exception(e);
-    rlmpc_mcu::semihost_write("none");
-  } catch (const std::exception& e) {
-    rlmpc_mcu::semihost_write(e.what());
-  } catch (...) {
-    rlmpc_mcu::semihost_write("not a std::exception");
-  }
-  rlmpc_mcu::semihost_write("\n");
+  rlmpc_mcu::semihost_write("terminate: an exception from the C++ runtime (std::bad_alloc?)\n");
   rlmpc_mcu::semihost_exit(4);
 }
 
 }  // namespace
+
+// The library's error handler (include/rlmpc/core/error.hpp): a constructor's or validator's
+// refusal of bad settings, which the hosted build throws. Reported over semihosting, status 6;
+// on a board this is where the amplifier is disabled before anything else.
+void rlmpc_error_handler(const rlmpc::ErrorInfo& error) noexcept {
+  rlmpc_mcu::semihost_write("rlmpc error: ");
+  rlmpc_mcu::semihost_write(error.type);
+  rlmpc_mcu::semihost_write(" at ");
+  rlmpc_mcu::semihost_write(error.file);
+  rlmpc_mcu::semihost_write(" in ");
+  rlmpc_mcu::semihost_write(error.function);
+  rlmpc_mcu::semihost_write(": ");
+  rlmpc_mcu::semihost_write(error.detail != nullptr ? error.detail : error.message);
+  rlmpc_mcu::semihost_write("\n");
+  rlmpc_mcu::semihost_exit(6);
+}
 
 // A failed assert() (Eigen's eigen_assert without NDEBUG): file, line and expression, status 5.
 // newlib's own prints to stderr, which has no device here, and spins in _exit.
