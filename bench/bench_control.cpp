@@ -195,11 +195,7 @@ BENCHMARK(BM_RlPlusMpcDoubleLatency)->Name("TableIV/RLplusMPC/double_latency");
 // One DDPG update on a full buffer of transitions (the paper's update within Ts).
 template <typename Critic, int Batch>
 void BM_DdpgUpdate(benchmark::State& state) {
-  rlmpc::DdpgSettings<float> s;
-  s.action_bound = 3.0f;
-  s.warmup_steps = 0;
-  s.gradient_clip_norm = 10.0f;
-  s.seed = 1;
+  const rlmpc::DdpgSettings<float> s = rlmpc_bench::update_benchmark_settings(3.0f);
   auto learner = rlmpc_bench::filled_learner<rlmpc::Ddpg<float, Net, Critic, 1 << 16, Batch>>(s, 1 << 16, 0.5);
   const double peak = rlmpc_bench::peak_gflops<float>();
   rlmpc_bench::time_updates(state, *learner);

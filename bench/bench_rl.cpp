@@ -26,12 +26,8 @@ using Critic1 = rlmpc::DdpgCriticOneHidden<float, kStates>;
 // A learner with a full buffer of random transitions (ddpg_fixture.hpp), created once per benchmark.
 template <typename Critic, int Batch>
 auto make_learner(bool td3) {
-  rlmpc::DdpgSettings<float> s;
-  s.action_bound = 15.0f;
-  s.warmup_steps = 0;
+  rlmpc::DdpgSettings<float> s = rlmpc_bench::update_benchmark_settings(15.0f);
   s.twin_delayed = td3;
-  s.gradient_clip_norm = 10.0f;
-  s.seed = 1;
   return rlmpc_bench::filled_learner<rlmpc::Ddpg<float, Actor, Critic, kCapacity, Batch>>(s, kCapacity);
 }
 

@@ -14,6 +14,17 @@
 
 namespace rlmpc_bench {
 
+// The settings every update benchmark times: no warm-up (the buffer is full), the gradient
+// clipped to norm 10 (the trainer's setting), seed 1; action_bound as the benchmark's actor.
+inline rlmpc::DdpgSettings<float> update_benchmark_settings(float action_bound) {
+  rlmpc::DdpgSettings<float> s;
+  s.action_bound = action_bound;
+  s.warmup_steps = 0;
+  s.gradient_clip_norm = 10.0f;
+  s.seed = 1;
+  return s;
+}
+
 template <typename Learner, typename Settings>
 std::unique_ptr<Learner> filled_learner(const Settings& settings, int transitions, double state_sigma = 1.0) {
   auto learner = std::make_unique<Learner>(settings);

@@ -40,12 +40,7 @@ class Learner {
  public:
   using Ddpg = rlmpc::Ddpg<float, Actor, Critic, 100000, 64>;
   Learner() {
-    rlmpc::DdpgSettings<float> s;
-    s.action_bound = 15.0f;
-    s.warmup_steps = 0;
-    s.gradient_clip_norm = 10.0f;
-    s.seed = 1;
-    learner_ = rlmpc_bench::filled_learner<Ddpg>(s, 100000);
+    learner_ = rlmpc_bench::filled_learner<Ddpg>(rlmpc_bench::update_benchmark_settings(15.0f), 100000);
   }
   // Mean wall time of one update over `updates` updates, in microseconds.
   double time(int updates) {

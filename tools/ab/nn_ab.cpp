@@ -272,12 +272,7 @@ class Learner {
  public:
   using Ddpg = rlmpc::Ddpg<float, Actor, Critic, 100000, Batch>;
   Learner() {
-    rlmpc::DdpgSettings<float> s;
-    s.action_bound = 15.0f;
-    s.warmup_steps = 0;
-    s.gradient_clip_norm = 10.0f;
-    s.seed = 1;
-    learner_ = rlmpc_bench::filled_learner<Ddpg>(s, 100000);
+    learner_ = rlmpc_bench::filled_learner<Ddpg>(rlmpc_bench::update_benchmark_settings(15.0f), 100000);
   }
   double time(int updates) {
     const double start = cpu_seconds();
