@@ -9,6 +9,7 @@
 #include <memory>
 #include <random>
 
+#include "mpc_kkt.hpp"
 #include "qube_fixture.hpp"
 #include "rlmpc/mpc/linear_mpc.hpp"
 #include "rlmpc/mpc/qube_paper_settings.hpp"
@@ -22,49 +23,8 @@ using test::kN;
 using test::PaperMpc;
 static_assert(Policy<PaperMpc>);
 
-struct Kkt {
-  double stationarity = 0;  // ||H z + f + y_b + A' y_c||_inf / (1 + ||f||_inf)
-  double primal = 0;        // largest bound or row violation
-  double dual = 0;          // largest multiplier of the wrong sign
-  double complementarity = 0;  // largest |y_i| * distance of constraint i from its bound
-};
-
-// KKT residuals of the MPC's last QP from its data (H, f, bounds, A) and the MPC's z and
-// multipliers (convention H z + f + y_b + A' y_c = 0, y >= 0 at an upper, <= 0 at a lower),
-// whether they came from the solver or from the unconstrained fast path.
-template <typename M>
-Kkt kkt_residuals(M& mpc, const typename M::State& x, const typename M::ReferenceWindow& w) {
-  using Problem = typename M::Problem;
-  Problem problem = mpc.problem();  // a copy, to form f and the row bounds independently
-  typename Problem::Vector f;
-  typename Problem::RowVector lbA;
-  typename Problem::RowVector ubA;
-  problem.linear_term(x, w, f);
-  problem.row_bounds(x, lbA, ubA);
-  const auto& z = mpc.solution();
-  const auto& yb = mpc.bound_multipliers();
-  const auto& yc = mpc.constraint_multipliers();
-  const auto& A = problem.constraint_matrix();
-  const auto& lb = problem.lower_bounds();
-  const auto& ub = problem.upper_bounds();
-  Kkt k;
-  const typename Problem::Vector g = problem.hessian() * z + f + yb + A.transpose() * yc;
-  k.stationarity = g.cwiseAbs().maxCoeff() / (1 + f.cwiseAbs().maxCoeff());
-  auto check = [&](double value, double lo, double hi, double y) {
-    k.primal = std::max({k.primal, lo - value, value - hi});
-    if (y > 0) {
-      k.complementarity = std::max(k.complementarity, y * std::abs(hi - value));
-    } else if (y < 0) {
-      k.complementarity = std::max(k.complementarity, -y * std::abs(value - lo));
-    }
-    if (y > 0 && hi == std::numeric_limits<double>::infinity()) k.dual = std::max(k.dual, y);
-    if (y < 0 && lo == -std::numeric_limits<double>::infinity()) k.dual = std::max(k.dual, -y);
-  };
-  for (int i = 0; i < Problem::kVariables; ++i) check(z(i), lb(i), ub(i), yb(i));
-  const typename Problem::RowVector az = A * z;
-  for (int i = 0; i < Problem::kRows; ++i) check(az(i), lbA(i), ubA(i), yc(i));
-  return k;
-}
+using test::Kkt;
+using test::kkt_residuals;
 
 TEST(Mpc, UnconstrainedFirstMoveEqualsRiccati) {
   std::mt19937 rng(11);

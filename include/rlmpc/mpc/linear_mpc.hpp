@@ -119,8 +119,9 @@ class Mpc {
 
   // The same step for a caller that forms the reference's contributions itself (Drmpc folds
   // its regeneration into them): `plan_reference` = M_r R (see CondensedQp), `f_reference` =
-  // the reference part of f_U (reference_gain() R). Both must be finite, x plausible; the
-  // caller checks its own reference against settings().reference_limit.
+  // the reference part of f_U (reference_gain() R) of the same R: the solver takes the plan
+  // as the QP's unconstrained minimum (terms of two different R solve another QP). Both must be
+  // finite, x plausible; the caller checks its own reference against settings().reference_limit.
   Step step_with_reference_terms(const State& x, const typename Problem::Prediction& plan_reference,
                                  const typename Problem::InputVector& f_reference) noexcept;
 
@@ -224,12 +225,16 @@ class Mpc {
 
   // With plan_ = [U*; X_c*] formed: the fast path if it is feasible, else f, the row bounds and
   // the warm-started solver.
-  // plan_is_minimum: plan_ and f_ come from the same maps of the same reference (step(),
-  // step_deviation: rate and input-reference parts added to both alike), so
-  // the solver takes its unconstrained values from the plan (CondensedQp::unconstrained_values);
-  // step_with_reference_terms' caller-formed terms are not relied on that way.
+  // plan_ and f_ come from the same maps of the same reference (step(), step_deviation: rate and
+  // input-reference parts added to both alike; step_with_reference_terms: the caller's M_r R and
+  // F_r R of one R), so the solver takes its unconstrained values from the plan
+  // (CondensedQp::unconstrained_values). Not only cheaper: in float, the solver's own values
+  // [H^{-1}; A H^{-1}] (-f) cancel terms of |f| ~ 1e4 |z0| (the paper's QUBE QP) and were off
+  // by 1.7e-2 rad in the predicted states, a thousand times the feasibility tolerance, against
+  // 1.2e-4 from the plan: the float DRMPC's QPs, which took that path, ended NumericalFailure
+  // (docs/reliability.md, "numerics (float)").
   template <typename FormLinearTerm>
-  Step finish_step(const State& x, FormLinearTerm&& form_linear_term, bool plan_is_minimum) noexcept {
+  Step finish_step(const State& x, FormLinearTerm&& form_linear_term) noexcept {
     Step out;
     last_state_ = x;
     // A plan that meets finite bounds everywhere is finite; only with an infinite bound does
@@ -278,14 +283,9 @@ class Mpc {
     } else {
       solver_.reset_working_set();
     }
-    QpResult<Scalar> r;
-    if (plan_is_minimum) {
-      problem_.unconstrained_values(plan_, f_, unconstrained_values_);
-      r = solver_.solve_from_unconstrained(unconstrained_values_, f_, variable_lower_, variable_upper_,
-                                           lower_rows_, upper_rows_);
-    } else {
-      r = solver_.solve(f_, variable_lower_, variable_upper_, lower_rows_, upper_rows_);
-    }
+    problem_.unconstrained_values(plan_, f_, unconstrained_values_);
+    const QpResult<Scalar> r = solver_.solve_from_unconstrained(
+        unconstrained_values_, f_, variable_lower_, variable_upper_, lower_rows_, upper_rows_);
     out.qp_status = r.status;
     out.iterations = r.iterations;
     out.active_bounds = r.active_bounds;
@@ -489,7 +489,7 @@ auto Mpc<NX, NU, N, ScalarType, NS, RateBounds>::step(const State& x, const Refe
   problem_.unconstrained_plan(x, plan_);
   problem_.add_rate_plan(last_input_, plan_);
   return finish_step(
-      x, [this](const State& state, Vector& f) { problem_.linear_term_gathered(state, f); }, true);
+      x, [this](const State& state, Vector& f) { problem_.linear_term_gathered(state, f); });
 }
 
 template <int NX, int NU, int N, typename ScalarType, int NS, bool RateBounds>
@@ -509,7 +509,7 @@ auto Mpc<NX, NU, N, ScalarType, NS, RateBounds>::step_deviation(
   return finish_step(x, [this, input_reference](const State& state, Vector& f) {
     problem_.linear_term_gathered(state, f);
     if (input_reference != nullptr) problem_.add_input_reference_terms(*input_reference, f);
-  }, true);
+  });
 }
 
 template <int NX, int NU, int N, typename ScalarType, int NS, bool RateBounds>
@@ -530,7 +530,7 @@ auto Mpc<NX, NU, N, ScalarType, NS, RateBounds>::step_with_reference_terms(
     if constexpr (Problem::kSlacks > 0) {
       f(Problem::kInputVariables) = problem_.settings().slack_linear_weight;
     }
-  }, false);
+  });
 }
 
 }  // namespace rlmpc
