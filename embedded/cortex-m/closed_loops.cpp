@@ -13,8 +13,7 @@
 //              last layer x 0.1, 3 V bound), saturated at 15 V, inference only
 // The plant: the nonlinear QUBE model (RK4, 10 sub-steps, double) from x = 0. References:
 // the MPCs a square wave of +-1.8 rad, period 2 s (after each of its steps the predicted
-// overshoot meets the soft |x1| <= 2 rad bound: constrained QP steps, about 10 % of the loop;
-// at 1.9 rad the float DRMPC's QP fails often enough that the pendulum falls, docs/embedded.md);
+// overshoot meets the soft |x1| <= 2 rad bound: constrained QP steps, about 10 % of the loop);
 // the networks sin(t) (inside their training data; the square's corners are not).
 #include <algorithm>
 #include <cstdint>
@@ -274,8 +273,8 @@ int main() {
   });
 #endif
   report_stack("loops");
-  // Non-Ok steps are reported per loop, not as the exit status: the float DRMPC has a few on the
-  // square wave (docs/embedded.md), and the host comparison checks the statuses step by step.
+  // Non-Ok steps are reported per loop, not as the exit status: the host comparison checks the
+  // statuses step by step (and reports the non-Ok steps of each loop).
   line.text("done non_ok_loops ").integer(status).end();
   return 0;
 }
