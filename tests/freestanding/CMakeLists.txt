@@ -7,7 +7,10 @@ rlmpc_project_target(freestanding_check)
 # versions of an inline function in one program would break the one-definition rule.
 set_target_properties(freestanding_check PROPERTIES RLMPC_OWN_INSTANTIATIONS ON)
 target_compile_options(freestanding_check PRIVATE -fno-exceptions -fno-rtti)
-target_compile_definitions(freestanding_check PRIVATE EIGEN_NO_MALLOC)
+# Eigen's own check, switched off around the control steps only (construction allocates): in the
+# Debug (sanitizer) build an Eigen allocation in a step fails its assertion; in Release, where
+# eigen_assert is compiled out, the counting wrappers below see it.
+target_compile_definitions(freestanding_check PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 # Heap use counted by link time: the program's own references to the allocation functions go to
 # the counting wrappers in freestanding_check.cpp (references inside the shared C and C++ runtimes
 # are not affected: their start-up is not ours). The sanitizers replace malloc themselves, so

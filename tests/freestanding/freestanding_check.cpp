@@ -1,5 +1,5 @@
 // The library in its freestanding configuration (core/error.hpp): compiled with -fno-exceptions
-// -fno-rtti and EIGEN_NO_MALLOC (tests/freestanding/CMakeLists.txt). What it shows:
+// -fno-rtti (tests/freestanding/CMakeLists.txt). What it shows:
 //   no argument   a float MPC and a float network run a 200-step closed loop, every step Ok,
 //                 and no heap allocation happens after construction: the program's references to
 //                 malloc, calloc, realloc and operator new are routed through the counting
@@ -113,6 +113,7 @@ int closed_loop() {
   const int construction_allocations = g_allocations;
   g_steps_running = true;
 #endif
+  Eigen::internal::set_is_malloc_allowed(false);  // EIGEN_RUNTIME_NO_MALLOC: asserts in Debug
   for (int k = 0; k < 200; ++k) {
     window.row(0).setConstant((k / 50) % 2 == 0 ? 2.0f : -2.0f);  // a square wave: |a| <= 2 and |v| <= 1 bind
     const Mpc::Step step = mpc.step(x, window);
@@ -128,6 +129,7 @@ int closed_loop() {
     std::printf("network sum %g, solver steps %d\n", static_cast<double>(network_sum), solver_steps);
     return 1;
   }
+  Eigen::internal::set_is_malloc_allowed(true);
 #if RLMPC_FREESTANDING_COUNT_HEAP
   g_steps_running = false;
   std::printf("heap: network %d, Mpc %d allocations while constructing, 0 during the steps\n", network_allocations,
