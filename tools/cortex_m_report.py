@@ -14,6 +14,16 @@
       Flash and static RAM per program (arm-none-eabi-size -A), and what each adds to the
       baseline program (start-up, runtime and output, no controller); the stack and heap
       figures the program printed are read from ELF's log (ELF with .log instead of .elf).
+  tools/cortex_m_report.py learning TARGET_LOG HOST_LOG [--exact]
+      On-device learning (on_device_learning.cpp) against its host build: the closed loop's
+      steps (voltage, plant state, mode, updates), the parameter hashes every 32 updates and
+      every parameter of the actor and the critic at the end: bit-identical counts and the
+      largest differences. With --exact: exit status 1 unless all of it is bit-identical and
+      both runs ended without a stop.
+  tools/cortex_m_report.py learning-work TARGET_LOG [CLOCK_MHZ]
+      Guest instructions per DDPG update and per control step with its update (the plant's
+      integration excluded), median and max, and their time at CLOCK_MHZ (default 480) at one
+      and at two cycles per instruction, against the 10 ms sample period.
 """
 import struct
 import subprocess
@@ -142,6 +152,94 @@ def footprint(baseline, elfs):
               f"{loops[2] - c[2]} | {flash - b_flash:+,} | {ram - b_ram:+,} |")
 
 
+def learning_log(path):
+    out = dict(steps=[], hashes={}, params={}, done=None, settings=None)
+    with open(path) as f:
+        for line in f:
+            p = line.split()
+            if not p:
+                continue
+            if p[0] == "step" and p[1] == "learning":
+                out["steps"].append(dict(k=int(p[2]), mode=int(p[3]), status=int(p[4]), updates=int(p[5]),
+                                         u=p[6], ticks=int(p[7]), update_ticks=int(p[8]),
+                                         plant_ticks=int(p[9]), x=tuple(p[10:14])))
+            elif p[0] == "hash":
+                out["hashes"][int(p[1])] = (p[2], p[3])
+            elif p[0] == "param":
+                out["params"].setdefault(p[1], []).append(p[3])
+            elif p[0] == "done":
+                out["done"] = dict(zip(p[1::2], p[2::2]))
+            elif p[0] == "learner":
+                out["settings"] = dict(zip(p[1::2], p[2::2]))
+    return out
+
+
+def decode(bits):
+    return struct.unpack(">f", bytes.fromhex(bits))[0]
+
+
+def learning(target_log, host_log, exact):
+    t, h = learning_log(target_log), learning_log(host_log)
+    ok = t["done"] is not None and h["done"] is not None
+    if not ok:
+        print("learning: a run did not finish (no done line)")
+        return False
+    ok = t["done"]["status"] == "0" and h["done"]["status"] == "0" and len(t["steps"]) == len(h["steps"])
+    same = [a["u"] == b["u"] and a["x"] == b["x"] and a["mode"] == b["mode"] and a["updates"] == b["updates"]
+            for a, b in zip(t["steps"], h["steps"])]
+    first = next((a["k"] for a, s in zip(t["steps"], same) if not s), None)
+    du = max(abs(decode(a["u"]) - decode(b["u"])) for a, b in zip(t["steps"], h["steps"]))
+    print(f"steps {len(t['steps'])} (host {len(h['steps'])}), updates {t['done']['updates']} "
+          f"(host {h['done']['updates']}): bit-identical steps {sum(same)}/{len(same)}"
+          + (f", first difference at step {first}" if first is not None else "") + f", max |du| {du:.3e} V")
+    common = sorted(set(t["hashes"]) & set(h["hashes"]))
+    equal = [n for n in common if t["hashes"][n] == h["hashes"][n]]
+    print(f"parameter hashes (every 32 updates): {len(equal)}/{len(common)} equal"
+          + (f", first difference after update {next(n for n in common if n not in equal)}"
+             if len(equal) < len(common) else ""))
+    ok = ok and len(common) == len(t["hashes"]) == len(h["hashes"]) and len(equal) == len(common)
+    for name in ("actor", "critic"):
+        a, b = t["params"].get(name, []), h["params"].get(name, [])
+        if not a or len(a) != len(b):
+            print(f"{name}: {len(a)} target parameters, {len(b)} host parameters")
+            ok = False
+            continue
+        d = [abs(decode(x) - decode(y)) for x, y in zip(a, b)]
+        scale = max(abs(decode(y)) for y in b)
+        identical = sum(x == y for x, y in zip(a, b))
+        print(f"{name:6s} parameters after the run: bit-identical {identical}/{len(a)}, max |d| {max(d):.3e} "
+              f"(max |theta| {scale:.3e}, relative {max(d) / scale:.3e})")
+        ok = ok and identical == len(a)
+    ok = ok and all(same)
+    if exact:
+        print("learning: " + ("bit-identical" if ok else "NOT bit-identical"))
+    return ok
+
+
+def learning_work(target_log, clock_mhz):
+    cal = log_values(target_log, "calibration")
+    per_tick = float(cal[cal.index("instructions_per_tick") + 1])
+    log = learning_log(target_log)
+    st = log["settings"]
+    updates = [x["update_ticks"] * per_tick for x in log["steps"] if x["updates"] > 0]
+    with_update = [(x["ticks"] - x["plant_ticks"]) * per_tick for x in log["steps"] if x["updates"] > 0]
+    without = [(x["ticks"] - x["plant_ticks"]) * per_tick for x in log["steps"] if x["updates"] == 0]
+    period = 10.0  # ms
+    print(f"batch {st['batch']}, replay capacity {st['capacity']}, an update every {st['update_every']} "
+          f"training step(s); {len(log['steps'])} control steps, {len(updates)} with an update; "
+          f"instructions per SysTick tick {per_tick:g}")
+    print(f"| what | count | median instr. | max instr. | max at {clock_mhz:g} MHz, CPI 1 | CPI 2 |")
+    print("|---|---|---|---|---|---|")
+    for name, v in (("DDPG update", updates), ("control step + update", with_update),
+                    ("control step without update", without)):
+        if not v:
+            continue
+        worst = max(v)
+        ms = worst / (clock_mhz * 1e3)
+        print(f"| {name} | {len(v)} | {median(v):,.0f} | {worst:,.0f} | {ms:.2f} ms ({100 * ms / period:.0f} % of "
+              f"{period:g} ms) | {2 * ms:.2f} ms |")
+
+
 def main():
     mode = sys.argv[1]
     if mode == "compare":
@@ -151,6 +249,11 @@ def main():
         work(sys.argv[2])
     elif mode == "footprint":
         footprint(sys.argv[2], sys.argv[3:])
+    elif mode == "learning":
+        sys.exit(0 if learning(sys.argv[2], sys.argv[3], "--exact" in sys.argv[4:]) or "--exact" not in sys.argv[4:]
+                 else 1)
+    elif mode == "learning-work":
+        learning_work(sys.argv[2], float(sys.argv[3]) if len(sys.argv) > 3 else 480.0)
     else:
         sys.exit(__doc__)
 

@@ -1,7 +1,8 @@
-# The Cortex-M closed loops (closed_loops.cpp), a project of its own, outside the main build:
-# tools/test-cortex-m.sh configures it twice, with cmake/toolchains/arm-none-eabi-cortex-m7.cmake
-# (the bare-metal executables, run under qemu-system-arm's mps2-an500) and without (the host
-# build of the same source, whose output the target's is compared with). docs/embedded.md.
+# The Cortex-M closed loops (closed_loops.cpp) and on-device learning (on_device_learning.cpp),
+# a project of its own, outside the main build: tools/test-cortex-m.sh configures it twice, with
+# cmake/toolchains/arm-none-eabi-cortex-m7.cmake (the bare-metal executables, run under
+# qemu-system-arm's mps2-an500) and without (the host build of the same source, whose output
+# the target's is compared with). docs/embedded.md.
 cmake_minimum_required(VERSION 3.20)
 project(rlmpc_cortex_m LANGUAGES CXX)
 
@@ -26,8 +27,9 @@ get_filename_component(rlmpc_root "${CMAKE_CURRENT_SOURCE_DIR}/../.." ABSOLUTE)
 # hypotf on the target (startup.cpp).
 option(RLMPC_MCU_STRICT_FP "no FMA contraction, no host SIMD" OFF)
 
-function(rlmpc_mcu_executable name)
-  add_executable(${name} closed_loops.cpp)
+# One program from `source`, compiled with the definitions that follow it.
+function(rlmpc_mcu_program name source)
+  add_executable(${name} ${source})
   target_compile_definitions(${name} PRIVATE ${ARGN})
   target_include_directories(${name} PRIVATE "${rlmpc_root}/include" "${rlmpc_root}/examples")
   target_link_libraries(${name} PRIVATE Eigen3::Eigen)
@@ -59,6 +61,10 @@ function(rlmpc_mcu_executable name)
   endif()
 endfunction()
 
+function(rlmpc_mcu_executable name)
+  rlmpc_mcu_program(${name} closed_loops.cpp ${ARGN})
+endfunction()
+
 # Every controller in one program (the host comparison; the RAM of all of them together) and
 # one program per controller (its own flash and RAM).
 rlmpc_mcu_executable(closed_loops_all)
@@ -72,3 +78,5 @@ if(CMAKE_CROSSCOMPILING)
   # The footprint of the start-up code, the runtime and the output alone (no controller).
   rlmpc_mcu_executable(closed_loops_none RLMPC_MCU_NONE=1)
 endif()
+# On-device learning (on_device_learning.cpp): Algorithm 1's DDPG updates in the RL + MPC loop.
+rlmpc_mcu_program(on_device_learning on_device_learning.cpp)
