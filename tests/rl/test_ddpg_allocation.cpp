@@ -1,10 +1,13 @@
 // Proves that the DDPG hot path allocates nothing: update() (DDPG and TD3, with gradient
 // clipping), act(), explore(), observe() and reset_episode() run under ScopedNoAllocation,
-// which counts every operator new and makes Eigen assert on any heap use.
+// which counts every operator new and makes Eigen assert on any heap use. And that constructing
+// the learner allocates nothing either (a microcontroller without a heap places it in static
+// memory: embedded/cortex-m/on_device_learning.cpp).
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <memory>
+#include <new>
 
 #include "rlmpc/rl/ddpg.hpp"
 #include "support/allocation_counter.hpp"
@@ -43,6 +46,38 @@ void expect_no_allocation(bool td3) {
     EXPECT_EQ(guard.allocations(), 0u);
   }
   EXPECT_EQ(updated, 300 - std::max(100, Batch) + 1);  // every step after the warm-up
+}
+
+// The learner constructed into storage obtained before the guard: its constructor (the networks'
+// seeded initialisation, the replay buffer, the gradients) must not touch the heap.
+template <typename C, int Batch>
+void expect_construction_without_allocation() {
+  using Learner = Ddpg<float, Actor, C, 4096, Batch>;
+  DdpgSettings<float> s;
+  s.action_bound = 3.0f;
+  s.seed = 7;
+  struct Storage {
+    alignas(Learner) unsigned char bytes[sizeof(Learner)];
+  };
+  auto storage = std::make_unique<Storage>();
+  Learner* learner = nullptr;
+  {
+    test::ScopedNoAllocation guard;
+    learner = new (storage->bytes) Learner(s);
+    EXPECT_EQ(guard.allocations(), 0u);
+  }
+  // Constructed for real: the same networks as a heap-constructed learner with the same seed.
+  const auto reference = std::make_unique<Learner>(s);
+  EXPECT_EQ(learner->actor().parameters(), reference->actor().parameters());
+  EXPECT_EQ(learner->critic().parameters(), reference->critic().parameters());
+  EXPECT_EQ(learner->critic_gradient(0).size(), C::kParameterCount);
+  EXPECT_EQ(learner->actor_gradient().size(), Actor::kParameterCount);
+  learner->~Learner();
+}
+
+TEST(DdpgAllocation, ConstructionAllocatesNothing) {
+  expect_construction_without_allocation<CriticOne, 64>();
+  expect_construction_without_allocation<Critic, 64>();
 }
 
 TEST(DdpgAllocation, UpdateActExploreAllocateNothing) {

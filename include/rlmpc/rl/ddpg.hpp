@@ -14,9 +14,10 @@
 // dQ/da is then the critic's input gradient restricted to the action rows. Lillicrap et al.
 // joined the action at the second layer; see docs/rl.md for the comparison.
 //
-// Everything (networks, target copies, Adam moments, replay buffer, batch matrices, tapes) is a
-// member: create the learner once at set-up with std::make_unique. act(), explore(), observe()
-// and update() never allocate, throw or print.
+// Everything (networks, target copies, Adam moments, replay buffer, batch matrices, tapes,
+// gradients) is a member: constructing the learner allocates nothing (on a hosted system create
+// it once at set-up with std::make_unique, it is large; on a microcontroller place it in static
+// memory). act(), explore(), observe() and update() never allocate, throw or print.
 //
 // NaN-safe (issue 15): the networks given at set-up (set_actor, set_anchor, set_critic,
 // set_observation_normalization) must be finite with input scales > 0 (std::invalid_argument
@@ -129,7 +130,10 @@ class Ddpg {
   using StateBatch = Eigen::Matrix<Scalar, kStateDim, Batch>;
   using ActionBatch = Eigen::Matrix<Scalar, kActionDim, Batch>;
   using CriticInputBatch = Eigen::Matrix<Scalar, kCriticInputs, Batch>;
-  using Gradient = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+  // A parameter gradient: a view of the learner's own storage (std::array members, so that
+  // constructing the learner allocates nothing, also on a heap-free microcontroller).
+  using Gradient = Eigen::Map<Eigen::Matrix<Scalar, Eigen::Dynamic, 1>>;
+  using ConstGradient = Eigen::Map<const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>>;
   using Settings = DdpgSettings<Scalar>;
 
   // Validates the settings (std::invalid_argument), initializes the networks from the seed
@@ -139,9 +143,7 @@ class Ddpg {
       : settings_(checked(settings)),
         noise_(scaled_noise(settings), mix(settings.seed, 1)),
         sample_rng_(mix(settings.seed, 2)),
-        target_noise_rng_(mix(settings.seed, 3)),
-        critic_gradient_{Gradient::Zero(Critic::kParameterCount), Gradient::Zero(Critic::kParameterCount)},
-        actor_gradient_(Gradient::Zero(Actor::kParameterCount)) {
+        target_noise_rng_(mix(settings.seed, 3)) {
     RandomEngine init_rng(mix(settings.seed, 4));
     learned_.actor.initialize(mix(settings.seed, 5), Initialization::PerActivation);
     reinitialize_last_layer(learned_.actor, init_rng);
@@ -206,7 +208,7 @@ class Ddpg {
         d.critic_loss = loss;
         d.mean_q = last_mean_q_;
       }
-      norms[i] = critic_gradient_[i].norm();
+      norms[i] = critic_gradient(i).norm();
       if (i == 0) d.critic_gradient_norm = norms[i];
       // A NaN/Inf target, loss or weight shows up in the loss or the gradient's norm.
       if (!std::isfinite(loss) || !std::isfinite(norms[i])) {
@@ -215,8 +217,8 @@ class Ddpg {
       }
     }
     for (int i = 0; i < critics; ++i) {
-      clip(critic_gradient_[i], norms[i]);
-      learned_.critic_optimizer[i].step(learned_.critic[i].parameters(), critic_gradient_[i]);
+      clip(critic_gradient_map(i), norms[i]);
+      learned_.critic_optimizer[i].step(learned_.critic[i].parameters(), critic_gradient(i));
     }
     ++critic_updates_;
     d.status = DdpgStatus::Updated;
@@ -224,11 +226,11 @@ class Ddpg {
     const bool delayed_step = !twin() || critic_updates_ % settings_.policy_delay == 0;
     if (delayed_step) {
       d.actor_objective = compute_actor_gradient(batch.states);
-      d.actor_gradient_norm = actor_gradient_.norm();
+      d.actor_gradient_norm = actor_gradient().norm();
       if (settings_.anchor_weight > 0) d.anchor_loss = last_anchor_loss_;
       if (std::isfinite(d.actor_gradient_norm) && std::isfinite(d.actor_objective)) {
-        clip(actor_gradient_, d.actor_gradient_norm);
-        learned_.actor_optimizer.step(learned_.actor.parameters(), actor_gradient_);
+        clip(actor_gradient_map(), d.actor_gradient_norm);
+        learned_.actor_optimizer.step(learned_.actor.parameters(), actor_gradient());
         rlmpc::soft_update(learned_.target_actor, learned_.actor, settings_.target_smoothing);
         d.actor_updated = true;
         ++actor_updates_;
@@ -280,7 +282,7 @@ class Ddpg {
     const Row error = critic_tape_.output() - targets_;
     last_mean_q_ = critic_tape_.output().mean();
     const Row output_gradient = (Scalar(2) / Scalar(Batch)) * error;
-    learned_.critic[which].backward(critic_tape_, output_gradient, critic_gradient_[which],
+    learned_.critic[which].backward(critic_tape_, output_gradient, critic_gradient_map(which),
                             no_input_gradient<Critic>());
     return error.squaredNorm() / Scalar(Batch);
   }
@@ -307,15 +309,19 @@ class Ddpg {
       action_gradient_ += (Scalar(2) * per_sample) * anchor_difference_;
       last_anchor_loss_ = per_sample * anchor_difference_.squaredNorm();
     }
-    learned_.actor.backward(actor_tape_, action_gradient_, actor_gradient_, no_input_gradient<Actor>());
+    learned_.actor.backward(actor_tape_, action_gradient_, actor_gradient_map(), no_input_gradient<Actor>());
     return objective;
   }
 
   [[nodiscard]] const Row& targets() const noexcept { return targets_; }
   // The anchor term of the last compute_actor_gradient (0 before; only with anchor_weight > 0).
   [[nodiscard]] Scalar anchor_loss() const noexcept { return last_anchor_loss_; }
-  [[nodiscard]] const Gradient& critic_gradient(int which = 0) const noexcept { return critic_gradient_[which]; }
-  [[nodiscard]] const Gradient& actor_gradient() const noexcept { return actor_gradient_; }
+  [[nodiscard]] ConstGradient critic_gradient(int which = 0) const noexcept {
+    return ConstGradient(critic_gradient_[which].data(), Critic::kParameterCount);
+  }
+  [[nodiscard]] ConstGradient actor_gradient() const noexcept {
+    return ConstGradient(actor_gradient_.data(), Actor::kParameterCount);
+  }
 
   // ---- set-up: networks, warm start, transfer ----
 
@@ -467,6 +473,9 @@ class Ddpg {
     for (int i = 0; i < b.size(); ++i) b.data()[i] = static_cast<Scalar>(limit * (2 * rng.uniform() - 1));
   }
 
+  Gradient critic_gradient_map(int which) noexcept { return Gradient(critic_gradient_[which].data(), Critic::kParameterCount); }
+  Gradient actor_gradient_map() noexcept { return Gradient(actor_gradient_.data(), Actor::kParameterCount); }
+
   // A typed null pointer: Mlp::backward deduces Batch from this argument too.
   template <typename Net>
   static Eigen::Matrix<Scalar, Net::kInputs, Batch>* no_input_gradient() noexcept {
@@ -480,7 +489,7 @@ class Ddpg {
   }
 
   // Rescales g to gradient_clip_norm if it is longer; `norm` is ||g||, already computed.
-  void clip(Gradient& g, Scalar norm) const noexcept {
+  void clip(Gradient g, Scalar norm) const noexcept {
     const Scalar max_norm = settings_.gradient_clip_norm;
     if (max_norm > 0 && norm > max_norm) g *= max_norm / norm;
   }
@@ -505,8 +514,8 @@ class Ddpg {
   ActionBatch anchor_difference_;
   Scalar last_anchor_loss_ = Scalar(0);
   typename Critic::template Tape<Batch> critic_tape_;
-  Gradient critic_gradient_[2];
-  Gradient actor_gradient_;
+  std::array<Scalar, Critic::kParameterCount> critic_gradient_[2]{};
+  std::array<Scalar, Actor::kParameterCount> actor_gradient_{};
   long critic_updates_ = 0;
   long actor_updates_ = 0;
 };
