@@ -433,13 +433,25 @@ class Mlp {
   // layers (128 x 128) go through the GEMM, which is faster there.
   static constexpr int kNarrowInputs = 32;
 
+  // True where Eigen has no SIMD packets for Scalar (a Cortex-M's FPU, or EIGEN_DONT_VECTORIZE):
+  // each accumulator of the kernels below is then one scalar register, and the blocks sized for
+  // vector registers would spill to the stack, a load and a store around every multiply-add
+  // (measured on the Cortex-M7: 6.4 instructions per multiply-add in a DDPG update,
+  // docs/embedded.md). Those builds size the blocks in bytes of scalar registers instead: 16 per
+  // sample in the forward (4 floats, 8 accumulation chains with two samples per block, enough
+  // to cover the FPU's multiply-add latency), 8 per input in the weight gradient; of the sizes
+  // tried (8 to 64 bytes) the fewest instructions per DDPG update on the Cortex-M7 (1.82 M at
+  // batch 64 against 4.41 M with the vector sizes; the FPv5 has 32 single-precision registers).
+  static constexpr bool kScalarKernels = Eigen::internal::packet_traits<Scalar>::size == 1;
+
   // Rows of layer L computed per pass of the single-sample kernels: up to 512 bytes of outputs
-  // (8 AVX-512 registers) stay in vector registers while all kIn inputs are added in, instead of
-  // going through memory once per input; 0 when the width does not split into such chunks.
+  // (8 AVX-512 registers; 16 bytes of scalar registers without SIMD, kScalarKernels) stay in
+  // registers while all kIn inputs are added in, instead of going through memory once per input;
+  // 0 when the width does not split into such chunks.
   template <int L>
   static constexpr int chunk_rows() {
     constexpr int kOut = Layer<L>::kOutputs;
-    constexpr int kMaxRows = 512 / static_cast<int>(sizeof(Scalar));
+    constexpr int kMaxRows = (kScalarKernels ? 16 : 512) / static_cast<int>(sizeof(Scalar));
     if constexpr (kOut <= kMaxRows) {
       return kOut;
     } else {
@@ -639,11 +651,12 @@ class Mlp {
   }
 
   // Rows of grad_W per pass of narrow_parameter_gradient: one 64-byte vector register per
-  // accumulator column, or the whole layer if it is narrower; 0: use the GEMM.
+  // accumulator column (8 bytes of scalar registers without SIMD: kIn + 1 columns of 2 floats
+  // or 1 double), or the whole layer if it is narrower; 0: use the GEMM.
   template <int L>
   static constexpr int narrow_gradient_rows() {
     constexpr int kOut = Layer<L>::kOutputs;
-    constexpr int kRegisterRows = 64 / static_cast<int>(sizeof(Scalar));
+    constexpr int kRegisterRows = (kScalarKernels ? 8 : 64) / static_cast<int>(sizeof(Scalar));
     if constexpr (kOut % kRegisterRows == 0) {
       return kRegisterRows;
     } else {
