@@ -24,6 +24,8 @@
       Guest instructions per DDPG update and per control step with its update (the plant's
       integration excluded), median and max, and their time at CLOCK_MHZ (default 480) at one
       and at two cycles per instruction, against the 10 ms sample period.
+  tools/cortex_m_report.py symbols ELF [COUNT]
+      The COUNT (default 6) largest objects in RAM (.data, .bss) of ELF (arm-none-eabi-nm -S).
 """
 import struct
 import subprocess
@@ -240,6 +242,18 @@ def learning_work(target_log, clock_mhz):
               f"{period:g} ms) | {2 * ms:.2f} ms |")
 
 
+def symbols(elf, count):
+    text = subprocess.run(["arm-none-eabi-nm", "-S", "-C", "--size-sort", "-r", elf], check=True,
+                          capture_output=True, text=True).stdout
+    rows = []
+    for line in text.splitlines():
+        p = line.split(maxsplit=3)
+        if len(p) == 4 and p[2] in "bBdD":
+            rows.append((int(p[1], 16), p[3]))
+    name = elf.rsplit("/", 1)[-1]
+    print(f"largest objects in RAM of {name}: " + "; ".join(f"{n} {size:,} B" for size, n in rows[:count]))
+
+
 def main():
     mode = sys.argv[1]
     if mode == "compare":
@@ -250,8 +264,11 @@ def main():
     elif mode == "footprint":
         footprint(sys.argv[2], sys.argv[3:])
     elif mode == "learning":
-        sys.exit(0 if learning(sys.argv[2], sys.argv[3], "--exact" in sys.argv[4:]) or "--exact" not in sys.argv[4:]
-                 else 1)
+        exact = "--exact" in sys.argv[4:]
+        same = learning(sys.argv[2], sys.argv[3], exact)
+        sys.exit(1 if exact and not same else 0)
+    elif mode == "symbols":
+        symbols(sys.argv[2], int(sys.argv[3]) if len(sys.argv) > 3 else 6)
     elif mode == "learning-work":
         learning_work(sys.argv[2], float(sys.argv[3]) if len(sys.argv) > 3 else 480.0)
     else:

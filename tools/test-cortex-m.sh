@@ -2,7 +2,9 @@
 # The paper's float controllers (MPC, DRMPC, NNMPC, Warm Start RL, RL + MPC) in closed loop with
 # the QUBE model on a Cortex-M7, emulated by QEMU's mps2-an500, each step compared with the host
 # build of the same source; guest instructions per step (-icount shift=0), flash, RAM and stack
-# per controller (embedded/cortex-m/, docs/embedded.md).
+# per controller; and Algorithm 1's DDPG learning on the same MCU (on_device_learning.cpp: its
+# instructions per update, RAM, and its parameters against the host's) (embedded/cortex-m/,
+# docs/embedded.md).
 #   tools/test-cortex-m.sh       install what is missing, build, run, compare, report
 # Two configurations, each built for both machines: "default" (g++'s defaults: FMA contraction
 # on the Cortex-M7, Eigen's SSE2 kernels on the host) and "strict" (-ffp-contract=off on both,
@@ -26,7 +28,7 @@ for mode in default strict; do
   cmake -S embedded/cortex-m -B "$out/host-$mode" -DRLMPC_MCU_STRICT_FP=$strict > /dev/null
 done
 cmake --build "$out/target-default" -j2
-cmake --build "$out/target-strict" -j2 --target closed_loops_all
+cmake --build "$out/target-strict" -j2 --target closed_loops_all on_device_learning
 cmake --build "$out/host-default" -j2
 cmake --build "$out/host-strict" -j2
 run() {  # elf -> log next to it (the guest's semihosting console)
@@ -35,11 +37,14 @@ run() {  # elf -> log next to it (the guest's semihosting console)
     -semihosting-config enable=on,target=native,chardev=console -icount shift=0 -kernel "$1"
 }
 status=0
-for elf in "$out"/target-default/closed_loops_*.elf "$out/target-strict/closed_loops_all.elf"; do
+for elf in "$out"/target-default/closed_loops_*.elf "$out/target-strict/closed_loops_all.elf" \
+  "$out"/target-{default,strict}/on_device_learning.elf; do
   run "$elf" || { echo "test-cortex-m: $elf exited with status $?"; status=1; }
 done
 for mode in default strict; do
-  "$out/host-$mode/closed_loops_all" > "$out/host-$mode/closed_loops_all.log" || status=1
+  for program in closed_loops_all on_device_learning; do
+    "$out/host-$mode/$program" > "$out/host-$mode/$program.log" || status=1
+  done
 done
 echo "== default builds: target against host"
 tools/cortex_m_report.py compare "$out/target-default/closed_loops_all.log" \
@@ -49,8 +54,18 @@ tools/cortex_m_report.py compare "$out/target-strict/closed_loops_all.log" \
   "$out/host-strict/closed_loops_all.log" 0 || status=1
 echo "== guest instructions per control step (default build, all controllers in one program)"
 tools/cortex_m_report.py work "$out/target-default/closed_loops_all.log"
+echo "== on-device learning, default builds: target against host (reported, not judged)"
+tools/cortex_m_report.py learning "$out/target-default/on_device_learning.log" \
+  "$out/host-default/on_device_learning.log"
+echo "== on-device learning, strict builds: target against host, bit-identical required"
+tools/cortex_m_report.py learning "$out/target-strict/on_device_learning.log" \
+  "$out/host-strict/on_device_learning.log" --exact || status=1
+echo "== on-device learning: guest instructions per DDPG update (default build)"
+tools/cortex_m_report.py learning-work "$out/target-default/on_device_learning.log"
 echo "== footprint (default build)"
 tools/cortex_m_report.py footprint "$out/target-default/closed_loops_none.elf" \
-  "$out"/target-default/closed_loops_{mpc,drmpc,nnmpc,warmstart,rlplusmpc,mpc_nnmpc_rlplusmpc,all}.elf
+  "$out"/target-default/closed_loops_{mpc,drmpc,nnmpc,warmstart,rlplusmpc,mpc_nnmpc_rlplusmpc,all}.elf \
+  "$out/target-default/on_device_learning.elf"
+tools/cortex_m_report.py symbols "$out/target-default/on_device_learning.elf" 6
 echo "test-cortex-m: $(( $(date +%s) - start )) s wall (build and runs), status $status"
 exit $status

@@ -162,6 +162,29 @@ void print_parameters(const char* name, const Vector& v) {
   }
 }
 
+// Where an update's instructions go: its building blocks (Ddpg's public ones) timed once each
+// on a batch sampled from the final buffer, after the run (they change no parameter).
+// "profile sample T td_targets T critic_gradient T actor_gradient T" in ticks (target only).
+Learner::Sample g_profile_batch;
+void profile(Learner& learner) {
+  rlmpc::RandomEngine rng(99);
+  std::uint32_t start = rlmpc_mcu::counter_now();
+  learner.buffer().sample(rng, g_profile_batch);
+  const std::uint32_t sample = rlmpc_mcu::ticks_since(start);
+  start = rlmpc_mcu::counter_now();
+  learner.compute_td_targets(g_profile_batch);
+  const std::uint32_t td = rlmpc_mcu::ticks_since(start);
+  start = rlmpc_mcu::counter_now();
+  learner.compute_critic_gradient(0, g_profile_batch);
+  const std::uint32_t critic = rlmpc_mcu::ticks_since(start);
+  start = rlmpc_mcu::counter_now();
+  learner.compute_actor_gradient(g_profile_batch.states);
+  const std::uint32_t actor = rlmpc_mcu::ticks_since(start);
+  rlmpc_mcu::Line line;
+  line.text("profile sample ").integer(sample).text(" td_targets ").integer(td);
+  line.text(" critic_gradient ").integer(critic).text(" actor_gradient ").integer(actor).end();
+}
+
 Network g_nnmpc;
 rlmpc_mcu::Slot<TimedLearner> g_learner;
 rlmpc_mcu::Slot<Trainer> g_trainer;
@@ -216,6 +239,7 @@ int main() {
   rlmpc_mcu::report_stack("loops");
   print_parameters("actor", learner.actor().parameters());
   print_parameters("critic", learner.critic().parameters());
+  profile(learner);
   line.text("done updates ").integer(updates).text(" actor_hash ").hex(hash(learner.actor().parameters()));
   line.text(" critic_hash ").hex(hash(learner.critic().parameters()));
   line.text(" status ").integer(static_cast<int>(trainer.status())).end();
