@@ -291,6 +291,12 @@ class Ddpg {
   // policy gradient, negated for a minimiser), plus the anchor term if anchor_weight > 0
   // (ddpg_settings.hpp; its value then in anchor_loss()), into actor_gradient(). Returns J.
   Scalar compute_actor_gradient(const StateBatch& states) noexcept {
+    if (settings_.anchor_weight > 0) {
+      // mu_0(s) first, through the actor's tape, whose output is kept (in anchor_difference_):
+      // a tape of its own would take as much memory as the actor's (100 kB at batch 64 in float).
+      anchor_.forward(states, actor_tape_);
+      anchor_difference_ = actor_tape_.output();
+    }
     learned_.actor.forward(states, actor_tape_);
     input_.template topRows<kStateDim>() = states;
     input_.template bottomRows<kActionDim>() = actor_tape_.output();
@@ -302,10 +308,9 @@ class Ddpg {
                                                                action_gradient_);
     if (settings_.anchor_weight > 0) {
       // d/da of w / (M b^2) ||a - mu_0(s)||^2 = 2 w / (M b^2) (a - mu_0(s)), per sample.
-      anchor_.forward(states, anchor_tape_);
       const Scalar b = settings_.action_bound;
       const Scalar per_sample = settings_.anchor_weight / (Scalar(Batch) * b * b);
-      anchor_difference_ = actor_tape_.output() - anchor_tape_.output();
+      anchor_difference_ = actor_tape_.output() - anchor_difference_;
       action_gradient_ += (Scalar(2) * per_sample) * anchor_difference_;
       last_anchor_loss_ = per_sample * anchor_difference_.squaredNorm();
     }
@@ -510,8 +515,7 @@ class Ddpg {
   Row targets_;
   Scalar last_mean_q_ = Scalar(0);
   typename Actor::template Tape<Batch> actor_tape_;
-  typename Actor::template Tape<Batch> anchor_tape_;
-  ActionBatch anchor_difference_;
+  ActionBatch anchor_difference_;  // mu_0(s), then mu(s) - mu_0(s) (compute_actor_gradient)
   Scalar last_anchor_loss_ = Scalar(0);
   typename Critic::template Tape<Batch> critic_tape_;
   std::array<Scalar, Critic::kParameterCount> critic_gradient_[2]{};
