@@ -17,8 +17,6 @@
 // the networks sin(t) (inside their training data; the square's corners are not).
 #include <algorithm>
 #include <cstdint>
-#include <new>
-#include <utility>
 
 #include <Eigen/Core>
 
@@ -36,6 +34,7 @@
 
 #include "board.hpp"
 #include "line.hpp"
+#include "measure.hpp"
 #include "weights/nnmpc_qube_float.hpp"
 
 #if !defined(RLMPC_MCU_MPC) && !defined(RLMPC_MCU_DRMPC) && !defined(RLMPC_MCU_NNMPC) && !defined(RLMPC_MCU_NONE) && \
@@ -62,19 +61,7 @@ using RlPlusMpc = rlmpc::RlPlusMpc<Network, Network, kN, 10>;
 using WindowF = Eigen::Matrix<float, 4, kN + 1>;
 using WindowD = Eigen::Matrix<double, 4, kN + 1>;
 
-// A controller's place in .bss, constructed in main (no heap, no static-initialisation order:
-// the constructor runs where its stack use is measured).
-template <typename T>
-class Slot {
- public:
-  template <typename... Args>
-  T& emplace(Args&&... args) {
-    return *new (bytes_) T(std::forward<Args>(args)...);
-  }
-
- private:
-  alignas(T) unsigned char bytes_[sizeof(T)];
-};
+using rlmpc_mcu::Slot;  // a controller's place in .bss, constructed in main (measure.hpp)
 
 // What a step reports: the input, a status code (0 = Ok/Optimal), QP iterations and whether
 // the QP solver ran (false: the unconstrained fast path or a network).
@@ -170,39 +157,6 @@ Network g_actor;
 Slot<RlPlusMpc> g_rl_plus_mpc;
 #endif
 
-void report_stack(const char* what) {
-#if RLMPC_MCU_TARGET
-  rlmpc_mcu::Line line;
-  line.text("stack ").text(what).space().integer(static_cast<std::int64_t>(rlmpc_mcu::stack_high_water()));
-  line.text(" of ").integer(static_cast<std::int64_t>(rlmpc_mcu::stack_size()));
-  line.text(" heap ").integer(static_cast<std::int64_t>(rlmpc_mcu::heap_used()));
-  line.text(" malloc_calls ").integer(static_cast<std::int64_t>(rlmpc_mcu::malloc_calls())).end();
-#else
-  (void)what;
-#endif
-}
-
-// Instructions per counter tick: two loops of known length, so the counter reads' own cost
-// cancels.
-void calibrate() {
-#if RLMPC_MCU_TARGET
-  std::uint32_t start = rlmpc_mcu::counter_now();
-  rlmpc_mcu::instruction_loop(100000);
-  const std::uint32_t short_ticks = rlmpc_mcu::ticks_since(start);
-  start = rlmpc_mcu::counter_now();
-  rlmpc_mcu::instruction_loop(1100000);
-  const std::uint32_t long_ticks = rlmpc_mcu::ticks_since(start);
-  rlmpc_mcu::Line line;
-  // 2,000,000 instructions more in the long loop.
-  line.text("calibration ticks ").integer(short_ticks).space().integer(long_ticks);
-  line.text(" instructions_per_tick ").fixed(2000000.0 / static_cast<double>(long_ticks - short_ticks), 3);
-  // The FPU's media and VFP feature registers (memory-mapped on M-profile): MVFR0 0x10110221
-  // = single and double precision, divide and square root (FPv5-D16).
-  line.text(" mvfr0 ").hex(*reinterpret_cast<volatile std::uint32_t*>(0xE000EF40));
-  line.text(" mvfr1 ").hex(*reinterpret_cast<volatile std::uint32_t*>(0xE000EF44)).end();
-#endif
-}
-
 }  // namespace
 
 int main() {
@@ -213,10 +167,10 @@ int main() {
   Eigen::setCpuCacheSizes(16 * 1024, 512 * 1024, 512 * 1024);
 #endif
   rlmpc_mcu::counter_init();
-  calibrate();
+  rlmpc_mcu::calibrate();
   int status = 0;
   rlmpc_mcu::Line line;
-  report_stack("startup");
+  rlmpc_mcu::report_stack("startup");
   // The controllers' model: the linearised QUBE, ZOH-discretised in double, then float.
   [[maybe_unused]] const auto model =
       rlmpc::discretize_zoh(rlmpc::QubeServo2<double>().linearized(), kTs).cast<float>();
@@ -243,7 +197,7 @@ int main() {
   g_actor.output_scale().setConstant(3.0f);
   RlPlusMpc& rl_plus_mpc = g_rl_plus_mpc.emplace(g_network, g_actor);
 #endif
-  report_stack("construction");
+  rlmpc_mcu::report_stack("construction");
 #if RLMPC_MCU_TARGET
   rlmpc_mcu::paint_stack_below(rlmpc_mcu::stack_pointer());
 #endif
@@ -272,7 +226,7 @@ int main() {
     return from_action(rl_plus_mpc.act(x, w));
   });
 #endif
-  report_stack("loops");
+  rlmpc_mcu::report_stack("loops");
   // Non-Ok steps are reported per loop, not as the exit status: the host comparison checks the
   // statuses step by step (and reports the non-Ok steps of each loop).
   line.text("done non_ok_loops ").integer(status).end();

@@ -11,6 +11,10 @@
 #include "line.hpp"
 
 namespace rlmpc_mcu {
+// Internal linkage (each program is one translation unit besides startup.cpp): GCC then inlines
+// the helpers called once into main as it did when each program had its own copy; as inline
+// functions with external linkage they took 1,040 B more flash in closed_loops_none.
+namespace {
 
 // An object's place in .bss, constructed in main (no heap, no static-initialisation order: the
 // constructor runs where its stack use is measured).
@@ -28,7 +32,7 @@ class Slot {
 
 // "stack WHAT high_water of size heap bytes malloc_calls n" (target only): the painted stack's
 // high-water mark since the last paint, the bytes _sbrk handed out, the calls of malloc so far.
-inline void report_stack(const char* what) {
+void report_stack(const char* what) {
 #if RLMPC_MCU_TARGET
   Line line;
   line.text("stack ").text(what).space().integer(static_cast<std::int64_t>(stack_high_water()));
@@ -44,7 +48,7 @@ inline void report_stack(const char* what) {
 // known length, so that the counter reads' own cost cancels; and the FPU's feature registers
 // (memory-mapped on M-profile: MVFR0 0x10110221 = single and double precision, divide and
 // square root, FPv5-D16).
-inline void calibrate() {
+void calibrate() {
 #if RLMPC_MCU_TARGET
   std::uint32_t start = counter_now();
   instruction_loop(100000);
@@ -61,4 +65,5 @@ inline void calibrate() {
 #endif
 }
 
+}  // namespace
 }  // namespace rlmpc_mcu
