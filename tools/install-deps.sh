@@ -6,7 +6,9 @@
 # adds clang and its sanitizer runtimes, which the sanitize presets build with (CI's
 # sanitizer build; docs/architecture.md, "Build time"); --embedded adds the bare-metal Arm
 # toolchain (GCC, newlib, its libstdc++) and qemu-system-arm, which tools/test-cortex-m.sh
-# builds and runs the Cortex-M closed loops with (docs/embedded.md); --torch adds libtorch-dev,
+# builds and runs the Cortex-M closed loops with (docs/embedded.md); --aarch64 adds the 64-bit
+# ARM Linux cross compiler, qemu-user and GoogleTest's sources, which tools/test-aarch64.sh
+# cross-builds and runs the numerical suites with; --torch adds libtorch-dev,
 # only for the optional side-by-side benchmark bench_torch (-DRLMPC_BENCH_TORCH=ON,
 # docs/benchmarks.md), and --torch-openblas also OpenBLAS, which the alternatives system then
 # gives libtorch as its BLAS instead of the reference one (docs/benchmarks.md measures both).
@@ -17,9 +19,10 @@ for a in "$@"; do
     --sanitizer) extra+=(clang libclang-rt-dev) ;;
     --embedded) extra+=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib
                         qemu-system-arm) ;;
+    --aarch64) extra+=(googletest g++-aarch64-linux-gnu qemu-user) ;;
     --torch) extra+=(libtorch-dev) ;;
     --torch-openblas) extra+=(libtorch-dev libopenblas0-pthread) ;;
-    -*) echo "install-deps: unknown option $a (known: --sanitizer, --embedded, --torch, --torch-openblas)" >&2; exit 2 ;;
+    -*) echo "install-deps: unknown option $a (known: --sanitizer, --embedded, --aarch64, --torch, --torch-openblas)" >&2; exit 2 ;;
     *) extra+=("$a") ;;
   esac
 done

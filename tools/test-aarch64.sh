@@ -2,11 +2,21 @@
 # The numerical test suites (labels model, qp, mpc, nn, rl, reference and their hostile tests)
 # cross-built for 64-bit ARM Linux with Debian's g++-aarch64-linux-gnu and run under qemu-user:
 # Eigen's NEON paths and rlmpc's numerics on a second architecture (docs/embedded.md).
-#   tools/test-aarch64.sh            install what is missing, build, run
-# Builds in build/aarch64/ (GoogleTest from Debian's googletest sources, then rlmpc's tests).
+#   tools/test-aarch64.sh            install what is missing, build with g++-aarch64-linux-gnu, run
+#   tools/test-aarch64.sh --clang    the same tests compiled by clang++ for the same target (CI's
+#                                    choice: half of g++'s compile time; docs/embedded.md)
+# Builds in build/aarch64/ (GoogleTest from Debian's googletest sources, then rlmpc's tests in
+# rlmpc/, or rlmpc-clang/ with --clang).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-tools/install-deps.sh googletest g++-aarch64-linux-gnu qemu-user
+compiler=gcc
+case "${1:-}" in
+  "") ;;
+  --clang) compiler=clang ;;
+  *) echo "test-aarch64: unknown option $1 (known: --clang)" >&2; exit 2 ;;
+esac
+tools/install-deps.sh --aarch64
+[ $compiler = clang ] && tools/install-deps.sh --sanitizer  # Debian's clang package
 build=build/aarch64
 toolchain=$PWD/cmake/toolchains/aarch64-linux-gnu.cmake
 if [ ! -f "$build/deps/lib/libgtest.a" ]; then
@@ -15,12 +25,31 @@ if [ ! -f "$build/deps/lib/libgtest.a" ]; then
   cmake --build "$build/googletest" -j2
   cmake --install "$build/googletest"
 fi
-cmake -S . -B "$build/rlmpc" -DCMAKE_TOOLCHAIN_FILE="$toolchain" -DCMAKE_BUILD_TYPE=Release \
+suite=$build/rlmpc
+if [ $compiler = clang ]; then
+  suite=$build/rlmpc-clang
+  toolchain=$PWD/cmake/toolchains/aarch64-linux-gnu-clang.cmake
+fi
+cmake -S . -B "$suite" -DCMAKE_TOOLCHAIN_FILE="$toolchain" -DCMAKE_BUILD_TYPE=Release \
   -DCMAKE_PREFIX_PATH="$PWD/$build/deps" -DRLMPC_BUILD_EXAMPLES=OFF -DRLMPC_BUILD_BENCHMARKS=OFF \
   -DRLMPC_DOWNSTREAM_TESTS=OFF -DRLMPC_NATIVE=OFF
 targets=(model_tests qp_tests mpc_tests nn_tests nn_gradient_tests_1 nn_gradient_tests_2
          nn_gradient_tests_3 rl_tests reference_tests)
-cmake --build "$build/rlmpc" -j2 --target "${targets[@]}"
+cmake --build "$suite" -j2 --target "${targets[@]}"
+# ctest runs the longest tests first once it knows their cost (Testing/Temporary/CTestCostData.txt,
+# written by a run); a fresh build does not know them, and the emulator's five longest tests
+# (the DDPG learning tests and the float tanh's check over every magnitude: 30-65 s each under
+# qemu-user, 0.1-0.8 s natively, because qemu emulates each fused multiply-add in software)
+# could then run one after another at the end of a -j2 run. Seed their cost when none is known.
+costs=$suite/Testing/Temporary/CTestCostData.txt
+if [ ! -f "$costs" ]; then
+  mkdir -p "$(dirname "$costs")"
+  printf '%s 1 60\n' DdpgLearning.ScalarLqrReachesTheRiccatiGain \
+    DdpgLearning.Td3ScalarLqrReachesTheRiccatiGain DdpgLearning.BanditReachesTheClosedFormOptimalAction \
+    Tanh.FloatErrorBoundOverEveryMagnitude DdpgLearning.Td3BanditReachesTheClosedFormOptimalAction \
+    Tanh.DoubleErrorBoundOverTheRealLine >"$costs"
+  echo --- >>"$costs"
+fi
 # The executables not built here have only a placeholder test without labels; the hostile label
 # then selects the bad-input tests of the built ones.
-(cd "$build/rlmpc" && ctest -j2 --output-on-failure --no-tests=error -L 'model|qp|mpc|nn|rl|reference|hostile')
+(cd "$suite" && ctest -j2 --output-on-failure --no-tests=error -L 'model|qp|mpc|nn|rl|reference|hostile')
