@@ -118,11 +118,12 @@ class Mpc {
   Step step(const State& x, const ReferenceWindow& window) noexcept;
 
   // The same step for a caller that forms the reference's contributions itself (Drmpc folds
-  // its regeneration into them): `plan_reference` = M_r R (see CondensedQp), `f_reference` =
-  // the reference part of f_U (reference_gain() R) of the same R: the solver takes the plan
+  // its regeneration into them): `plan_reference` = K_r R (the inputs' part, see CondensedQp),
+  // `f_reference` = the reference part of f_U (CondensedQp::reference_linear_term) of the same
+  // R: the solver takes the plan
   // as the QP's unconstrained minimum (terms of two different R solve another QP). Both must be
   // finite, x plausible; the caller checks its own reference against settings().reference_limit.
-  Step step_with_reference_terms(const State& x, const typename Problem::Prediction& plan_reference,
+  Step step_with_reference_terms(const State& x, const typename Problem::InputVector& plan_reference,
                                  const typename Problem::InputVector& f_reference) noexcept;
 
   // The step of the offset-free MPC (mpc/offset_free_mpc.hpp), in deviation variables
@@ -237,6 +238,7 @@ class Mpc {
   Step finish_step(const State& x, FormLinearTerm&& form_linear_term) noexcept {
     Step out;
     last_state_ = x;
+    problem_.complete_plan(x, plan_);  // X_c* from U*, after every input term
     // A plan that meets finite bounds everywhere is finite; only with an infinite bound does
     // the fast path need its own finiteness check (so the paper's design pays nothing for it).
     const bool feasible =
@@ -374,8 +376,9 @@ class Mpc {
       constexpr int kU = Problem::kInputVariables;
       Scalar eps = Scalar(0);
       for (int r = 0; r < Problem::kSoftRows; ++r) {
+        // Soft row r: Gamma_c row r / 2 times U, -+ eps (A's slack column).
         const Scalar value =
-            problem_.constraint_matrix().row(r).template head<kU>().dot(z.template head<kU>());
+            problem_.constrained_forced_response().row(r / 2).dot(z.template head<kU>());
         eps = std::max(eps, std::max(value - upper_rows_(r), lower_rows_(r) - value));
       }
       z(kU) = eps;
@@ -514,14 +517,14 @@ auto Mpc<NX, NU, N, ScalarType, NS, RateBounds>::step_deviation(
 
 template <int NX, int NU, int N, typename ScalarType, int NS, bool RateBounds>
 auto Mpc<NX, NU, N, ScalarType, NS, RateBounds>::step_with_reference_terms(
-    const State& x, const typename Problem::Prediction& plan_reference,
+    const State& x, const typename Problem::InputVector& plan_reference,
     const typename Problem::InputVector& f_reference) noexcept -> Step {
   if (!plausible_state(x) || !plan_reference.allFinite() || !f_reference.allFinite()) {
     return invalid();
   }
   use_settings_bounds();
-  plan_.noalias() = problem_.unconstrained_state_map() * x;
-  plan_ += plan_reference;
+  plan_.template head<Problem::kInputVariables>().noalias() = problem_.unconstrained_state_map() * x;
+  plan_.template head<Problem::kInputVariables>() += plan_reference;
   problem_.add_rate_plan(last_input_, plan_);
   return finish_step(x, [this, &f_reference](const State& state, Vector& f) {
     f.template head<Problem::kInputVariables>().noalias() =
