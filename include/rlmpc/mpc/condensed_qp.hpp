@@ -178,6 +178,11 @@ class CondensedQp {
   // K_uref U_ref). K_r: N NU x N referenced_states(), block c = referenced component c.
   [[nodiscard]] const ReferenceMap& unconstrained_reference_map() const { return plan_reference_; }
   [[nodiscard]] const StateMap& unconstrained_state_map() const { return plan_state_; }
+  // S_x = Phi_c + Gamma_c K_x (N NS x NX): X_c* = S_x x0 + Gamma_c (K_r R + ...). For a caller
+  // that folds the reference's part of X_c* itself (Drmpc: Gamma_c K_r E, a few columns).
+  [[nodiscard]] const Eigen::Matrix<Scalar, N * NS, NX>& constrained_state_map() const {
+    return plan_constrained_state_;
+  }
 
   // Copies window columns 1..N of the referenced components into the internal buffer and
   // notes which are nonzero. Allocation-free.
@@ -204,7 +209,9 @@ class CondensedQp {
     }
   }
   // p's constrained states X_c* = Phi_c x0 + Gamma_c U* from its inputs. Allocation-free.
-  void complete_plan(const State& x0, Prediction& p) const {
+  // (p: a Prediction, or a column view of that length.)
+  template <typename Plan>
+  void complete_plan(const State& x0, Plan&& p) const {
     if constexpr (NS > 0) {
       auto xc = p.template tail<N * NS>();
       xc.noalias() = constrained_phi_ * x0;
@@ -634,6 +641,12 @@ class CondensedQp {
     };
     plan_state_ = state_gain_;
     for (int c = 0; c < NX; ++c) minus_solve(plan_state_.col(c));
+    if constexpr (NS > 0) {
+      plan_constrained_state_ = constrained_phi_;
+      for (int c = 0; c < NX; ++c) {  // mat-vecs: no GEMM workspace on the stack
+        plan_constrained_state_.col(c).noalias() += constrained_gamma_ * plan_state_.col(c);
+      }
+    }
     for (int c = 0; c < plan_reference_.cols(); ++c) minus_solve(plan_reference_.col(c));
     // u_prev enters f_U as -2 S u_prev (first block).
     plan_input_.setZero();
@@ -670,6 +683,7 @@ class CondensedQp {
   StateMap state_gain_;
   ReferenceMap plan_reference_;               // K_r
   StateMap plan_state_;                       // K_x
+  Eigen::Matrix<Scalar, N * NS, NX> plan_constrained_state_;  // S_x
   InputMap plan_input_;                       // K_u: the plan's u_prev map
   InputReferenceMap plan_input_reference_;    // K_uref
   bool has_rate_weight_ = false;

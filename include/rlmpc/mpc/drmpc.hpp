@@ -6,9 +6,9 @@
 // in the paper's task (this is the input the NNMPC learns from, [x, C(1,:)]).
 //
 // Both the regeneration W_ext = E C and the MPC's dependence on the reference are linear, so
-// the composition is folded at construction: per referenced state, K_r E (the unconstrained
-// plan's inputs) and -2 Gamma' W E (the QP's linear term) are precomputed, and a step costs a
-// few N NU x C mat-vecs instead of regenerating the window. The result is, to rounding,
+// the composition is folded at construction: per referenced state, [K_r E; Gamma_c K_r E] (the
+// unconstrained plan) and -2 Gamma' W E (the QP's linear term) are precomputed, and a step
+// costs a few (N NU + N NS) x C mat-vecs instead of regenerating the window. The result is, to rounding,
 // the MPC's on the regenerated window (tests/mpc/test_drmpc.cpp).
 #pragma once
 
@@ -91,6 +91,7 @@ class Drmpc {
 
  private:
   using Problem = typename Controller::Problem;
+  using Plan = typename Problem::Prediction;
   using InputVector = typename Problem::InputVector;
 
   void add_terms(int c, const Points& points) noexcept {
@@ -111,9 +112,9 @@ class Drmpc {
   Extrapolator extrapolator_;
   DrmpcSettings drmpc_;
   int tracked_index_ = -1;  // position of the tracked state among the referenced ones
-  Eigen::Matrix<Scalar, Problem::kInputVariables, NX * kPoints> plan_fold_;
+  Eigen::Matrix<Scalar, Problem::kPredictions, NX * kPoints> plan_fold_;
   Eigen::Matrix<Scalar, Problem::kInputVariables, NX * kPoints> f_fold_;
-  InputVector plan_reference_ = InputVector::Zero();
+  Plan plan_reference_ = Plan::Zero();
   InputVector f_reference_ = InputVector::Zero();
   PointMatrix points_ = PointMatrix::Zero();
   Points row_points_ = Points::Zero();
@@ -140,8 +141,10 @@ Drmpc<NX, NU, N, Factor, ScalarType, NS>::Drmpc(const Model& model, const Settin
   for (int c = 0; c < problem.referenced_states(); ++c) {
     for (int p = 0; p < kPoints; ++p) {
       steps = e.col(p);
-      plan_fold_.col(c * kPoints + p).noalias() =
+      auto plan = plan_fold_.col(c * kPoints + p);
+      plan.template head<Problem::kInputVariables>().noalias() =
           problem.unconstrained_reference_map().template middleCols<N>(c * N) * steps;
+      problem.complete_plan(State::Zero(), plan);  // Gamma_c K_r E
       problem.reference_linear_term(c, steps, column);
       f_fold_.col(c * kPoints + p) = column;
     }
