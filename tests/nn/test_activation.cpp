@@ -25,6 +25,8 @@ TEST(Tanh, FloatErrorBoundOverEveryMagnitude) {
     const double e = std::abs(static_cast<double>(y) - static_cast<double>(std::tanh(static_cast<long double>(x))));
     worst = std::max(worst, e);
     ASSERT_EQ(Tanh::apply(-x), -y) << "odd symmetry at " << x;
+    // The float rational rounds one ulp above 1 on parts of [8.1, 9]: the clamp must hold it.
+    ASSERT_LE(std::abs(y), 1.0f) << "|tanh| > 1 at " << x;
   }
   EXPECT_LT(worst, kFloatBound);
   EXPECT_GT(worst, 0.0);  // it is an approximation: the test would notice a silent switch
