@@ -3,7 +3,9 @@
 //   g++ -O2 -std=c++20 -march=native -Iinclude -isystem /usr/include/eigen3 tools/fit_tanh_float.cpp -o /tmp/fit_tanh_float
 //   /tmp/fit_tanh_float fit <deg P> <deg Q> <clamp>   # tanh(x) ~ x P(x^2) / Q(x^2) on [0, clamp], Q(0) = 1
 //   /tmp/fit_tanh_float check                         # the header's Tanh::apply<float>, every float
-// (from the repository root.)
+// (from the repository root; the float Tanh's coefficients: fit 4 4 9.) Build it twice for the
+// check: as above g++ contracts a * b + c into fused multiply-adds (its default, as in the
+// project's build), with -ffp-contract=off it does not; the bound must hold for both.
 //
 // fit: an iterated weighted least-squares fit in long double (Sanathanan-Koerner: the linear
 // residual x P - tanh Q divided by the previous iterate's Q, so that it approximates the error of

@@ -9,7 +9,7 @@
 // while this costs a few ns and vectorizes. Measured maximum absolute error against std::tanh
 // over the whole real line (tests/nn/test_activation.cpp checks these bounds):
 //   float  <= 4e-7   (a few ulp of 1; float rounding dominates; measured on every float: 2.98e-7
-//                     with fused multiply-adds, 3.39e-7 without)
+//                     contracted to fused multiply-adds, 3.39e-7 with -ffp-contract=off)
 //   double <= 1e-8   (the approximation error itself)
 // NaN propagates. TanhExact calls std::tanh, for users who need the last bits in double.
 #pragma once
@@ -49,28 +49,13 @@ struct ReLU {
   }
 };
 
-namespace detail {
-// a * b + c with one rounding where the target has a fused multiply-add (FP_FAST_FMAF: x86 with
-// FMA, the Cortex-M4F/M7), so that the float Tanh is the same function whatever the compiler's
-// contraction setting (-std=c++20 does not contract, -std=gnu++20 does); elsewhere two roundings,
-// as a call to a software fmaf would cost more than the whole tanh (the bound holds for both:
-// tools/fit_tanh_float.cpp).
-inline float multiply_add(float a, float b, float c) noexcept {
-#ifdef FP_FAST_FMAF
-  return std::fma(a, b, c);
-#else
-  return a * b + c;
-#endif
-}
-}  // namespace detail
-
 // tanh(x) ~ x P(x^2) / Q(x^2).
 // double: on |x| <= 10, deg P = 5, deg Q = 4, fitted to tanh by an iterated weighted
 // least-squares (Sanathanan-Koerner + Lawson) fit in long double; beyond |x| = 10 the argument
 // is clamped (1 - tanh(10) = 4e-9, inside the bound), the result clamped to [-1, 1].
 // float: its own fit (tools/fit_tanh_float.cpp, which also checks this evaluation on every
 // float): deg P = deg Q = 4 on |x| <= 9 (1 - tanh(9) = 3e-8, half an ulp below 1), float
-// coefficients with P(0) = Q(0) = 1 (exact slope at 0), evaluated with fused multiply-adds. As
+// coefficients with P(0) = Q(0) = 1 (exact slope at 0). As
 // many operations as the double form (17), but a shorter dependency chain: x^2, x^4, two
 // multiply-adds, the division (x is folded into the numerator's terms while x^2 is computed;
 // the double form's chain has one more multiply-add and a multiplication by x before its
@@ -110,20 +95,22 @@ struct Tanh {
 
  private:
   static float apply_float(float x) noexcept {
-    using detail::multiply_add;
     constexpr float kClamp = 9.0f;
     // Comparisons (not std::fmin): NaN stays NaN (scalar code: predicted branches; vectorized: min/max).
     const float xc = x > kClamp ? kClamp : (x < -kClamp ? -kClamp : x);
     const float t = xc * xc;
     const float t2 = t * t;
     // N = x P(t) = (x + x p1 t) + x t^2 (p2 + p3 t + p4 t^2), Estrin-grouped: x p1 and x t^2
-    // start as soon as their operands exist, so N is ready with Q.
-    const float xp01 = multiply_add(xc * 0.133803144f, t, xc);
-    const float p23 = multiply_add(2.05960114e-05f, t, 0.00349475443f);
-    const float n = multiply_add(xc * t2, multiply_add(1.33379423e-08f, t2, p23), xp01);
-    const float q01 = multiply_add(0.467136323f, t, 1.0f);
-    const float q23 = multiply_add(0.0003284298f, t, 0.0258737765f);
-    const float q = multiply_add(t2, multiply_add(7.76941363e-07f, t2, q23), q01);
+    // start as soon as their operands exist, so N is ready with Q. Each a * b + c is one fused
+    // multiply-add where the compiler contracts (g++'s default on targets with FMA); the bound
+    // holds either way (tools/fit_tanh_float.cpp checks both), and -ffp-contract=off builds
+    // stay bit-identical across machines (embedded/cortex-m's strict builds).
+    const float xp01 = xc * 0.133803144f * t + xc;
+    const float p23 = 2.05960114e-05f * t + 0.00349475443f;
+    const float n = xc * t2 * (1.33379423e-08f * t2 + p23) + xp01;
+    const float q01 = 0.467136323f * t + 1.0f;
+    const float q23 = 0.0003284298f * t + 0.0258737765f;
+    const float q = t2 * (7.76941363e-07f * t2 + q23) + q01;
     const float y = n / q;
     return y > 1.0f ? 1.0f : (y < -1.0f ? -1.0f : y);
   }
