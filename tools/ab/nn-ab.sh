@@ -12,6 +12,7 @@ cd "$(dirname "$0")/../.."
 baseline=${1:?usage: $0 <baseline-commit> [rounds] [case filter]}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
+baseline_rev=$(git rev-parse --short "$baseline")  # now: the name could move while compiling (HEAD)
 git archive "$baseline" include | tar -x -C "$work"
 flags=(-O3 -march=native -DNDEBUG -std=c++20 -isystem /usr/include/eigen3 -w)
 g++ "${flags[@]}" -Drlmpc=rlmpc_baseline -Drlmpc_bench=rlmpc_bench_baseline -DRUN_NAME=run_baseline -DHASH_NAME=hash_baseline \
@@ -19,5 +20,5 @@ g++ "${flags[@]}" -Drlmpc=rlmpc_baseline -Drlmpc_bench=rlmpc_bench_baseline -DRU
 g++ "${flags[@]}" -DRUN_NAME=run_candidate -DHASH_NAME=hash_candidate -Iinclude -c tools/ab/nn_ab.cpp -o "$work/candidate.o"
 wait
 g++ "${flags[@]}" -DAB_DRIVER -Iinclude tools/ab/nn_ab.cpp "$work/baseline.o" "$work/candidate.o" -lbenchmark -pthread -o "$work/ab"
-echo "baseline $(git rev-parse --short "$baseline"), candidate: working tree ($(git rev-parse --short HEAD)$(git diff --quiet -- include || echo ', modified')); $(lscpu | sed -n 's/^Model name: *//p'), g++ $(g++ -dumpversion) -O3 -march=native"
+echo "baseline $baseline_rev, candidate: working tree ($(git rev-parse --short HEAD)$(git diff --quiet -- include || echo ', modified')); $(lscpu | sed -n 's/^Model name: *//p'), g++ $(g++ -dumpversion) -O3 -march=native"
 "$work/ab" "${2:-15}" "${3:-}"

@@ -11,7 +11,7 @@
 // round to the next, so both see the same load; a version's figure in a round is the best of
 // three chunks. The report per case: the median over the rounds of each version, the share of
 // the FMA peak (bench/fma_peak.hpp, measured in this process) of each median, and the median of
-// the per-round ratios baseline / candidate (> 1: the candidate is faster). The load average is
+// the per-round ratios baseline / candidate (> 1: the candidate is faster) with their range. The load average is
 // printed before and after, and for the DDPG cases whether the two versions' learners hold
 // bit-identical parameters after the same updates (a kernel that only reorders work keeps them).
 //
@@ -146,8 +146,8 @@ int main(int argc, char** argv) {
     }
   }
   std::printf("load average after: %s\n", load_average().c_str());
-  std::printf("%-50s %12s %12s %8s %8s %7s\n", "case (median of rounds)", "baseline", "candidate", "share b",
-              "share c", "ratio");
+  std::printf("%-50s %12s %12s %8s %8s %7s %15s\n", "case (median of rounds)", "baseline", "candidate", "share b",
+              "share c", "ratio", "ratio min-max");
   for (int c = 0; c < kCaseCount; ++c) {
     if (base[c].empty()) {
       if (skipped_rounds[c] > 0) std::printf("%-50s every round skipped an update\n", specs[c].name);
@@ -156,8 +156,10 @@ int main(int argc, char** argv) {
     const Spec& s = specs[c];
     const double b = median(base[c]), k = median(cand[c]);
     const double peak = (s.f64 ? peak64 : peak32) * 1e9;
-    std::printf("%-50s %9.2f %s %9.2f %s %7.1f%% %7.1f%% %7.3f\n", s.name, b * s.scale, s.unit, k * s.scale,
-                s.unit, 100 * s.flops / (b * peak), 100 * s.flops / (k * peak), median(ratio[c]));
+    const auto [low, high] = std::minmax_element(ratio[c].begin(), ratio[c].end());
+    std::printf("%-50s %9.2f %s %9.2f %s %7.1f%% %7.1f%% %7.3f %7.3f-%.3f\n", s.name, b * s.scale, s.unit,
+                k * s.scale, s.unit, 100 * s.flops / (b * peak), 100 * s.flops / (k * peak), median(ratio[c]), *low,
+                *high);
     if (skipped_rounds[c] > 0) std::printf("  (%d rounds left out: an update was skipped)\n", skipped_rounds[c]);
     if (hash_baseline(c) != 0) {
       std::printf("  learners after the same updates: %s\n",
