@@ -171,7 +171,9 @@ int check() {
       worst = e;
       at = x;
     }
-    if (x > 0 && x < 1e-3f) worst_small_relative = std::max(worst_small_relative, std::abs(y / std::tanh(static_cast<double>(x)) - 1));
+    if (x > 0 && x < 1e-3f) {
+      worst_small_relative = std::max(worst_small_relative, std::abs(y / std::tanh(static_cast<double>(x)) - 1));
+    }
     decreases += y < previous;
     largest_drop = std::max(largest_drop, static_cast<double>(previous) - y);
     if (std::abs(y) > 1.0f && over_one++ == 0) first_over_one = x;

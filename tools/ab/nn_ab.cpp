@@ -11,9 +11,10 @@
 // round to the next, so both see the same load; a version's figure in a round is the best of
 // three chunks. The report per case: the median over the rounds of each version, the share of
 // the FMA peak (bench/fma_peak.hpp, measured in this process) of each median, and the median of
-// the per-round ratios baseline / candidate (> 1: the candidate is faster) with their range. The load average is
-// printed before and after, and for the DDPG cases whether the two versions' learners hold
-// bit-identical parameters after the same updates (a kernel that only reorders work keeps them).
+// the per-round ratios baseline / candidate (> 1: the candidate is faster) with their range. The
+// load average is printed before and after, and for the DDPG cases whether the two versions'
+// learners hold bit-identical parameters after the same updates (a kernel that only reorders
+// work keeps them).
 //
 // Latency cases: "x0" feeds the output back into x(0) only (bench_nn's ForwardLatency); "all"
 // adds it to every input, so that no part of the first layer can start before the previous
