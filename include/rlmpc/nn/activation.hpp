@@ -62,7 +62,7 @@ struct ReLU {
 // division). The result is clamped to [-1, 1]: rounding takes the rational one ulp above 1 on
 // parts of [8.1, 9].
 // The derivative uses the exact identity 1 - y^2; it differs from the derivative of the
-// approximation by about 1e-7 (float) / 1e-8 (double).
+// approximation (in exact arithmetic) by at most 3.2e-7 (float form) / 1.9e-8 (double form).
 struct Tanh {
   static constexpr std::uint32_t kCode = 2;
   static constexpr const char* kName = "Tanh";
