@@ -55,12 +55,11 @@ struct ReLU {
 // is clamped (1 - tanh(10) = 4e-9, inside the bound), the result clamped to [-1, 1].
 // float: its own fit (tools/fit_tanh_float.cpp, which also checks this evaluation on every
 // float): deg P = deg Q = 4 on |x| <= 9 (1 - tanh(9) = 3e-8, half an ulp below 1), float
-// coefficients with P(0) = Q(0) = 1 (exact slope at 0). As
-// many operations as the double form (17), but a shorter dependency chain: x^2, x^4, two
-// multiply-adds, the division (x is folded into the numerator's terms while x^2 is computed;
-// the double form's chain has one more multiply-add and a multiplication by x before its
-// division). The result is clamped to [-1, 1]: rounding takes the rational one ulp above 1 on
-// parts of [8.1, 9].
+// coefficients with P(0) = Q(0) = 1 (exact slope at 0). As many operations as the double form
+// (17), but a shorter dependency chain: x^2, x^4, two multiply-adds, the division (x is folded
+// into the numerator's terms while x^2 is computed; the double form's chain has one more
+// multiply-add and a multiplication by x before its division). The result is clamped to
+// [-1, 1]: rounding takes the rational one ulp above 1 on parts of [8.1, 9].
 // The derivative uses the exact identity 1 - y^2; it differs from the derivative of the
 // approximation (in exact arithmetic) by at most 3.2e-7 (float form) / 1.9e-8 (double form).
 struct Tanh {
@@ -96,7 +95,8 @@ struct Tanh {
  private:
   static float apply_float(float x) noexcept {
     constexpr float kClamp = 9.0f;
-    // Comparisons (not std::fmin): NaN stays NaN (scalar code: predicted branches; vectorized: min/max).
+    // Comparisons (not std::fmin): NaN stays NaN (scalar code: predicted branches; vectorized:
+    // min and max).
     const float xc = x > kClamp ? kClamp : (x < -kClamp ? -kClamp : x);
     const float t = xc * xc;
     const float t2 = t * t;
