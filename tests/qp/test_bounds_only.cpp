@@ -128,7 +128,17 @@ TEST(BoundsOnly, RandomDenseProblemsSatisfyKkt) {
     EXPECT_LE((c.z - a.z).norm(), scale) << "trial " << trial;
     if (a.result.active_bounds > 0) ++with_active;
     const test::Solved again = test::solve(fixed, k.qp);
-    EXPECT_EQ(again.result.iterations, 0) << "trial " << trial;
+    // No change, but for dropping a weakly active member (o.weakly_active: multiplier 0 in
+    // exact arithmetic): the re-solve forms its multipliers from scratch in another order, and
+    // a rounding-level negative one (e.g. -4e-18 next to O(1) ones) is dropped, which costs one
+    // change and leaves z as it was (checked below). Which trials have that depends on the
+    // rounding of H^{-1} (the Gram matrix's set-up), not on the warm start.
+    int zero_to_rounding = 0;
+    const double y_scale = 1e-12 * (1.0 + a.yb.cwiseAbs().maxCoeff());
+    for (int i = 0; i < kN; ++i) {
+      if (a.yb(i) != 0.0 && std::abs(a.yb(i)) <= y_scale) ++zero_to_rounding;
+    }
+    EXPECT_LE(again.result.iterations, zero_to_rounding) << "trial " << trial;
     EXPECT_LE((again.z - a.z).norm(), scale) << "trial " << trial;
   }
   EXPECT_GT(with_active, 150);
