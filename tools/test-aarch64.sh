@@ -37,8 +37,8 @@ targets=(model_tests qp_tests mpc_tests nn_tests nn_gradient_tests_1 nn_gradient
          nn_gradient_tests_3 rl_tests reference_tests)
 cmake --build "$suite" -j2 --target "${targets[@]}"
 # ctest runs the longest tests first once it knows their cost (Testing/Temporary/CTestCostData.txt,
-# written by a run); a fresh build does not know them, and the emulator's five longest tests
-# (the DDPG learning tests and the float tanh's check over every magnitude: 30-65 s each under
+# written by a run); a fresh build does not know them, and the emulator's six longest tests
+# (the four DDPG learning tests and the tanh checks over every magnitude: 15-65 s each under
 # qemu-user, 0.1-0.8 s natively, because qemu emulates each fused multiply-add in software)
 # could then run one after another at the end of a -j2 run. Seed their cost when none is known.
 costs=$suite/Testing/Temporary/CTestCostData.txt
