@@ -2,10 +2,13 @@
    SSRAM1 at 0x0 stands in for the flash (code, constants, .data's initial values), 4 MB of ZBT
    SSRAM 2/3 at 0x20000000 for the RAM. A real Cortex-M7 part has less: put its flash and SRAM
    sizes here and the build fails at link time if the program does not fit (docs/embedded.md).
-   RAM holds .data, .bss (the controllers live there, constructed in place), the heap (the C++
-   runtime's exception pool, and the MPC constructors' temporaries: about 229 kB for the
-   paper's float MPC, freed when construction ends; no control step allocates) and the main
-   stack at the top (about 25 kB during an MPC's construction, 4-5 kB during the loops). */
+   RAM holds .data, .bss (the controllers live there, constructed in place) and the main stack
+   at the top. No heap: the controllers allocate nothing, constructing included (their members
+   have compile-time sizes and the construction works in place in them), so HEAP_SIZE is 0 and
+   _sbrk (startup.cpp) refuses every request. The only malloc left in the link is the C++
+   runtime's emergency exception pool (libstdc++'s eh_alloc, pulled in by std::set_terminate in
+   startup.cpp), which gets nothing and stays empty: this build never throws. A program that
+   wants a heap sets -Wl,--defsym=HEAP_SIZE=<bytes>. */
 MEMORY
 {
   FLASH (rx)  : ORIGIN = 0x00000000, LENGTH = 4M
@@ -13,7 +16,7 @@ MEMORY
 }
 
 STACK_SIZE = DEFINED(STACK_SIZE) ? STACK_SIZE : 64K;
-HEAP_SIZE = DEFINED(HEAP_SIZE) ? HEAP_SIZE : 512K;
+HEAP_SIZE = DEFINED(HEAP_SIZE) ? HEAP_SIZE : 0;
 
 ENTRY(Reset_Handler)
 

@@ -1,8 +1,9 @@
 // Minimal start-up for a Cortex-M7 (QEMU's mps2-an500; any ARMv7E-M part with the same core):
 // the vector table, the reset handler (copy .data, zero .bss, enable the FPU, paint the stack,
 // run the static constructors, call main, exit through semihosting), fault handlers that say
-// which fault happened, and the one system call newlib's malloc needs (_sbrk, over the fixed
-// heap region of the linker script). The symbols come from mps2-an500.ld.
+// which fault happened, and the one system call newlib's malloc needs (_sbrk, over the
+// linker script's heap region, empty by default: nothing here allocates). The symbols come from
+// mps2-an500.ld.
 #include <cstddef>
 #include <cstdint>
 #include <exception>
@@ -130,8 +131,9 @@ std::size_t malloc_calls() { return g_malloc_calls; }
 
 }  // namespace rlmpc_mcu
 
-// newlib's malloc grows its arena here; a request beyond the heap region fails (malloc returns
-// null, operator new throws std::bad_alloc) instead of running into the stack.
+// newlib's malloc grows its arena here; a request beyond the heap region (any request, with
+// the default HEAP_SIZE of 0) fails (malloc returns null, operator new throws std::bad_alloc)
+// instead of running into the stack.
 extern "C" void* _sbrk(std::ptrdiff_t increment) {
   if (increment > __heap_end - heap_break || increment < __heap_start - heap_break) {
     return reinterpret_cast<void*>(-1);

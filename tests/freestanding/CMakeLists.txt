@@ -7,9 +7,9 @@ rlmpc_project_target(freestanding_check)
 # versions of an inline function in one program would break the one-definition rule.
 set_target_properties(freestanding_check PROPERTIES RLMPC_OWN_INSTANTIATIONS ON)
 target_compile_options(freestanding_check PRIVATE -fno-exceptions -fno-rtti)
-# Eigen's own check, switched off around the control steps only (construction allocates): in the
-# Debug (sanitizer) build an Eigen allocation in a step fails its assertion; in Release, where
-# eigen_assert is compiled out, the counting wrappers below see it.
+# Eigen's own check, on from construction to the end of the steps: in the Debug (sanitizer)
+# build an Eigen allocation fails its assertion; in Release, where eigen_assert is compiled out,
+# the counting wrappers below see it.
 target_compile_definitions(freestanding_check PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 # Heap use counted by link time: the program's own references to the allocation functions go to
 # the counting wrappers in freestanding_check.cpp (references inside the shared C and C++ runtimes
@@ -24,12 +24,13 @@ endif()
 add_test(NAME freestanding.closed_loop COMMAND freestanding_check)
 set(closed_loop_output "freestanding closed loop: 200 steps Ok")
 if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
-  # The count must have seen the construction's allocations: proof that the wrappers are live.
-  set(closed_loop_output "heap: network 0, Mpc [1-9][0-9]* allocations while constructing, 0 during the steps\n${closed_loop_output}")
+  # The count must have seen the deliberate probe (the wrappers are live), and nothing else:
+  # construction and steps heap-free.
+  set(closed_loop_output "heap: probe 1 \\(wrappers live\\), network 0, Mpc 0 allocations while constructing, 0 during the steps\n${closed_loop_output}")
 endif()
 set_tests_properties(freestanding.closed_loop PROPERTIES
   PASS_REGULAR_EXPRESSION "${closed_loop_output}"
-  FAIL_REGULAR_EXPRESSION "during the control steps")
+  FAIL_REGULAR_EXPRESSION "heap allocation")
 add_test(NAME freestanding.error_handler_mpc COMMAND freestanding_check bad-mpc)
 set_tests_properties(freestanding.error_handler_mpc PROPERTIES
   PASS_REGULAR_EXPRESSION "rlmpc_error_handler: std::invalid_argument at [^ ]*mpc/[a-z_]+\\.hpp:[0-9]+ in [a-z_]+: input weight R must be symmetric positive definite")

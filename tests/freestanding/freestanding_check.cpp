@@ -1,11 +1,11 @@
 // The library in its freestanding configuration (core/error.hpp): compiled with -fno-exceptions
 // -fno-rtti (tests/freestanding/CMakeLists.txt). What it shows:
-//   no argument   a float MPC and a float network run a 200-step closed loop, every step Ok,
-//                 and no heap allocation happens after construction: the program's references to
-//                 malloc, calloc, realloc and operator new are routed through the counting
-//                 wrappers below (the linker's --wrap); a step that allocates ends the run.
-//                 The count of construction-time allocations is printed: the Mpc's condensing
-//                 and the solver's set-up still use dynamic Eigen matrices (docs/embedded.md).
+//   no argument   a float MPC and a float network are constructed and run a 200-step closed
+//                 loop, every step Ok, and no heap allocation happens, in construction or in
+//                 the steps: the program's references to malloc, calloc, realloc and operator
+//                 new are routed through the counting wrappers below (the linker's --wrap); an
+//                 allocation ends the run. One deliberate malloc before construction proves the
+//                 wrappers live (the count must see it).
 //   "bad-mpc"     an Mpc constructed with R = -1: the validation that throws in the hosted build
 //                 calls rlmpc_error_handler instead, with the exception type, file and line;
 //   "bad-network" check_parameters on an Mlp with a NaN weight (the same, from nn/).
@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <new>
 
 #include <Eigen/Core>
 
@@ -37,11 +38,11 @@ void rlmpc_error_handler(const rlmpc::ErrorInfo& error) noexcept {
 // library's. After construction (g_steps_running) any allocation is a failure of the check.
 namespace {
 int g_allocations = 0;
-bool g_steps_running = false;
+const char* g_forbidden = nullptr;  // the phase in which the heap must not be used, if any
 void count_allocation(const char* what) {
   ++g_allocations;
-  if (g_steps_running) {
-    std::printf("heap allocation (%s) during the control steps\n", what);
+  if (g_forbidden != nullptr) {
+    std::printf("heap allocation (%s) during the %s\n", what, g_forbidden);
     std::fflush(stdout);
     std::_Exit(4);
   }
@@ -97,23 +98,33 @@ Mpc::Settings cart_settings() {
   return s;
 }
 
+// Where the objects live: static storage, as on a board (.bss), not on a small stack.
+alignas(Network) unsigned char g_network_storage[sizeof(Network)];
+alignas(Mpc) unsigned char g_mpc_storage[sizeof(Mpc)];
+
 int closed_loop() {
-  static Network network;  // static: the objects do not belong on a small stack
+#if RLMPC_FREESTANDING_COUNT_HEAP
+  void* volatile probe = std::malloc(16);  // volatile: the pair is not elided
+  std::free(probe);
+  const int probe_allocations = g_allocations;
+  g_forbidden = "construction";
+#endif
+  Eigen::internal::set_is_malloc_allowed(false);  // EIGEN_RUNTIME_NO_MALLOC: asserts in Debug
+  Network& network = *new (g_network_storage) Network;
   network.initialize(7);
 #if RLMPC_FREESTANDING_COUNT_HEAP
-  const int network_allocations = g_allocations;
+  const int network_allocations = g_allocations - probe_allocations;
 #endif
   const auto model = cart();
-  static Mpc mpc(model, cart_settings());
+  Mpc& mpc = *new (g_mpc_storage) Mpc(model, cart_settings());
   Eigen::Vector2f x = Eigen::Vector2f::Zero();
   Mpc::ReferenceWindow window = Mpc::ReferenceWindow::Zero();
   int solver_steps = 0;
   float network_sum = 0.0f;
 #if RLMPC_FREESTANDING_COUNT_HEAP
-  const int construction_allocations = g_allocations;
-  g_steps_running = true;
+  const int construction_allocations = g_allocations - probe_allocations;
+  g_forbidden = "control steps";
 #endif
-  Eigen::internal::set_is_malloc_allowed(false);  // EIGEN_RUNTIME_NO_MALLOC: asserts in Debug
   for (int k = 0; k < 200; ++k) {
     window.row(0).setConstant((k / 50) % 2 == 0 ? 2.0f : -2.0f);  // a square wave: |a| <= 2 and |v| <= 1 bind
     const Mpc::Step step = mpc.step(x, window);
@@ -131,9 +142,9 @@ int closed_loop() {
   }
   Eigen::internal::set_is_malloc_allowed(true);
 #if RLMPC_FREESTANDING_COUNT_HEAP
-  g_steps_running = false;
-  std::printf("heap: network %d, Mpc %d allocations while constructing, 0 during the steps\n", network_allocations,
-              construction_allocations - network_allocations);
+  g_forbidden = nullptr;
+  std::printf("heap: probe %d (wrappers live), network %d, Mpc %d allocations while constructing, 0 during the steps\n",
+              probe_allocations, network_allocations, construction_allocations - network_allocations);
 #endif
   std::printf("freestanding closed loop: 200 steps Ok, %d solver steps, final position %.4f\n", solver_steps,
               static_cast<double>(x(0)));

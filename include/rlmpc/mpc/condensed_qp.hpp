@@ -13,11 +13,20 @@
 //
 // The unconstrained plan is also precomputed as a map: with eps = 0 (its bound eps >= 0 is
 // always active when no state row is, because rho_1 > 0 pushes eps below 0),
-//   U* = -H_UU^{-1} f_U = K_x x0 + K_r R,   X_c* = e_c'(Phi x0 + Gamma U*) = S_x x0 + S_r R,
-// stacked as P = [U*; X_c*] = M_x x0 + M_r R. If P satisfies every input and state bound, it is
-// the QP's solution (strict convexity) and no solver call is needed: the MPC's fast path.
-// Reference columns are stored component-major (block c = the N steps of referenced component
-// c), so a component whose reference is identically zero in a window is skipped.
+//   U* = -H_UU^{-1} f_U = K_x x0 + K_r R,   X_c* = e_c'(Phi x0 + Gamma U*) = Phi_c x0 + Gamma_c U*,
+// stacked as P = [U*; X_c*]. If P satisfies every input and state bound, it is the QP's solution
+// (strict convexity) and no solver call is needed: the MPC's fast path. Only the inputs' maps
+// K are stored (they carry the inversion of H_UU, whose float rounding is best left to the
+// set-up); X_c* is the prediction of the constrained states from U* (complete_plan), which
+// costs fewer operations than stored state maps. Reference columns of K_r are component-major
+// (block c = the N steps of referenced component c), so a component whose reference is
+// identically zero in a window is skipped.
+//
+// Memory (issue 19: the paper's float MPC on a microcontroller with 256 KiB of RAM): every
+// member has a compile-time size (no heap, at construction either), Gamma is not stored (its
+// blocks are the Markov parameters A^d B, N NX x NU; the reference's part of f is formed from
+// them as a convolution, reference_linear_term), and the construction works in place in the
+// members with small fixed-size temporaries (detail/in_place_cholesky.hpp).
 //
 // Input-rate terms (mpc_settings.hpp), du(i) = u(i) - u(i-1) with u(-1) = u_prev: the weight S
 // adds 2 D' (I_N (x) S) D to H_UU (D the block bidiagonal difference operator) and -2 S u_prev
@@ -37,6 +46,7 @@
 #include <Eigen/Core>
 
 #include "rlmpc/core/error.hpp"
+#include "rlmpc/detail/in_place_cholesky.hpp"
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/model/lti_model.hpp"
 #include "rlmpc/mpc/mpc_settings.hpp"
@@ -72,6 +82,12 @@ class CondensedQp {
   using SoftBounds = Eigen::Matrix<Scalar, NS, 1>;
   using DynamicMatrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
   using DynamicVector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+  // K_r: N NU rows, N columns per referenced component (at most NX of them), in the object.
+  using ReferenceMap = Eigen::Matrix<Scalar, kInputVariables, Eigen::Dynamic, 0, kInputVariables, N * NX>;
+  using StateMap = Eigen::Matrix<Scalar, kInputVariables, NX>;
+  using InputMap = Eigen::Matrix<Scalar, kInputVariables, NU>;
+  using InputReferenceMap = Eigen::Matrix<Scalar, kInputVariables, kInputVariables>;
+  using ReferenceSteps = Eigen::Matrix<Scalar, N, 1>;  // one component's reference, steps 1..N
 
   // Builds every constant matrix. Throws std::invalid_argument on non-finite data, weights that
   // are not symmetric PSD (Q, P) / PD (R), lower > upper bounds, a constrained state index out
@@ -108,12 +124,38 @@ class CondensedQp {
   [[nodiscard]] const Model& model() const { return model_; }
   [[nodiscard]] const Settings& settings() const { return settings_; }
   [[nodiscard]] const Hessian& hessian() const { return hessian_; }
-  [[nodiscard]] const ConstraintMatrix& constraint_matrix() const { return constraints_; }
+  // A (kRows x kVariables), an expression over the stored Gamma_c (soft rows [Gamma_c row,
+  // -+1]) and the rate rows' +-1 pattern: no copy of its own (the solver keeps A').
+  [[nodiscard]] auto constraint_matrix() const {
+    return ConstraintMatrix::NullaryExpr(kRows, kVariables, ConstraintEntry{this});
+  }
   [[nodiscard]] const Vector& lower_bounds() const { return lower_; }
   [[nodiscard]] const Vector& upper_bounds() const { return upper_; }
-  // Phi (NX N x NX) and Gamma (NX N x N NU): X = Phi x0 + Gamma U.
-  [[nodiscard]] const DynamicMatrix& free_response() const { return phi_; }
-  [[nodiscard]] const DynamicMatrix& forced_response() const { return gamma_; }
+  // Phi (NX N x NX) and Gamma (NX N x N NU): X = Phi x0 + Gamma U. Formed on demand from the
+  // model (not stored): test and analysis helpers, they allocate.
+  [[nodiscard]] DynamicMatrix free_response() const {
+    DynamicMatrix phi(NX * N, NX);
+    Eigen::Matrix<Scalar, NX, NX> power = model_.A;  // A^(i+1)
+    for (int i = 0; i < N; ++i) {
+      phi.template block<NX, NX>(i * NX, 0) = power;
+      power = (model_.A * power).eval();
+    }
+    return phi;
+  }
+  [[nodiscard]] DynamicMatrix forced_response() const {
+    DynamicMatrix gamma = DynamicMatrix::Zero(NX * N, kInputVariables);
+    for (int i = 0; i < N; ++i) {
+      for (int j = 0; j <= i; ++j) gamma.template block<NX, NU>(i * NX, j * NU) = markov(i - j);
+    }
+    return gamma;
+  }
+  // Gamma_c (N NS x N NU): the rows of Gamma of the constrained states, row i NS + s = state
+  // constrained_states[s] at step i + 1 (the soft rows' input part).
+  [[nodiscard]] const Eigen::Matrix<Scalar, N * NS, kInputVariables>& constrained_forced_response() const {
+    return constrained_gamma_;
+  }
+  // The Markov parameter A^d B (d = 0..N-1): block (i, j) of Gamma for i - j = d.
+  [[nodiscard]] auto markov(int d) const { return markov_.template middleRows<NX>(d * NX); }
   // The state components whose reference enters the cost (nonzero column of some W_i):
   // referenced_state(c), c < referenced_states().
   [[nodiscard]] int referenced_states() const { return referenced_count_; }
@@ -121,17 +163,25 @@ class CondensedQp {
   [[nodiscard]] int referenced_state(int c) const {
     return c >= 0 && c < referenced_count_ ? referenced_[static_cast<std::size_t>(c)] : -1;
   }
-  // -2 Gamma' W restricted to referenced components: block c (columns c N .. c N + N - 1)
-  // multiplies that component's reference at window columns 1..N.
-  [[nodiscard]] const DynamicMatrix& reference_gain() const { return reference_gain_; }
-  // 2 Gamma' W Phi: f_U = state_gain() x0 + reference_gain() R.
-  [[nodiscard]] const Eigen::Matrix<Scalar, kInputVariables, NX>& state_gain() const {
-    return state_gain_;
+  // out = -2 Gamma' W (e_c (x) r): the part of f_U of referenced component c's reference r at
+  // window columns 1..N (the columns of -2 Gamma' W for that component, which are not stored):
+  // w_i = W_(i+1) e_c r(i), then block j of out = -2 sum_(d >= 0) (A^d B)' w_(j+d). O(N^2 NX NU).
+  void reference_linear_term(int c, const ReferenceSteps& r, InputVector& out) const {
+    for (int i = 0; i < N; ++i) {
+      weighted_reference_.template segment<NX>(i * NX) = step_weight_column(i + 1, referenced_[c]) * r(i);
+    }
+    convolve_weighted_reference(out);
   }
-  // M_r (kPredictions x N referenced_states()), same column layout; and M_x.
-  [[nodiscard]] const DynamicMatrix& unconstrained_reference_map() const { return plan_reference_; }
-  [[nodiscard]] const Eigen::Matrix<Scalar, kPredictions, NX>& unconstrained_state_map() const {
-    return plan_state_;
+  // 2 Gamma' W Phi: f_U = state_gain() x0 + the reference's part (reference_linear_term).
+  [[nodiscard]] const StateMap& state_gain() const { return state_gain_; }
+  // The inputs' part of the unconstrained plan's maps: U* = K_x x0 + K_r R (+ K_u u_prev +
+  // K_uref U_ref). K_r: N NU x N referenced_states(), block c = referenced component c.
+  [[nodiscard]] const ReferenceMap& unconstrained_reference_map() const { return plan_reference_; }
+  [[nodiscard]] const StateMap& unconstrained_state_map() const { return plan_state_; }
+  // S_x = Phi_c + Gamma_c K_x (N NS x NX): X_c* = S_x x0 + Gamma_c (K_r R + ...). For a caller
+  // that folds the reference's part of X_c* itself (Drmpc: Gamma_c K_r E, a few columns).
+  [[nodiscard]] const Eigen::Matrix<Scalar, N * NS, NX>& constrained_state_map() const {
+    return plan_constrained_state_;
   }
 
   // Copies window columns 1..N of the referenced components into the internal buffer and
@@ -147,13 +197,28 @@ class CondensedQp {
       nonzero_[c] = nonzero;
     }
   }
-  // p = M_x x0 + M_r R for the gathered reference.
+  // p's inputs = K_x x0 + K_r R for the gathered reference (complete_plan forms the states,
+  // after any add_*_plan).
   void unconstrained_plan(const State& x0, Prediction& p) const {
-    p.noalias() = plan_state_ * x0;
+    auto u = p.template head<kInputVariables>();
+    u.noalias() = plan_state_ * x0;
     for (int c = 0; c < referenced_count_; ++c) {
       if (nonzero_[c]) {
-        p.noalias() += plan_reference_.middleCols(c * N, N) * reference_.segment(c * N, N);
+        u.noalias() += plan_reference_.template middleCols<N>(c * N) * reference_.template segment<N>(c * N);
       }
+    }
+  }
+  // p's constrained states X_c* = Phi_c x0 + Gamma_c U* from its inputs. Allocation-free.
+  // (p: a Prediction, or a column view of that length.)
+  template <typename Plan>
+  void complete_plan(const State& x0, Plan&& p) const {
+    if constexpr (NS > 0) {
+      auto xc = p.template tail<N * NS>();
+      xc.noalias() = constrained_phi_ * x0;
+      xc.noalias() += constrained_gamma_ * p.template head<kInputVariables>();
+    } else {
+      (void)x0;
+      (void)p;
     }
   }
   // Whether the unconstrained plan satisfies every input and state bound (and, with
@@ -211,7 +276,7 @@ class CondensedQp {
     }
   }
   void add_rate_plan(const Input& u_prev, Prediction& p) const {
-    if (has_rate_weight_) p.noalias() += plan_input_ * u_prev;
+    if (has_rate_weight_) p.template head<kInputVariables>().noalias() += plan_input_ * u_prev;
   }
   // The input-reference parts: f_U block i += -2 R u_ref(i) and p += M_uref U_ref.
   void add_input_reference_terms(const InputVector& u_ref, Vector& f) const {
@@ -221,23 +286,30 @@ class CondensedQp {
     }
   }
   void add_input_reference_plan(const InputVector& u_ref, Prediction& p) const {
-    p.noalias() += plan_input_reference_ * u_ref;
+    p.template head<kInputVariables>().noalias() += plan_input_reference_ * u_ref;
   }
-  // M_u (kPredictions x NU) and M_uref (kPredictions x N NU).
-  [[nodiscard]] const Eigen::Matrix<Scalar, kPredictions, NU>& unconstrained_rate_map() const {
-    return plan_input_;
-  }
-  [[nodiscard]] const DynamicMatrix& unconstrained_input_reference_map() const {
+  // K_u (N NU x NU) and K_uref (N NU x N NU).
+  [[nodiscard]] const InputMap& unconstrained_rate_map() const { return plan_input_; }
+  [[nodiscard]] const InputReferenceMap& unconstrained_input_reference_map() const {
     return plan_input_reference_;
   }
   // f from x0 and the gathered reference.
   void linear_term_gathered(const State& x0, Vector& f) const {
-    f.template head<kInputVariables>().noalias() = state_gain_ * x0;
-    for (int c = 0; c < referenced_count_; ++c) {
-      if (nonzero_[c]) {
-        f.template head<kInputVariables>().noalias() +=
-            reference_gain_.middleCols(c * N, N) * reference_.segment(c * N, N);
+    auto fu = f.template head<kInputVariables>();
+    fu.noalias() = state_gain_ * x0;
+    bool any = false;
+    for (int c = 0; c < referenced_count_; ++c) any = any || nonzero_[c];
+    if (any) {
+      // w_i = W_(i+1) r(i+1) over the nonzero referenced components, then the convolution.
+      for (int i = 0; i < N; ++i) {
+        auto w = weighted_reference_.template segment<NX>(i * NX);
+        w.setZero();
+        for (int c = 0; c < referenced_count_; ++c) {
+          if (nonzero_[c]) w += step_weight_column(i + 1, referenced_[c]) * reference_(c * N + i);
+        }
       }
+      convolve_weighted_reference(reference_term_);
+      fu += reference_term_;
     }
     if constexpr (kSlacks > 0) f(kInputVariables) = settings_.slack_linear_weight;
   }
@@ -364,14 +436,17 @@ class CondensedQp {
     if (!ok) RLMPC_THROW_DETAIL(std::invalid_argument, what, detail::message("Mpc settings: ", what));
   }
 
-  static bool symmetric(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& m) {
+  // (Small fixed-size weights: no heap.)
+  template <typename Square>
+  static bool symmetric(const Square& m) {
     const Scalar scale = m.cwiseAbs().maxCoeff() + Scalar(1);
     return (m - m.transpose()).cwiseAbs().maxCoeff() <=
            Scalar(64) * std::numeric_limits<Scalar>::epsilon() * scale;
   }
 
-  static bool positive_semidefinite(const DynamicMatrix& m) {
-    const Eigen::LDLT<DynamicMatrix> ldlt(m);
+  template <typename Square>
+  static bool positive_semidefinite(const Square& m) {
+    const Eigen::LDLT<Square> ldlt(m);
     return ldlt.info() == Eigen::Success && ldlt.isPositive();
   }
 
@@ -385,8 +460,8 @@ class CondensedQp {
             "state weight Q must be symmetric positive semidefinite");
     require(symmetric(s.terminal_weight) && positive_semidefinite(s.terminal_weight),
             "terminal weight P must be symmetric positive semidefinite");
-    require(symmetric(s.input_weight) && Eigen::LLT<DynamicMatrix>(s.input_weight).info() ==
-                                             Eigen::Success,
+    require(symmetric(s.input_weight) &&
+                Eigen::LLT<Eigen::Matrix<Scalar, NU, NU>>(s.input_weight).info() == Eigen::Success,
             "input weight R must be symmetric positive definite");
     for (int i = 0; i < NU; ++i) {
       require(!std::isnan(s.input_lower(i)) && !std::isnan(s.input_upper(i)) &&
@@ -435,21 +510,48 @@ class CondensedQp {
     if (i == N) w += settings_.terminal_weight;
     return w;
   }
+  // Column c of W_i (W symmetric: also its row).
+  [[nodiscard]] State step_weight_column(int i, int c) const {
+    const bool paper = settings_.alignment == CostAlignment::PaperEquation;
+    State w = State::Zero();
+    if (i < N || !paper) w += settings_.state_weight.col(c);
+    if (i == N) w += settings_.terminal_weight.col(c);
+    return w;
+  }
+
+  // out = -2 Gamma' w for the stacked w = [w_1; ...; w_N] in weighted_reference_: block j sums
+  // (A^d B)' w_(j+1+d) over d = 0..N-1-j, one transposed mat-vec over the Markov parameters.
+  void convolve_weighted_reference(InputVector& out) const {
+    for (int j = 0; j < N; ++j) {
+      const int steps = N - j;
+      out.template segment<NU>(j * NU).noalias() =
+          Scalar(-2) * (markov_.topRows(steps * NX).transpose() *
+                        weighted_reference_.segment(j * NX, steps * NX));
+    }
+  }
+
+  // Entry (r, j) of the constraint matrix (constraint_matrix()).
+  struct ConstraintEntry {
+    const CondensedQp* qp;
+    Scalar operator()(Eigen::Index r, Eigen::Index j) const {
+      if (r < kSoftRows) {
+        if (j == kInputVariables) return (r % 2 == 0) ? Scalar(-1) : Scalar(1);
+        return qp->constrained_gamma_(r / 2, j);
+      }
+      const Eigen::Index rate = r - kSoftRows;  // du_(rate % NU)(rate / NU)
+      if (j == rate) return Scalar(1);
+      if (rate >= NU && j == rate - NU) return Scalar(-1);
+      return Scalar(0);
+    }
+  };
 
   void build() {
     const auto& A = model_.A;
     const auto& B = model_.B;
-    phi_.resize(NX * N, NX);
-    gamma_.setZero(NX * N, kInputVariables);
-    Eigen::Matrix<Scalar, NX, NX> power = A;  // A^(i+1)
-    for (int i = 0; i < N; ++i) {
-      phi_.template block<NX, NX>(i * NX, 0) = power;
-      power = (A * power).eval();
-    }
-    // Column block j: x(i+1) depends on u(j) through A^(i-j) B.
+    // Markov parameters A^d B, d = 0..N-1 (the blocks of Gamma).
     Eigen::Matrix<Scalar, NX, NU> column = B;
-    for (int d = 0; d < N; ++d) {  // d = i - j
-      for (int j = 0; j + d < N; ++j) gamma_.template block<NX, NU>((j + d) * NX, j * NU) = column;
+    for (int d = 0; d < N; ++d) {
+      markov_.template middleRows<NX>(d * NX) = column;
       column = (A * column).eval();
     }
 
@@ -461,16 +563,44 @@ class CondensedQp {
       if (any.col(c).maxCoeff() > Scalar(0)) referenced_[referenced_count_++] = c;
     }
 
-    // W Gamma and W Phi, block row by block row.
-    DynamicMatrix w_gamma(NX * N, kInputVariables);
-    DynamicMatrix w_phi(NX * N, NX);
-    for (int i = 0; i < N; ++i) {
-      const auto w = step_weight(i + 1);
-      w_gamma.middleRows(i * NX, NX) = w * gamma_.middleRows(i * NX, NX);
-      w_phi.middleRows(i * NX, NX) = w * phi_.middleRows(i * NX, NX);
-    }
+    // H_UU = 2 (Gamma' W Gamma + Rbar), f_U's maps 2 Gamma' W Phi and -2 Gamma' W (referenced
+    // columns, into K_r's storage), Phi_c and Gamma_c: block row i of Gamma (x(i+1)) is
+    // [A^i B, ..., B, 0], so step i adds (A^(i-j) B)' W_(i+1) (A^(i-k) B) to block (j, k).
     hessian_.setZero();
-    DynamicMatrix huu = Scalar(2) * (gamma_.transpose() * w_gamma);
+    state_gain_.setZero();
+    plan_reference_.setZero(kInputVariables, N * referenced_count_);
+    reference_.setZero(N * referenced_count_);
+    Eigen::Matrix<Scalar, NX, NX> power = A;  // A^(i+1)
+    for (int i = 0; i < N; ++i) {
+      const Eigen::Matrix<Scalar, NX, NX> w = step_weight(i + 1);
+      for (int k = 0; k <= i; ++k) {
+        const Eigen::Matrix<Scalar, NX, NU> wg = w * markov(i - k);
+        for (int j = 0; j <= i; ++j) {
+          hessian_.template block<NU, NU>(j * NU, k * NU).noalias() += markov(i - j).transpose() * wg;
+        }
+      }
+      const Eigen::Matrix<Scalar, NX, NX> wp = w * power;
+      for (int j = 0; j <= i; ++j) {
+        state_gain_.template middleRows<NU>(j * NU).noalias() += markov(i - j).transpose() * wp;
+        for (int c = 0; c < referenced_count_; ++c) {
+          plan_reference_.template block<NU, 1>(j * NU, c * N + i).noalias() =
+              Scalar(-2) * (markov(i - j).transpose() * w.col(referenced_[c]));
+        }
+      }
+      if constexpr (NS > 0) {
+        for (int s = 0; s < NS; ++s) {
+          const int state = settings_.constrained_states[s];
+          constrained_phi_.row(i * NS + s) = power.row(state);
+          constrained_gamma_.row(i * NS + s).setZero();
+          for (int j = 0; j <= i; ++j) {
+            constrained_gamma_.template block<1, NU>(i * NS + s, j * NU) = markov(i - j).row(state);
+          }
+        }
+      }
+      power = (A * power).eval();
+    }
+    auto huu = hessian_.template topLeftCorner<kInputVariables, kInputVariables>();
+    huu *= Scalar(2);
     for (int i = 0; i < N; ++i) {
       huu.template block<NU, NU>(i * NU, i * NU) += Scalar(2) * settings_.input_weight;
     }
@@ -486,53 +616,51 @@ class CondensedQp {
         }
       }
     }
-    huu = (Scalar(0.5) * (huu + huu.transpose())).eval();  // exactly symmetric
-    hessian_.template topLeftCorner<kInputVariables, kInputVariables>() = huu;
+    for (int j = 0; j < kInputVariables; ++j) {  // exactly symmetric
+      for (int i = j + 1; i < kInputVariables; ++i) {
+        const Scalar v = Scalar(0.5) * (huu(i, j) + huu(j, i));
+        huu(i, j) = v;
+        huu(j, i) = v;
+      }
+    }
     if constexpr (kSlacks > 0) {
       hessian_(kInputVariables, kInputVariables) = Scalar(2) * settings_.slack_quadratic_weight;
     }
-    state_gain_ = Scalar(2) * (gamma_.transpose() * w_phi);
-    // f_U = -2 Gamma' W R: keep only the columns of referenced components, component-major.
-    reference_gain_.resize(kInputVariables, N * referenced_count_);
-    reference_.setZero(N * referenced_count_);
-    for (int c = 0; c < referenced_count_; ++c) {
-      for (int i = 0; i < N; ++i) {
-        reference_gain_.col(c * N + i) = Scalar(-2) * w_gamma.row(i * NX + referenced_[c]).transpose();
-      }
-    }
+    state_gain_ *= Scalar(2);
 
-    // The unconstrained plan (eps = 0): U* = -H_UU^{-1} f_U, X_c* = e_c'(Phi x0 + Gamma U*).
-    const Eigen::LLT<DynamicMatrix> llt(huu);
-    if (llt.info() != Eigen::Success) {
+    // The unconstrained plan's maps (eps = 0): K = -H_UU^{-1} (f_U's map), solved column by
+    // column with the Cholesky factor of H_UU, which lives in K_uref's storage until K_uref
+    // itself is formed from it: K_uref = -H_UU^{-1} (-2 Rbar) = 2 H_UU^{-1} Rbar.
+    InputReferenceMap& factor = plan_input_reference_;
+    if (!detail::cholesky_lower(huu, factor, kInputVariables, Scalar(0))) {
       RLMPC_THROW(std::invalid_argument, "Mpc settings: the condensed Hessian is not positive definite");
     }
-    const DynamicMatrix kx = -llt.solve(DynamicMatrix(state_gain_));
-    const DynamicMatrix kr = -llt.solve(reference_gain_);
-    // u_prev enters f_U as -2 S u_prev (first block), U_ref as -2 Rbar U_ref.
-    DynamicMatrix rate_gain = DynamicMatrix::Zero(kInputVariables, NU);
-    rate_gain.topRows(NU) = Scalar(-2) * settings_.input_rate_weight;
-    DynamicMatrix input_reference_gain = DynamicMatrix::Zero(kInputVariables, kInputVariables);
-    for (int i = 0; i < N; ++i) {
-      input_reference_gain.block(i * NU, i * NU, NU, NU) = Scalar(-2) * settings_.input_weight;
+    const auto minus_solve = [&factor](auto&& column) {
+      detail::cholesky_solve_in_place<Scalar>(factor, kInputVariables, column);
+      column = -column;
+    };
+    plan_state_ = state_gain_;
+    for (int c = 0; c < NX; ++c) minus_solve(plan_state_.col(c));
+    if constexpr (NS > 0) {
+      plan_constrained_state_ = constrained_phi_;
+      for (int c = 0; c < NX; ++c) {  // mat-vecs: no GEMM workspace on the stack
+        plan_constrained_state_.col(c).noalias() += constrained_gamma_ * plan_state_.col(c);
+      }
     }
-    const DynamicMatrix ku = -llt.solve(rate_gain);
-    const DynamicMatrix kur = -llt.solve(input_reference_gain);
-    plan_state_.setZero();
-    plan_reference_.setZero(kPredictions, N * referenced_count_);
+    for (int c = 0; c < plan_reference_.cols(); ++c) minus_solve(plan_reference_.col(c));
+    // u_prev enters f_U as -2 S u_prev (first block).
     plan_input_.setZero();
-    plan_input_reference_.setZero(kPredictions, kInputVariables);
-    plan_state_.template topRows<kInputVariables>() = kx;
-    plan_reference_.topRows(kInputVariables) = kr;
-    plan_input_.template topRows<kInputVariables>() = ku;
-    plan_input_reference_.topRows(kInputVariables) = kur;
-    for (int i = 0; i < N; ++i) {
-      for (int s = 0; s < NS; ++s) {
-        const int row = i * NX + settings_.constrained_states[s];
-        const int out = kInputVariables + i * NS + s;
-        plan_state_.row(out) = phi_.row(row) + gamma_.row(row) * kx;
-        plan_reference_.row(out) = gamma_.row(row) * kr;
-        plan_input_.row(out) = gamma_.row(row) * ku;
-        plan_input_reference_.row(out) = gamma_.row(row) * kur;
+    if (has_rate_weight_) {
+      plan_input_.template topRows<NU>() = Scalar(-2) * settings_.input_rate_weight;
+      for (int c = 0; c < NU; ++c) minus_solve(plan_input_.col(c));
+    }
+    detail::invert_lower_in_place<Scalar>(factor, kInputVariables);
+    detail::lower_inverse_gram_in_place<Scalar>(factor, kInputVariables);  // H_UU^{-1}
+    const Eigen::Matrix<Scalar, NU, NU> two_r = Scalar(2) * settings_.input_weight;
+    for (int r = 0; r < kInputVariables; ++r) {
+      for (int i = 0; i < N; ++i) {
+        const Eigen::Matrix<Scalar, 1, NU> row = factor.template block<1, NU>(r, i * NU) * two_r;
+        factor.template block<1, NU>(r, i * NU) = row;
       }
     }
 
@@ -546,48 +674,26 @@ class CondensedQp {
       lower_(kInputVariables) = Scalar(0);
       upper_(kInputVariables) = kInf;
     }
-
-    constraints_.setZero();
-    if constexpr (kSoftRows > 0) {
-      for (int i = 0; i < N; ++i) {
-        for (int s = 0; s < NS; ++s) {
-          const int c = settings_.constrained_states[s];
-          const int r = 2 * (i * NS + s);
-          constraints_.row(r).template head<kInputVariables>() = gamma_.row(i * NX + c);
-          constraints_.row(r + 1).template head<kInputVariables>() = gamma_.row(i * NX + c);
-          constraints_(r, kInputVariables) = Scalar(-1);
-          constraints_(r + 1, kInputVariables) = Scalar(1);
-          constrained_phi_.row(i * NS + s) = phi_.row(i * NX + c);
-        }
-      }
-    }
-    if constexpr (kRateRows > 0) {
-      for (int i = 0; i < N; ++i) {
-        for (int j = 0; j < NU; ++j) {
-          const int r = kSoftRows + i * NU + j;
-          constraints_(r, i * NU + j) = Scalar(1);
-          if (i > 0) constraints_(r, (i - 1) * NU + j) = Scalar(-1);
-        }
-      }
-    }
   }
 
   Model model_;
   Settings settings_;
-  DynamicMatrix phi_;
-  DynamicMatrix gamma_;
+  Eigen::Matrix<Scalar, NX * N, NU> markov_;  // [B; A B; ...; A^(N-1) B]
   Hessian hessian_;
-  ConstraintMatrix constraints_;
-  Eigen::Matrix<Scalar, kInputVariables, NX> state_gain_;
-  DynamicMatrix reference_gain_;
-  DynamicMatrix plan_reference_;
-  Eigen::Matrix<Scalar, kPredictions, NX> plan_state_;
-  Eigen::Matrix<Scalar, kPredictions, NU> plan_input_;  // M_u: the plan's u_prev map
-  DynamicMatrix plan_input_reference_;                  // M_uref
+  StateMap state_gain_;
+  ReferenceMap plan_reference_;               // K_r
+  StateMap plan_state_;                       // K_x
+  Eigen::Matrix<Scalar, N * NS, NX> plan_constrained_state_;  // S_x
+  InputMap plan_input_;                       // K_u: the plan's u_prev map
+  InputReferenceMap plan_input_reference_;    // K_uref
   bool has_rate_weight_ = false;
-  DynamicVector reference_;  // gathered referenced components, scratch
+  // Gathered referenced components (scratch), capacity NX components.
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1, 0, N * NX, 1> reference_;
   std::array<bool, NX> nonzero_{};
-  Eigen::Matrix<Scalar, N * NS, NX> constrained_phi_;
+  mutable Eigen::Matrix<Scalar, N * NX, 1> weighted_reference_;  // w_i = W_i r_i (scratch)
+  mutable InputVector reference_term_;                         // f_U's reference part (scratch)
+  Eigen::Matrix<Scalar, N * NS, NX> constrained_phi_;            // Phi_c
+  Eigen::Matrix<Scalar, N * NS, kInputVariables> constrained_gamma_;  // Gamma_c
   Eigen::Matrix<Scalar, N * NS, 1> constrained_offset_;
   Vector lower_;
   Vector upper_;

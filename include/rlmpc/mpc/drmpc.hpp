@@ -6,9 +6,9 @@
 // in the paper's task (this is the input the NNMPC learns from, [x, C(1,:)]).
 //
 // Both the regeneration W_ext = E C and the MPC's dependence on the reference are linear, so
-// the composition is folded at construction: per referenced state, M_r E (the unconstrained
-// plan) and -2 Gamma' W E (the QP's linear term) are precomputed, and a step costs a few
-// (N NU + N NS) x C mat-vecs instead of regenerating the window. The result is, to rounding,
+// the composition is folded at construction: per referenced state, [K_r E; Gamma_c K_r E] (the
+// unconstrained plan) and -2 Gamma' W E (the QP's linear term) are precomputed, and a step
+// costs a few (N NU + N NS) x C mat-vecs instead of regenerating the window. The result is, to rounding,
 // the MPC's on the regenerated window (tests/mpc/test_drmpc.cpp).
 #pragma once
 
@@ -134,11 +134,20 @@ Drmpc<NX, NU, N, Factor, ScalarType, NS>::Drmpc(const Model& model, const Settin
   const auto e = extrapolator_.weights().template bottomRows<N>();
   plan_fold_.setZero();
   f_fold_.setZero();
+  // Column by column (mat-vecs: a matrix product would take Eigen's blocking workspace, tens
+  // of kB of stack on a microcontroller).
+  typename Problem::ReferenceSteps steps;
+  InputVector column;
   for (int c = 0; c < problem.referenced_states(); ++c) {
-    plan_fold_.template middleCols<kPoints>(c * kPoints) =
-        problem.unconstrained_reference_map().middleCols(c * N, N) * e;
-    f_fold_.template middleCols<kPoints>(c * kPoints) =
-        problem.reference_gain().middleCols(c * N, N) * e;
+    for (int p = 0; p < kPoints; ++p) {
+      steps = e.col(p);
+      auto plan = plan_fold_.col(c * kPoints + p);
+      plan.template head<Problem::kInputVariables>().noalias() =
+          problem.unconstrained_reference_map().template middleCols<N>(c * N) * steps;
+      problem.complete_plan(State::Zero(), plan);  // Gamma_c K_r E
+      problem.reference_linear_term(c, steps, column);
+      f_fold_.col(c * kPoints + p) = column;
+    }
     if (problem.referenced_state(c) == drmpc.tracked_state) tracked_index_ = c;
   }
 }

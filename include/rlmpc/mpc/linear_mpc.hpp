@@ -118,8 +118,9 @@ class Mpc {
   Step step(const State& x, const ReferenceWindow& window) noexcept;
 
   // The same step for a caller that forms the reference's contributions itself (Drmpc folds
-  // its regeneration into them): `plan_reference` = M_r R (see CondensedQp), `f_reference` =
-  // the reference part of f_U (reference_gain() R) of the same R: the solver takes the plan
+  // its regeneration into them): `plan_reference` = [K_r R; Gamma_c K_r R] (the reference's
+  // part of the plan [U*; X_c*], see CondensedQp), `f_reference` = the reference part of f_U
+  // (CondensedQp::reference_linear_term) of the same R: the solver takes the plan
   // as the QP's unconstrained minimum (terms of two different R solve another QP). Both must be
   // finite, x plausible; the caller checks its own reference against settings().reference_limit.
   Step step_with_reference_terms(const State& x, const typename Problem::Prediction& plan_reference,
@@ -234,9 +235,10 @@ class Mpc {
   // 1.2e-4 from the plan: the float DRMPC's QPs, which took that path, ended NumericalFailure
   // (docs/reliability.md, "numerics (float)").
   template <typename FormLinearTerm>
-  Step finish_step(const State& x, FormLinearTerm&& form_linear_term) noexcept {
+  Step finish_step(const State& x, FormLinearTerm&& form_linear_term, bool states_formed = false) noexcept {
     Step out;
     last_state_ = x;
+    if (!states_formed) problem_.complete_plan(x, plan_);  // X_c* from U*, after every input term
     // A plan that meets finite bounds everywhere is finite; only with an infinite bound does
     // the fast path need its own finiteness check (so the paper's design pays nothing for it).
     const bool feasible =
@@ -374,8 +376,9 @@ class Mpc {
       constexpr int kU = Problem::kInputVariables;
       Scalar eps = Scalar(0);
       for (int r = 0; r < Problem::kSoftRows; ++r) {
+        // Soft row r: Gamma_c row r / 2 times U, -+ eps (A's slack column).
         const Scalar value =
-            problem_.constraint_matrix().row(r).template head<kU>().dot(z.template head<kU>());
+            problem_.constrained_forced_response().row(r / 2).dot(z.template head<kU>());
         eps = std::max(eps, std::max(value - upper_rows_(r), lower_rows_(r) - value));
       }
       z(kU) = eps;
@@ -520,17 +523,30 @@ auto Mpc<NX, NU, N, ScalarType, NS, RateBounds>::step_with_reference_terms(
     return invalid();
   }
   use_settings_bounds();
-  plan_.noalias() = problem_.unconstrained_state_map() * x;
-  plan_ += plan_reference;
-  problem_.add_rate_plan(last_input_, plan_);
-  return finish_step(x, [this, &f_reference](const State& state, Vector& f) {
-    f.template head<Problem::kInputVariables>().noalias() =
-        problem_.state_gain() * state;
-    f.template head<Problem::kInputVariables>() += f_reference;
-    if constexpr (Problem::kSlacks > 0) {
-      f(Problem::kInputVariables) = problem_.settings().slack_linear_weight;
+  constexpr int kU = Problem::kInputVariables;
+  plan_.template head<kU>().noalias() = problem_.unconstrained_state_map() * x;
+  plan_.template head<kU>() += plan_reference.template head<kU>();
+  // Without rate terms the caller's folded states are the plan's (S_x x + Gamma_c K_r R: a few
+  // columns for the DRMPC instead of the N NS x N NU Gamma_c U*); with them complete_plan forms
+  // the states from the inputs (the u_prev term changes them too).
+  const bool states_formed = !problem_.has_rate_weight();
+  if constexpr (Problem::kPredictions > kU) {
+    if (states_formed) {
+      plan_.template tail<Problem::kPredictions - kU>().noalias() = problem_.constrained_state_map() * x;
+      plan_.template tail<Problem::kPredictions - kU>() += plan_reference.template tail<Problem::kPredictions - kU>();
     }
-  });
+  }
+  problem_.add_rate_plan(last_input_, plan_);
+  return finish_step(
+      x,
+      [this, &f_reference](const State& state, Vector& f) {
+        f.template head<Problem::kInputVariables>().noalias() = problem_.state_gain() * state;
+        f.template head<Problem::kInputVariables>() += f_reference;
+        if constexpr (Problem::kSlacks > 0) {
+          f(Problem::kInputVariables) = problem_.settings().slack_linear_weight;
+        }
+      },
+      states_formed);
 }
 
 }  // namespace rlmpc

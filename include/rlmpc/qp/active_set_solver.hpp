@@ -19,7 +19,9 @@
 // the primal step direction, the dual direction r = R^{-1} d1, and the new constraint values)
 // is read from G, and a working-set change costs O(q^2) (append a column to R, or delete one
 // and restore the triangle with Givens rotations) instead of the O(n^2) rotations of J.
-// Bounds are unit normals: their columns of G are columns of H^{-1}, nothing else is formed.
+// Bounds are unit normals: their columns of G are [H^{-1}; A H^{-1}]; G is stored once, as
+// those columns and the rows' block A H^{-1} A' (its symmetric rest, H^{-1} A', is read
+// transposed from the former: update_gram), (NV + NC) NV + NC^2 scalars instead of (NV + NC)^2.
 // A solve with an empty working set whose unconstrained minimum is feasible costs one
 // (NV + NC) x NV mat-vec [z0; A z0] = -G(:, bounds) f plus the feasibility scan.
 #pragma once
@@ -39,6 +41,7 @@
 #include <vector>
 
 #include "rlmpc/core/error.hpp"
+#include "rlmpc/detail/in_place_cholesky.hpp"
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/qp/constraint_state.hpp"
 #include "rlmpc/qp/qp_settings.hpp"
@@ -91,8 +94,9 @@ class ActiveSetSolver {
   // Values of all items, bounds first: [z; A z].
   using ItemValues = Eigen::Matrix<Scalar, kItems, 1>;
 
-  // Fixed sizes. All storage lives in the object (the Gram matrix goes to the heap, allocated
-  // here, when (NV + NC)^2 scalars exceed Eigen's fixed-size limit).
+  // Fixed sizes. All storage lives in the object (a Gram block goes to the heap, allocated
+  // here, only when it exceeds Eigen's fixed-size limit, EIGEN_STACK_ALLOCATION_LIMIT); set-up
+  // (set_hessian, set_constraints) then works in place, without heap or large stack temporaries.
   ActiveSetSolver()
     requires(!kDynamic)
       : ActiveSetSolver(NV, NC) {}
@@ -110,11 +114,9 @@ class ActiveSetSolver {
     }
     const int items = n_ + m_;
     H_.setZero(n_, n_);
-    L_.setZero(n_, n_);
-    J0_.setZero(n_, n_);
-    A_.setZero(m_, n_);
     At_.setZero(n_, m_);
-    G_.setZero(items, items);
+    gram_bounds_.setZero(items, n_);
+    gram_rows_.setZero(m_, m_);
     R_.setZero(n_, n_);
     inv_norm_.setOnes(items);
     g_.setZero(items);
@@ -155,26 +157,28 @@ class ActiveSetSolver {
   QpStatus set_hessian(const Hessian& H) {
     hessian_status_ = check_and_factorize(H);
     if (hessian_status_ == QpStatus::Optimal) H_ = H;
-    if (hessian_status_ == QpStatus::Optimal && constraints_ready_) update_gram();
+    if (hessian_status_ == QpStatus::Optimal && constraints_ready_) update_gram(true);
     return hessian_status_;
   }
 
   // Set-up: the general rows A (NC x NV). InvalidInput if A has NaN/Inf entries.
-  QpStatus set_constraints(const ConstraintMatrix& A) {
+  // Any Eigen expression of that size (e.g. the MPC's constraint_matrix(), formed entry by
+  // entry into A' here, without a temporary).
+  template <typename Derived>
+  QpStatus set_constraints(const Eigen::MatrixBase<Derived>& A) {
     if (A.rows() != m_ || A.cols() != n_ || !A.allFinite()) {
       constraints_ready_ = (m_ == 0);
       return QpStatus::InvalidInput;
     }
     if constexpr (NC != 0) {
-      A_ = A;
       At_ = A.transpose();
       for (int i = 0; i < m_; ++i) {
-        const Scalar norm = A_.row(i).norm();
+        const Scalar norm = At_.col(i).norm();
         inv_norm_(n_ + i) = norm > Scalar(0) ? Scalar(1) / norm : Scalar(1);
       }
     }
     constraints_ready_ = true;
-    if (hessian_status_ == QpStatus::Optimal) update_gram();
+    if (hessian_status_ == QpStatus::Optimal) update_gram(false);
     return QpStatus::Optimal;
   }
 
@@ -299,7 +303,7 @@ class ActiveSetSolver {
     if (unconstrained != nullptr) {
       g_ = *unconstrained;
     } else {
-      g_.noalias() = G_.leftCols(n_) * (-f);
+      g_.noalias() = gram_bounds_ * (-f);
     }
     // Finite data can still overflow here (|f| near the top of the range times H^{-1}): the
     // iteration would then compare infinities and report a meaningless status.
@@ -373,8 +377,8 @@ class ActiveSetSolver {
   }
 
   using Square = detail::QpMatrixStorage<Scalar, NV, NV>;
-  using Gram = detail::QpMatrixStorage<Scalar, kItems, kItems>;
-  using Rows = detail::QpMatrixStorage<Scalar, NC, NV>;
+  using GramBounds = detail::QpMatrixStorage<Scalar, kItems, NV>;
+  using GramRows = detail::QpMatrixStorage<Scalar, NC, NC>;
   using RowsTransposed = detail::QpMatrixStorage<Scalar, NV, NC>;
   using ItemVector = Eigen::Matrix<Scalar, kItems, 1>;
   using ActiveVector = Eigen::Matrix<Scalar, NV, 1>;  // at most NV independent constraints
@@ -418,43 +422,73 @@ class ActiveSetSolver {
       }
     }
     // Cholesky H = L L' from the lower triangle; a pivot below n eps max|H| means H is not
-    // positive definite in floating point.
+    // positive definite in floating point. L goes to R_, the working set's factor, which every
+    // solve rebuilds from scratch (build_working_set): set-up scratch, no storage of its own.
     const Scalar pivot_floor = Scalar(n_) * eps * scale;
-    L_.setZero();
-    for (int j = 0; j < n_; ++j) {
-      const Scalar d = H(j, j) - L_.row(j).head(j).squaredNorm();
-      if (!(d > pivot_floor)) return QpStatus::NotPositiveDefinite;
-      L_(j, j) = std::sqrt(d);
-      for (int i = j + 1; i < n_; ++i) {
-        L_(i, j) = (H(i, j) - L_.row(i).head(j).dot(L_.row(j).head(j))) / L_(j, j);
-      }
-    }
-    // J0 = L^{-T}, so H^{-1} = J0 J0'.
-    J0_.setIdentity();
-    L_.template triangularView<Eigen::Lower>().transpose().solveInPlace(J0_);
+    if (!detail::cholesky_lower(H, R_, n_, pivot_floor)) return QpStatus::NotPositiveDefinite;
     return QpStatus::Optimal;
   }
 
-  // G = M M' with M = [J0; A J0]: G(i, j) = n_i' H^{-1} n_j for the unit normals of the bounds
-  // and the rows of A. Copied to exact symmetry so that its columns and rows agree.
-  void update_gram() {
-    using Dense = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
+  // The Gram matrix G = M M', M = [J0; A J0] with J0 = L^{-T} (H^{-1} = J0 J0'): G(i, j) =
+  // n_i' H^{-1} n_j for the unit normals of the bounds and the rows of A. Stored once:
+  //   gram_bounds_ = G(:, bounds) = [H^{-1}; A H^{-1}]   (items x NV, the bounds' columns)
+  //   gram_rows_   = G(rows, rows) = A H^{-1} A'       (NC x NC)
+  // and the rest, G(bounds, rows) = H^{-1} A', is the transpose of gram_bounds_' lower block
+  // (gram(), add_gram_column). Formed in place, without temporaries: M in gram_bounds_, then
+  // A H^{-1} A' from it, then each row of M times J0' = L^{-1}. H^{-1} and A H^{-1} A' are
+  // copied to exact symmetry (lower triangle) so that columns and rows agree. `factored`: R_
+  // already holds chol(H) (set_hessian just checked it); otherwise it is formed again from H_.
+  void update_gram(bool factored) {
+    if (!factored) (void)check_and_factorize(H_);  // accepted before: cannot fail
+    detail::invert_lower_in_place<Scalar>(R_, n_);
+    const Square& Li = R_;  // J0 = Li'
     const int items = n_ + m_;
-    const Dense J0 = J0_;
-    Dense M(items, n_);
-    M.topRows(n_) = J0;
-    if constexpr (NC != 0) {
-      // Fixed NC = 0 (and Dynamic with nc = 0 at run time) has no general rows to form.
-      if (m_ > 0) M.bottomRows(m_).noalias() = Dense(A_) * J0;
+    // M: top J0 (upper triangular), bottom A J0: (A J0)(r, k) = sum_{a <= k} A(r, a) Li(k, a).
+    for (int k = 0; k < n_; ++k) {
+      for (int i = 0; i < n_; ++i) gram_bounds_(i, k) = i <= k ? Li(k, i) : Scalar(0);
     }
-    Dense full(items, items);
-    full.noalias() = M * M.transpose();
-    for (int j = 0; j < items; ++j) {
-      for (int i = j; i < items; ++i) {
-        G_(i, j) = full(i, j);
-        G_(j, i) = full(i, j);
+    if constexpr (NC != 0) {
+      for (int r = 0; r < m_; ++r) {
+        const Scalar* a = At_.col(r).data();
+        for (int k = 0; k < n_; ++k) {
+          Scalar s = Scalar(0);
+          for (int i = 0; i <= k; ++i) s += a[i] * Li(k, i);
+          gram_bounds_(n_ + r, k) = s;
+        }
+      }
+      // A H^{-1} A' = (A J0)(A J0)', column by column (a row of M copied to contiguous work_).
+      for (int j = 0; j < m_; ++j) {
+        for (int k = 0; k < n_; ++k) work_(k) = gram_bounds_(n_ + j, k);
+        for (int i = j; i < m_; ++i) {
+          Scalar s = Scalar(0);
+          for (int k = 0; k < n_; ++k) s += gram_bounds_(n_ + i, k) * work_(k);
+          gram_rows_(i, j) = s;
+          gram_rows_(j, i) = s;
+        }
       }
     }
+    // Row i of G(:, bounds) = M(i, :) J0' = M(i, :) Li: entry j sums k >= j (Li lower).
+    for (int i = 0; i < items; ++i) {
+      for (int k = 0; k < n_; ++k) work_(k) = gram_bounds_(i, k);
+      for (int j = 0; j < n_; ++j) {
+        Scalar s = Scalar(0);
+        for (int k = j; k < n_; ++k) s += work_(k) * Li(k, j);
+        gram_bounds_(i, j) = s;
+      }
+    }
+    for (int j = 0; j < n_; ++j) {
+      for (int i = j + 1; i < n_; ++i) gram_bounds_(j, i) = gram_bounds_(i, j);
+    }
+    work_.setZero();
+    R_.setZero();
+  }
+
+  // G(i, c) from the stored blocks (G is symmetric: a row item's bound entries are its row of
+  // gram_bounds_).
+  [[nodiscard]] Scalar gram(int i, int c) const {
+    if (c < n_) return gram_bounds_(i, c);
+    if (i < n_) return gram_bounds_(c, i);
+    return gram_rows_(i - n_, c - n_);
   }
 
   // Checks the data and copies all bounds into lo_ / up_ (items in one contiguous vector, so
@@ -529,9 +563,9 @@ class ActiveSetSolver {
 
   // work_ = d1 = R^{-T} w with w_j = sign_j * sign * G(active_j, c); returns G(c,c) - |d1|^2.
   Scalar fill_direction(int c, Scalar sign) {
-    Scalar squared = G_(c, c);
+    Scalar squared = gram(c, c);
     for (int i = 0; i < q_; ++i) {
-      const Scalar w = sign_[i] * sign * G_(active_[i], c);
+      const Scalar w = sign_[i] * sign * gram(active_[i], c);
       const Scalar d = (w - R_.col(i).head(i).dot(work_.head(i))) / R_(i, i);
       work_(i) = d;
       squared -= d * d;
@@ -540,7 +574,7 @@ class ActiveSetSolver {
   }
 
   [[nodiscard]] bool independent(int c, Scalar squared) const {
-    return q_ < n_ && squared > settings_.dependency_tolerance * G_(c, c);
+    return q_ < n_ && squared > settings_.dependency_tolerance * gram(c, c);
   }
 
   // Appends the column [work_(0..q-1); sqrt(squared)] to R.
@@ -626,7 +660,7 @@ class ActiveSetSolver {
       const Scalar* fv = f.data();
       for (int i = 0; i < n_; ++i) rho[i] = -rho[i] - fv[i];
       for (int j = 0; j < q_; ++j) add_normal(rho_, active_[j], sign_[j] * u_(j));
-      w_.noalias() = G_.topLeftCorner(n_, n_) * rho_;  // H^{-1} rho
+      w_.noalias() = gram_bounds_.topRows(n_) * rho_;  // H^{-1} rho
       for (int j = 0; j < q_; ++j) {
         work_(j) = b_(j) - sign_[j] * (normal_dot(active_[j], x_) + normal_dot(active_[j], w_));
       }
@@ -634,7 +668,7 @@ class ActiveSetSolver {
       for (int j = 0; j < q_; ++j) {
         const Scalar du = work_(j);
         u_(j) += du;
-        w_.noalias() += (sign_[j] * du) * G_.col(active_[j]).head(n_);
+        add_gram_head(active_[j], sign_[j] * du, w_);
       }
       Scalar* x = x_.data();
       const Scalar* w = w_.data();
@@ -740,29 +774,71 @@ class ActiveSetSolver {
     }
     for (; j < q_; ++j) add_column<false>(j);
   }
+  // Column c of G in two parts: rows 0..NV-1 (bounds) at `top` with stride `top_stride`, rows
+  // NV.. (general rows) contiguous at `bottom`. A bound's column is contiguous in gram_bounds_;
+  // a row's top part is its row of gram_bounds_ (stride items), its bottom a column of
+  // gram_rows_.
+  struct GramColumn {
+    const Scalar* top;
+    Eigen::Index top_stride;
+    const Scalar* bottom;
+  };
+  [[nodiscard]] GramColumn gram_column(int c) const {
+    if (c < n_) {
+      const Scalar* column = gram_bounds_.col(c).data();
+      return {column, 1, column + n_};
+    }
+    return {gram_bounds_.data() + c, gram_bounds_.outerStride(), gram_rows_.col(c - n_).data()};
+  }
+  // v(0..NV-1) += alpha G(0..NV-1, c): H^{-1} n_c.
+  void add_gram_head(int c, Scalar alpha, Vector& v) const {
+    const GramColumn g = gram_column(c);
+    Scalar* out = v.data();
+    for (int i = 0; i < n_; ++i) out[i] += alpha * g.top[i * g.top_stride];
+  }
+
   // y = from + the columns of members j..j+3 (from: g for the first pass, else y itself). The
-  // same order of operations as four single-column updates (identical rounding).
+  // same order of operations as four single-column updates (identical rounding). The general
+  // rows' part is contiguous for every member; the bounds' part too unless a member is a row.
   template <bool kFromUnconstrained>
   void add_four_columns(int j) {
-    const int items = n_ + m_;
     Scalar* y = y_.data();
     const Scalar* from = kFromUnconstrained ? g_.data() : y_.data();
     const Scalar a0 = sign_[j] * u_(j), a1 = sign_[j + 1] * u_(j + 1);
     const Scalar a2 = sign_[j + 2] * u_(j + 2), a3 = sign_[j + 3] * u_(j + 3);
-    const Scalar* g0 = G_.col(active_[j]).data();
-    const Scalar* g1 = G_.col(active_[j + 1]).data();
-    const Scalar* g2 = G_.col(active_[j + 2]).data();
-    const Scalar* g3 = G_.col(active_[j + 3]).data();
-    for (int c = 0; c < items; ++c) y[c] = from[c] + a0 * g0[c] + a1 * g1[c] + a2 * g2[c] + a3 * g3[c];
+    const GramColumn c0 = gram_column(active_[j]);
+    const GramColumn c1 = gram_column(active_[j + 1]);
+    const GramColumn c2 = gram_column(active_[j + 2]);
+    const GramColumn c3 = gram_column(active_[j + 3]);
+    if (c0.top_stride == 1 && c1.top_stride == 1 && c2.top_stride == 1 && c3.top_stride == 1) {
+      for (int c = 0; c < n_; ++c) {
+        y[c] = from[c] + a0 * c0.top[c] + a1 * c1.top[c] + a2 * c2.top[c] + a3 * c3.top[c];
+      }
+    } else {
+      for (int c = 0; c < n_; ++c) {
+        y[c] = from[c] + a0 * c0.top[c * c0.top_stride] + a1 * c1.top[c * c1.top_stride] +
+               a2 * c2.top[c * c2.top_stride] + a3 * c3.top[c * c3.top_stride];
+      }
+    }
+    Scalar* yb = y + n_;
+    const Scalar* fb = from + n_;
+    const Scalar *g0 = c0.bottom, *g1 = c1.bottom, *g2 = c2.bottom, *g3 = c3.bottom;
+    for (int c = 0; c < m_; ++c) yb[c] = fb[c] + a0 * g0[c] + a1 * g1[c] + a2 * g2[c] + a3 * g3[c];
   }
   template <bool kFromUnconstrained>
   void add_column(int j) {
-    const int items = n_ + m_;
     Scalar* y = y_.data();
     const Scalar* from = kFromUnconstrained ? g_.data() : y_.data();
     const Scalar a = sign_[j] * u_(j);
-    const Scalar* g0 = G_.col(active_[j]).data();
-    for (int c = 0; c < items; ++c) y[c] = from[c] + a * g0[c];
+    const GramColumn g = gram_column(active_[j]);
+    if (g.top_stride == 1) {
+      for (int c = 0; c < n_; ++c) y[c] = from[c] + a * g.top[c];
+    } else {
+      for (int c = 0; c < n_; ++c) y[c] = from[c] + a * g.top[c * g.top_stride];
+    }
+    Scalar* yb = y + n_;
+    const Scalar* fb = from + n_;
+    for (int c = 0; c < m_; ++c) yb[c] = fb[c] + a * g.bottom[c];
   }
 
   // The most violated item outside the working set at the values y_: the largest scaled
@@ -841,7 +917,7 @@ class ActiveSetSolver {
   Violation verify() {
     y_.head(n_) = x_;
     if constexpr (NC != 0) {
-      if (m_ > 0) y_.tail(m_).noalias() = A_ * x_;
+      if (m_ > 0) y_.tail(m_).noalias() = At_.transpose() * x_;
     }
     const Scalar tol = std::min(settings_.verification_tolerance, settings_.feasibility_tolerance);
     // (The defaults for double use one tolerance for both: the feasibility limits serve.)
@@ -929,12 +1005,10 @@ class ActiveSetSolver {
   bool has_equalities_ = false;  // some lo == up this solve (inputs_valid)
 
   Square H_;
-  Square L_;   // Cholesky factor of H
-  Square J0_;  // L^{-T}
-  Rows A_;
-  RowsTransposed At_;  // A', so that a row of A (normal_dot, add_normal) is contiguous
-  Gram G_;     // N' H^{-1} N over all items
-  Square R_;   // upper triangular, R'R = N_W' H^{-1} N_W, q x q used
+  RowsTransposed At_;  // A', so that a row of A (normal_dot, add_normal, verify) is contiguous
+  GramBounds gram_bounds_;  // G(:, bounds) = [H^{-1}; A H^{-1}] (update_gram)
+  GramRows gram_rows_;      // G(rows, rows) = A H^{-1} A'
+  Square R_;   // upper triangular, R'R = N_W' H^{-1} N_W, q x q used (set-up: chol(H) scratch)
   ItemVector inv_norm_;  // 1 / ||a_c|| (1 for bounds and zero rows)
   ItemVector g_;         // N' z0
   ItemVector lo_;        // lower bounds of all items (this solve)
