@@ -11,6 +11,7 @@
 #include <cstddef>
 
 #include "fma_peak.hpp"
+#include "rlmpc/core/storage_layout.hpp"
 
 namespace rlmpc_bench {
 
@@ -58,13 +59,18 @@ constexpr double ddpg_update_flops(int batch, int critics = 1, double actor_step
 // P = kPredictions = N NU + N NS (the plan [U*; X_c*]), r = referenced state components whose
 // window is nonzero (the reference map's columns actually used: N per component), items = NV + NC.
 
-// Fast path: the plan's inputs U* = K_x x0 + K_r R (2 NU_N NX + 2 NU_N N r, NU_N = N NU), its
-// constrained states X_c* = Phi_c x0 + Gamma_c U* (2 N NS NX + 2 N NS NU_N; CondensedQp's
-// complete_plan) and the feasibility scan of the plan against both bounds (2 P comparisons).
+// Fast path (the storage layout of rlmpc/core/storage_layout.hpp): default, the whole plan
+// from its stored maps, [U*; X_c*] = M_x x0 + M_r R (2 P NX + 2 P N r); compact, the plan's
+// inputs U* = K_x x0 + K_r R (2 NU_N NX + 2 NU_N N r, NU_N = N NU) and its constrained states
+// X_c* = Phi_c x0 + Gamma_c U* (2 N NS NX + 2 N NS NU_N; CondensedQp's complete_plan). Then the
+// feasibility scan of the plan against both bounds (2 P comparisons).
 template <typename MpcT>
 constexpr double mpc_fast_path_flops(int nonzero_references) {
   using P = typename MpcT::Problem;
   constexpr int kP = P::kPredictions;
+  if constexpr (!rlmpc::kCompactStorage) {
+    return 2.0 * kP * MpcT::kStates + 2.0 * kP * MpcT::kHorizon * nonzero_references + 2.0 * kP;
+  }
   constexpr int kNu = P::kInputVariables;
   constexpr int kXc = kP - kNu;  // N NS
   return 2.0 * kNu * MpcT::kStates + 2.0 * kNu * MpcT::kHorizon * nonzero_references +
@@ -81,8 +87,9 @@ constexpr double mpc_working_set_change_flops(int q) {
 }
 
 // A step that calls the solver: the fast path's work (done first, found infeasible), the linear
-// term f (2 NU_N NX for the state part; the reference part w_i = W_i r_i, 2 N NX r, and the
-// convolution with the Markov parameters, N (N + 1) NX NU), the row bounds (2 N NS NX + 2 NC), the solver's
+// term f (2 NU_N NX for the state part; the reference part: default layout, the stored
+// -2 Gamma' W, 2 NU_N N r; compact, w_i = W_i r_i, 2 N NX r, and the convolution with the
+// Markov parameters, N (N + 1) NX NU), the row bounds (2 N NS NX + 2 NC), the solver's
 // initial mat-vec [z0; A z0] = -G(:, bounds) f (2 (NV + NC) NV), the first scan (4 items) and
 // `iterations` working-set changes at the final working-set size q (an upper bound of the
 // sizes on the way when the warm start grows, a lower one when it shrinks).
@@ -92,7 +99,8 @@ constexpr double mpc_solver_step_flops(int nonzero_references, int iterations, i
   constexpr int kNv = MpcT::kVariables;
   constexpr int kNc = MpcT::kRows;
   const double f = 2.0 * P::kInputVariables * MpcT::kStates +
-                   (nonzero_references > 0
+                   (!rlmpc::kCompactStorage ? 2.0 * P::kInputVariables * MpcT::kHorizon * nonzero_references
+                    : nonzero_references > 0
                         ? 2.0 * MpcT::kHorizon * MpcT::kStates * nonzero_references +
                               1.0 * MpcT::kHorizon * (MpcT::kHorizon + 1) * MpcT::kStates * MpcT::kInputs
                         : 0.0);

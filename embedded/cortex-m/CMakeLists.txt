@@ -31,6 +31,10 @@ option(RLMPC_MCU_STRICT_FP "no FMA contraction, no host SIMD" OFF)
 function(rlmpc_mcu_program name source)
   add_executable(${name} ${source})
   target_compile_definitions(${name} PRIVATE ${ARGN})
+  # The compact storage layout of the MPC and its solver (include/rlmpc/core/storage_layout.hpp:
+  # about 61 kB less RAM for the paper's float MPC, the 256 KiB goal), on both machines, so that
+  # the host's build of the same source does the same operations.
+  target_compile_definitions(${name} PRIVATE RLMPC_COMPACT_STORAGE=1)
   target_include_directories(${name} PRIVATE "${rlmpc_root}/include" "${rlmpc_root}/examples")
   target_link_libraries(${name} PRIVATE Eigen3::Eigen)
   target_compile_options(${name} PRIVATE -Wall -Wextra -Wpedantic -Werror)

@@ -11,6 +11,9 @@ target_compile_options(freestanding_check PRIVATE -fno-exceptions -fno-rtti)
 # build an Eigen allocation fails its assertion; in Release, where eigen_assert is compiled out,
 # the counting wrappers below see it.
 target_compile_definitions(freestanding_check PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+# The microcontroller's storage layout (include/rlmpc/core/storage_layout.hpp, as
+# embedded/cortex-m builds it): its host build and test here (its own instantiations, above).
+target_compile_definitions(freestanding_check PRIVATE RLMPC_COMPACT_STORAGE=1)
 # Heap use counted by link time: the program's own references to the allocation functions go to
 # the counting wrappers in freestanding_check.cpp (references inside the shared C and C++ runtimes
 # are not affected: their start-up is not ours). The sanitizers replace malloc themselves, so

@@ -142,8 +142,9 @@ TEST(HostileMpc, OverflowingPlanIsASolverFailureNotOptimal) {
   auto p = hostile_pair(s);
   hostile_warm_up(p);
   const PaperMpc::State x = PaperMpc::State::Constant(1e307);
-  // Precondition of the scenario: the plan's inputs K_x x do overflow.
-  const Eigen::Matrix<double, PaperMpc::Problem::kInputVariables, 1> plan =
+  // Precondition of the scenario: the plan's stored rows K_x x (with the default layout also
+  // S_x x) do overflow.
+  const Eigen::Matrix<double, PaperMpc::Problem::kPlanRows, 1> plan =
       p.mpc->problem().unconstrained_state_map() * x;
   ASSERT_FALSE(plan.allFinite());
   const auto a = p.mpc->step(x, hostile_sine_window(0.0));

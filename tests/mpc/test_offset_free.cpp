@@ -92,7 +92,7 @@ std::pair<Eigen::Matrix<double, 1, M::kStates>, double> nominal_gains(const M& m
   const Eigen::Matrix<double, 1, M::kStates> kx = p.unconstrained_state_map().row(0);
   double kr = 0;  // referenced component 0 is the tracked state: columns 0..N-1
   EXPECT_EQ(p.referenced_state(0), 0);
-  for (int i = 0; i < M::kHorizon; ++i) kr += p.unconstrained_reference_map()(0, i);
+  for (int i = 0; i < M::kHorizon; ++i) kr += p.unconstrained_reference_map(0)(0, i);
   return {kx, kr};
 }
 

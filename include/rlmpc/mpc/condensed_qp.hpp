@@ -15,18 +15,21 @@
 // always active when no state row is, because rho_1 > 0 pushes eps below 0),
 //   U* = -H_UU^{-1} f_U = K_x x0 + K_r R,   X_c* = e_c'(Phi x0 + Gamma U*) = Phi_c x0 + Gamma_c U*,
 // stacked as P = [U*; X_c*]. If P satisfies every input and state bound, it is the QP's solution
-// (strict convexity) and no solver call is needed: the MPC's fast path. Only the inputs' maps
-// K are stored (they carry the inversion of H_UU, whose float rounding is best left to the
-// set-up); X_c* is the prediction of the constrained states from U* (complete_plan), which
-// costs fewer operations than stored state maps. Reference columns of K_r are component-major
-// (block c = the N steps of referenced component c), so a component whose reference is
-// identically zero in a window is skipped.
+// (strict convexity) and no solver call is needed: the MPC's fast path. What is stored is a
+// compile-time choice (core/storage_layout.hpp). The default (host) layout stores the maps of
+// the whole plan, [K; Gamma_c K] (S_x = Phi_c + Gamma_c K_x, S_r = Gamma_c K_r, ...), so the
+// fast path is two contiguous mat-vecs, and the reference's part of f, -2 Gamma' W. The compact
+// layout (RLMPC_COMPACT_STORAGE, the Cortex-M build) stores only the inputs' maps K (they carry
+// the inversion of H_UU, whose float rounding is best left to the set-up); X_c* is then the
+// prediction of the constrained states from U* (complete_plan). Reference columns of K_r are
+// component-major (block c = the N steps of referenced component c), so a component whose
+// reference is identically zero in a window is skipped.
 //
 // Memory (issue 19: the paper's float MPC on a microcontroller with 256 KiB of RAM): every
 // member has a compile-time size (no heap, at construction either), Gamma is not stored (its
-// blocks are the Markov parameters A^d B, N NX x NU; the reference's part of f is formed from
-// them as a convolution, reference_linear_term), and the construction works in place in the
-// members with small fixed-size temporaries (detail/in_place_cholesky.hpp).
+// blocks are the Markov parameters A^d B, N NX x NU; with the compact layout the reference's
+// part of f is formed from them as a convolution, reference_linear_term), and the construction
+// works in place in the members with small fixed-size temporaries (detail/in_place_cholesky.hpp).
 //
 // Input-rate terms (mpc_settings.hpp), du(i) = u(i) - u(i-1) with u(-1) = u_prev: the weight S
 // adds 2 D' (I_N (x) S) D to H_UU (D the block bidiagonal difference operator) and -2 S u_prev
@@ -38,14 +41,18 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstddef>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
 #include "rlmpc/core/error.hpp"
+#include "rlmpc/core/storage_layout.hpp"
 #include "rlmpc/detail/in_place_cholesky.hpp"
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/model/lti_model.hpp"
@@ -67,6 +74,9 @@ class CondensedQp {
   static constexpr int kRows = kSoftRows + kRateRows;
   static constexpr int kPredictions = kInputVariables + N * NS;  // [U*; X_c*]
   static constexpr Scalar kInf = std::numeric_limits<Scalar>::infinity();
+  // Rows of the stored plan maps (core/storage_layout.hpp): the inputs' N NU with the compact
+  // layout (complete_plan forms X_c*), all of [U*; X_c*] with the default one.
+  static constexpr int kPlanRows = kCompactStorage ? kInputVariables : kPredictions;
 
   using Model = DiscreteLtiModel<NX, NU, Scalar>;
   using Settings = MpcSettings<NX, NU, Scalar, NS>;
@@ -82,11 +92,17 @@ class CondensedQp {
   using SoftBounds = Eigen::Matrix<Scalar, NS, 1>;
   using DynamicMatrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
   using DynamicVector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
-  // K_r: N NU rows, N columns per referenced component (at most NX of them), in the object.
-  using ReferenceMap = Eigen::Matrix<Scalar, kInputVariables, Eigen::Dynamic, 0, kInputVariables, N * NX>;
+  // The plan's maps, kPlanRows rows (with the default layout stacked over their state rows,
+  // [K; Gamma_c K], S_x = Phi_c + Gamma_c K_x for K_x): K_r as one kPlanRows x N block per
+  // referenced component (at most NX, in the object; one block per component keeps each within
+  // Eigen's fixed-size limit and a component's plan one contiguous mat-vec), K_x, K_u, K_uref.
+  using ReferenceMap = Eigen::Matrix<Scalar, kPlanRows, N>;
   using StateMap = Eigen::Matrix<Scalar, kInputVariables, NX>;
-  using InputMap = Eigen::Matrix<Scalar, kInputVariables, NU>;
-  using InputReferenceMap = Eigen::Matrix<Scalar, kInputVariables, kInputVariables>;
+  using PlanStateMap = Eigen::Matrix<Scalar, kPlanRows, NX>;
+  using InputMap = Eigen::Matrix<Scalar, kPlanRows, NU>;
+  using InputReferenceMap = Eigen::Matrix<Scalar, kPlanRows, kInputVariables>;
+  // -2 Gamma' W for the referenced components (the reference's part of f), default layout only.
+  using ReferenceGain = Eigen::Matrix<Scalar, kInputVariables, Eigen::Dynamic, 0, kInputVariables, N * NX>;
   using ReferenceSteps = Eigen::Matrix<Scalar, N, 1>;  // one component's reference, steps 1..N
 
   // Builds every constant matrix. Throws std::invalid_argument on non-finite data, weights that
@@ -166,7 +182,12 @@ class CondensedQp {
   // out = -2 Gamma' W (e_c (x) r): the part of f_U of referenced component c's reference r at
   // window columns 1..N (the columns of -2 Gamma' W for that component, which are not stored):
   // w_i = W_(i+1) e_c r(i), then block j of out = -2 sum_(d >= 0) (A^d B)' w_(j+d). O(N^2 NX NU).
+  // (Default layout: the stored columns times r.)
   void reference_linear_term(int c, const ReferenceSteps& r, InputVector& out) const {
+    if constexpr (!kCompactStorage) {
+      out.noalias() = reference_gain_.template middleCols<N>(c * N) * r;
+      return;
+    }
     for (int i = 0; i < N; ++i) {
       weighted_reference_.template segment<NX>(i * NX) = step_weight_column(i + 1, referenced_[c]) * r(i);
     }
@@ -174,10 +195,13 @@ class CondensedQp {
   }
   // 2 Gamma' W Phi: f_U = state_gain() x0 + the reference's part (reference_linear_term).
   [[nodiscard]] const StateMap& state_gain() const { return state_gain_; }
-  // The inputs' part of the unconstrained plan's maps: U* = K_x x0 + K_r R (+ K_u u_prev +
-  // K_uref U_ref). K_r: N NU x N referenced_states(), block c = referenced component c.
-  [[nodiscard]] const ReferenceMap& unconstrained_reference_map() const { return plan_reference_; }
-  [[nodiscard]] const StateMap& unconstrained_state_map() const { return plan_state_; }
+  // The unconstrained plan's maps: U* = K_x x0 + K_r R (+ K_u u_prev + K_uref U_ref), with the
+  // default layout over [U*; X_c*] (kPlanRows rows). K_r's block of referenced component c
+  // (c < referenced_states()): its columns multiply that component's reference at steps 1..N.
+  [[nodiscard]] const ReferenceMap& unconstrained_reference_map(int c) const {
+    return plan_reference_[static_cast<std::size_t>(c)];
+  }
+  [[nodiscard]] const PlanStateMap& unconstrained_state_map() const { return plan_state_; }
   // S_x = Phi_c + Gamma_c K_x (N NS x NX): X_c* = S_x x0 + Gamma_c (K_r R + ...). For a caller
   // that folds the reference's part of X_c* itself (Drmpc: Gamma_c K_r E, a few columns).
   [[nodiscard]] const Eigen::Matrix<Scalar, N * NS, NX>& constrained_state_map() const {
@@ -197,22 +221,26 @@ class CondensedQp {
       nonzero_[c] = nonzero;
     }
   }
-  // p's inputs = K_x x0 + K_r R for the gathered reference (complete_plan forms the states,
-  // after any add_*_plan).
+  // p's stored rows = K_x x0 + K_r R for the gathered reference (compact layout: the inputs;
+  // complete_plan forms the states, after any add_*_plan).
   void unconstrained_plan(const State& x0, Prediction& p) const {
-    auto u = p.template head<kInputVariables>();
-    u.noalias() = plan_state_ * x0;
+    p.template head<kPlanRows>().noalias() = plan_state_ * x0;
     for (int c = 0; c < referenced_count_; ++c) {
-      if (nonzero_[c]) {
-        u.noalias() += plan_reference_.template middleCols<N>(c * N) * reference_.template segment<N>(c * N);
-      }
+      if (nonzero_[c]) add_reference_plan(c, reference_.template segment<N>(c * N), p);
     }
   }
+  // p's stored rows += the plan's part of referenced component c's reference r (steps 1..N):
+  // K_r r, with the default layout [K_r; S_r] r. (p: a Prediction or a column view of it.)
+  template <typename Steps, typename Plan>
+  void add_reference_plan(int c, const Steps& r, Plan&& p) const {
+    p.template head<kPlanRows>().noalias() += plan_reference_[static_cast<std::size_t>(c)] * r;
+  }
   // p's constrained states X_c* = Phi_c x0 + Gamma_c U* from its inputs. Allocation-free.
-  // (p: a Prediction, or a column view of that length.)
+  // (p: a Prediction, or a column view of that length.) With the default layout the maps
+  // formed them already: nothing to do.
   template <typename Plan>
   void complete_plan(const State& x0, Plan&& p) const {
-    if constexpr (NS > 0) {
+    if constexpr (NS > 0 && kCompactStorage) {
       auto xc = p.template tail<N * NS>();
       xc.noalias() = constrained_phi_ * x0;
       xc.noalias() += constrained_gamma_ * p.template head<kInputVariables>();
@@ -276,7 +304,7 @@ class CondensedQp {
     }
   }
   void add_rate_plan(const Input& u_prev, Prediction& p) const {
-    if (has_rate_weight_) p.template head<kInputVariables>().noalias() += plan_input_ * u_prev;
+    if (has_rate_weight_) p.template head<kPlanRows>().noalias() += plan_input_ * u_prev;
   }
   // The input-reference parts: f_U block i += -2 R u_ref(i) and p += M_uref U_ref.
   void add_input_reference_terms(const InputVector& u_ref, Vector& f) const {
@@ -286,9 +314,9 @@ class CondensedQp {
     }
   }
   void add_input_reference_plan(const InputVector& u_ref, Prediction& p) const {
-    p.template head<kInputVariables>().noalias() += plan_input_reference_ * u_ref;
+    p.template head<kPlanRows>().noalias() += plan_input_reference_ * u_ref;
   }
-  // K_u (N NU x NU) and K_uref (N NU x N NU).
+  // K_u (kPlanRows x NU) and K_uref (kPlanRows x N NU).
   [[nodiscard]] const InputMap& unconstrained_rate_map() const { return plan_input_; }
   [[nodiscard]] const InputReferenceMap& unconstrained_input_reference_map() const {
     return plan_input_reference_;
@@ -297,6 +325,15 @@ class CondensedQp {
   void linear_term_gathered(const State& x0, Vector& f) const {
     auto fu = f.template head<kInputVariables>();
     fu.noalias() = state_gain_ * x0;
+    if constexpr (!kCompactStorage) {
+      for (int c = 0; c < referenced_count_; ++c) {
+        if (nonzero_[c]) {
+          fu.noalias() += reference_gain_.template middleCols<N>(c * N) * reference_.template segment<N>(c * N);
+        }
+      }
+      if constexpr (kSlacks > 0) f(kInputVariables) = settings_.slack_linear_weight;
+      return;
+    }
     bool any = false;
     for (int c = 0; c < referenced_count_; ++c) any = any || nonzero_[c];
     if (any) {
@@ -568,7 +605,7 @@ class CondensedQp {
     // [A^i B, ..., B, 0], so step i adds (A^(i-j) B)' W_(i+1) (A^(i-k) B) to block (j, k).
     hessian_.setZero();
     state_gain_.setZero();
-    plan_reference_.setZero(kInputVariables, N * referenced_count_);
+    for (auto& block : plan_reference_) block.setZero();
     reference_.setZero(N * referenced_count_);
     Eigen::Matrix<Scalar, NX, NX> power = A;  // A^(i+1)
     for (int i = 0; i < N; ++i) {
@@ -583,7 +620,7 @@ class CondensedQp {
       for (int j = 0; j <= i; ++j) {
         state_gain_.template middleRows<NU>(j * NU).noalias() += markov(i - j).transpose() * wp;
         for (int c = 0; c < referenced_count_; ++c) {
-          plan_reference_.template block<NU, 1>(j * NU, c * N + i).noalias() =
+          plan_reference_[static_cast<std::size_t>(c)].template block<NU, 1>(j * NU, i).noalias() =
               Scalar(-2) * (markov(i - j).transpose() * w.col(referenced_[c]));
         }
       }
@@ -627,11 +664,19 @@ class CondensedQp {
       hessian_(kInputVariables, kInputVariables) = Scalar(2) * settings_.slack_quadratic_weight;
     }
     state_gain_ *= Scalar(2);
+    if constexpr (!kCompactStorage) {
+      reference_gain_.resize(kInputVariables, N * referenced_count_);
+      for (int c = 0; c < referenced_count_; ++c) {
+        reference_gain_.template middleCols<N>(c * N) =
+            plan_reference_[static_cast<std::size_t>(c)].template topRows<kInputVariables>();
+      }
+    }
 
     // The unconstrained plan's maps (eps = 0): K = -H_UU^{-1} (f_U's map), solved column by
     // column with the Cholesky factor of H_UU, which lives in K_uref's storage until K_uref
-    // itself is formed from it: K_uref = -H_UU^{-1} (-2 Rbar) = 2 H_UU^{-1} Rbar.
-    InputReferenceMap& factor = plan_input_reference_;
+    // itself is formed from it: K_uref = -H_UU^{-1} (-2 Rbar) = 2 H_UU^{-1} Rbar. With the
+    // default layout each map's state rows follow: Gamma_c K (add_state_rows).
+    auto factor = plan_input_reference_.template topRows<kInputVariables>();
     if (!detail::cholesky_lower(huu, factor, kInputVariables, Scalar(0))) {
       RLMPC_THROW(std::invalid_argument, "Mpc settings: the condensed Hessian is not positive definite");
     }
@@ -639,20 +684,37 @@ class CondensedQp {
       detail::cholesky_solve_in_place<Scalar>(factor, kInputVariables, column);
       column = -column;
     };
-    plan_state_ = state_gain_;
-    for (int c = 0; c < NX; ++c) minus_solve(plan_state_.col(c));
+    const auto add_state_rows = [this](auto& map) {  // mat-vecs: no GEMM workspace on the stack
+      if constexpr (!kCompactStorage && NS > 0) {
+        for (int c = 0; c < map.cols(); ++c) {
+          map.template bottomRows<N * NS>().col(c).noalias() =
+              constrained_gamma_ * map.template topRows<kInputVariables>().col(c);
+        }
+      } else {
+        (void)map;
+      }
+    };
+    auto kx = plan_state_.template topRows<kInputVariables>();
+    kx = state_gain_;
+    for (int c = 0; c < NX; ++c) minus_solve(kx.col(c));
     if constexpr (NS > 0) {
       plan_constrained_state_ = constrained_phi_;
-      for (int c = 0; c < NX; ++c) {  // mat-vecs: no GEMM workspace on the stack
-        plan_constrained_state_.col(c).noalias() += constrained_gamma_ * plan_state_.col(c);
+      for (int c = 0; c < NX; ++c) {
+        plan_constrained_state_.col(c).noalias() += constrained_gamma_ * kx.col(c);
       }
+      if constexpr (!kCompactStorage) plan_state_.template bottomRows<N * NS>() = plan_constrained_state_;
     }
-    for (int c = 0; c < plan_reference_.cols(); ++c) minus_solve(plan_reference_.col(c));
+    for (int c = 0; c < referenced_count_; ++c) {
+      auto& block = plan_reference_[static_cast<std::size_t>(c)];
+      for (int i = 0; i < N; ++i) minus_solve(block.template topRows<kInputVariables>().col(i));
+      add_state_rows(block);
+    }
     // u_prev enters f_U as -2 S u_prev (first block).
     plan_input_.setZero();
     if (has_rate_weight_) {
       plan_input_.template topRows<NU>() = Scalar(-2) * settings_.input_rate_weight;
-      for (int c = 0; c < NU; ++c) minus_solve(plan_input_.col(c));
+      for (int c = 0; c < NU; ++c) minus_solve(plan_input_.template topRows<kInputVariables>().col(c));
+      add_state_rows(plan_input_);
     }
     detail::invert_lower_in_place<Scalar>(factor, kInputVariables);
     detail::lower_inverse_gram_in_place<Scalar>(factor, kInputVariables);  // H_UU^{-1}
@@ -663,6 +725,7 @@ class CondensedQp {
         factor.template block<1, NU>(r, i * NU) = row;
       }
     }
+    add_state_rows(plan_input_reference_);
 
     lower_.setZero();
     upper_.setZero();
@@ -681,8 +744,8 @@ class CondensedQp {
   Eigen::Matrix<Scalar, NX * N, NU> markov_;  // [B; A B; ...; A^(N-1) B]
   Hessian hessian_;
   StateMap state_gain_;
-  ReferenceMap plan_reference_;               // K_r
-  StateMap plan_state_;                       // K_x
+  std::array<ReferenceMap, NX> plan_reference_;  // K_r by component (default: [K_r; S_r])
+  PlanStateMap plan_state_;                   // K_x (default layout: [K_x; S_x])
   Eigen::Matrix<Scalar, N * NS, NX> plan_constrained_state_;  // S_x
   InputMap plan_input_;                       // K_u: the plan's u_prev map
   InputReferenceMap plan_input_reference_;    // K_uref
@@ -695,6 +758,9 @@ class CondensedQp {
   Eigen::Matrix<Scalar, N * NS, NX> constrained_phi_;            // Phi_c
   Eigen::Matrix<Scalar, N * NS, kInputVariables> constrained_gamma_;  // Gamma_c
   Eigen::Matrix<Scalar, N * NS, 1> constrained_offset_;
+  struct NotStored {};
+  // -2 Gamma' W, referenced columns (default layout; compact: convolve_weighted_reference).
+  [[no_unique_address]] std::conditional_t<kCompactStorage, NotStored, ReferenceGain> reference_gain_;
   Vector lower_;
   Vector upper_;
   std::array<int, NX> referenced_{};

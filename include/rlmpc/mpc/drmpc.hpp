@@ -142,9 +142,9 @@ Drmpc<NX, NU, N, Factor, ScalarType, NS>::Drmpc(const Model& model, const Settin
     for (int p = 0; p < kPoints; ++p) {
       steps = e.col(p);
       auto plan = plan_fold_.col(c * kPoints + p);
-      plan.template head<Problem::kInputVariables>().noalias() =
-          problem.unconstrained_reference_map().template middleCols<N>(c * N) * steps;
-      problem.complete_plan(State::Zero(), plan);  // Gamma_c K_r E
+      plan.setZero();
+      problem.add_reference_plan(c, steps, plan);   // [K_r E; S_r E] (default layout)
+      problem.complete_plan(State::Zero(), plan);  // Gamma_c K_r E (compact layout)
       problem.reference_linear_term(c, steps, column);
       f_fold_.col(c * kPoints + p) = column;
     }

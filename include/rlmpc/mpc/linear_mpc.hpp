@@ -523,14 +523,17 @@ auto Mpc<NX, NU, N, ScalarType, NS, RateBounds>::step_with_reference_terms(
     return invalid();
   }
   use_settings_bounds();
-  constexpr int kU = Problem::kInputVariables;
-  plan_.template head<kU>().noalias() = problem_.unconstrained_state_map() * x;
-  plan_.template head<kU>() += plan_reference.template head<kU>();
-  // Without rate terms the caller's folded states are the plan's (S_x x + Gamma_c K_r R: a few
-  // columns for the DRMPC instead of the N NS x N NU Gamma_c U*); with them complete_plan forms
-  // the states from the inputs (the u_prev term changes them too).
-  const bool states_formed = !problem_.has_rate_weight();
-  if constexpr (Problem::kPredictions > kU) {
+  // The maps' stored rows (core/storage_layout.hpp): with the default layout the whole plan.
+  constexpr int kStored = Problem::kPlanRows;
+  plan_.template head<kStored>().noalias() = problem_.unconstrained_state_map() * x;
+  plan_.template head<kStored>() += plan_reference.template head<kStored>();
+  // Compact layout: without rate terms the caller's folded states are the plan's (S_x x +
+  // Gamma_c K_r R: a few columns for the DRMPC instead of the N NS x N NU Gamma_c U*); with them
+  // complete_plan forms the states from the inputs (the u_prev term changes them too).
+  bool states_formed = true;
+  if constexpr (Problem::kPredictions > kStored) {
+    constexpr int kU = Problem::kInputVariables;
+    states_formed = !problem_.has_rate_weight();
     if (states_formed) {
       plan_.template tail<Problem::kPredictions - kU>().noalias() = problem_.constrained_state_map() * x;
       plan_.template tail<Problem::kPredictions - kU>() += plan_reference.template tail<Problem::kPredictions - kU>();

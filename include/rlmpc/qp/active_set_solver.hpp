@@ -19,9 +19,11 @@
 // the primal step direction, the dual direction r = R^{-1} d1, and the new constraint values)
 // is read from G, and a working-set change costs O(q^2) (append a column to R, or delete one
 // and restore the triangle with Givens rotations) instead of the O(n^2) rotations of J.
-// Bounds are unit normals: their columns of G are [H^{-1}; A H^{-1}]; G is stored once, as
-// those columns and the rows' block A H^{-1} A' (its symmetric rest, H^{-1} A', is read
-// transposed from the former: update_gram), (NV + NC) NV + NC^2 scalars instead of (NV + NC)^2.
+// Bounds are unit normals: their columns of G are [H^{-1}; A H^{-1}]. G is stored by columns,
+// the bounds' ones and the rows' ones [H^{-1} A'; A H^{-1} A'], (NV + NC)^2 scalars, each
+// column contiguous; with the compact layout (core/storage_layout.hpp, the Cortex-M build) the
+// rows' columns keep only A H^{-1} A' and read H^{-1} A' transposed from the bounds' columns
+// (update_gram): (NV + NC) NV + NC^2 scalars.
 // A solve with an empty working set whose unconstrained minimum is feasible costs one
 // (NV + NC) x NV mat-vec [z0; A z0] = -G(:, bounds) f plus the feasibility scan.
 #pragma once
@@ -41,6 +43,7 @@
 #include <vector>
 
 #include "rlmpc/core/error.hpp"
+#include "rlmpc/core/storage_layout.hpp"
 #include "rlmpc/detail/in_place_cholesky.hpp"
 #include "rlmpc/detail/message.hpp"
 #include "rlmpc/qp/constraint_state.hpp"
@@ -116,7 +119,7 @@ class ActiveSetSolver {
     H_.setZero(n_, n_);
     At_.setZero(n_, m_);
     gram_bounds_.setZero(items, n_);
-    gram_rows_.setZero(m_, m_);
+    gram_rows_.setZero(row_top() + m_, m_);
     R_.setZero(n_, n_);
     inv_norm_.setOnes(items);
     g_.setZero(items);
@@ -378,7 +381,9 @@ class ActiveSetSolver {
 
   using Square = detail::QpMatrixStorage<Scalar, NV, NV>;
   using GramBounds = detail::QpMatrixStorage<Scalar, kItems, NV>;
-  using GramRows = detail::QpMatrixStorage<Scalar, NC, NC>;
+  // The rows' columns of G: all of them (default) or their general-row part (compact).
+  static constexpr int kRowColumnTop = kCompactStorage ? 0 : NV;  // where A H^{-1} A' starts
+  using GramRows = detail::QpMatrixStorage<Scalar, (NC == Eigen::Dynamic || NV == Eigen::Dynamic) ? Eigen::Dynamic : kRowColumnTop + NC, NC>;
   using RowsTransposed = detail::QpMatrixStorage<Scalar, NV, NC>;
   using ItemVector = Eigen::Matrix<Scalar, kItems, 1>;
   using ActiveVector = Eigen::Matrix<Scalar, NV, 1>;  // at most NV independent constraints
@@ -432,7 +437,8 @@ class ActiveSetSolver {
   // The Gram matrix G = M M', M = [J0; A J0] with J0 = L^{-T} (H^{-1} = J0 J0'): G(i, j) =
   // n_i' H^{-1} n_j for the unit normals of the bounds and the rows of A. Stored once:
   //   gram_bounds_ = G(:, bounds) = [H^{-1}; A H^{-1}]   (items x NV, the bounds' columns)
-  //   gram_rows_   = G(rows, rows) = A H^{-1} A'       (NC x NC)
+  //   gram_rows_   = G(:, rows) = [H^{-1} A'; A H^{-1} A'] (default), or its part
+  //                  G(rows, rows) = A H^{-1} A' (NC x NC, compact layout)
   // and the rest, G(bounds, rows) = H^{-1} A', is the transpose of gram_bounds_' lower block
   // (gram(), add_gram_column). Formed in place, without temporaries: M in gram_bounds_, then
   // A H^{-1} A' from it, then each row of M times J0' = L^{-1}. H^{-1} and A H^{-1} A' are
@@ -462,8 +468,8 @@ class ActiveSetSolver {
         for (int i = j; i < m_; ++i) {
           Scalar s = Scalar(0);
           for (int k = 0; k < n_; ++k) s += gram_bounds_(n_ + i, k) * work_(k);
-          gram_rows_(i, j) = s;
-          gram_rows_(j, i) = s;
+          gram_rows_(row_top() + i, j) = s;
+          gram_rows_(row_top() + j, i) = s;
         }
       }
     }
@@ -479,14 +485,23 @@ class ActiveSetSolver {
     for (int j = 0; j < n_; ++j) {
       for (int i = j + 1; i < n_; ++i) gram_bounds_(j, i) = gram_bounds_(i, j);
     }
+    if constexpr (!kCompactStorage && NC != 0) {  // H^{-1} A' = (A H^{-1})'
+      for (int j = 0; j < m_; ++j) {
+        for (int i = 0; i < n_; ++i) gram_rows_(i, j) = gram_bounds_(n_ + j, i);
+      }
+    }
     work_.setZero();
     R_.setZero();
   }
+
+  // Where the rows' columns of G hold A H^{-1} A' (default layout: below H^{-1} A').
+  [[nodiscard]] int row_top() const { return kCompactStorage ? 0 : n_; }
 
   // G(i, c) from the stored blocks (G is symmetric: a row item's bound entries are its row of
   // gram_bounds_).
   [[nodiscard]] Scalar gram(int i, int c) const {
     if (c < n_) return gram_bounds_(i, c);
+    if constexpr (!kCompactStorage) return gram_rows_(i, c - n_);
     if (i < n_) return gram_bounds_(c, i);
     return gram_rows_(i - n_, c - n_);
   }
@@ -788,6 +803,10 @@ class ActiveSetSolver {
       const Scalar* column = gram_bounds_.col(c).data();
       return {column, 1, column + n_};
     }
+    if constexpr (!kCompactStorage) {
+      const Scalar* column = gram_rows_.col(c - n_).data();
+      return {column, 1, column + n_};
+    }
     return {gram_bounds_.data() + c, gram_bounds_.outerStride(), gram_rows_.col(c - n_).data()};
   }
   // v(0..NV-1) += alpha G(0..NV-1, c): H^{-1} n_c.
@@ -810,6 +829,12 @@ class ActiveSetSolver {
     const GramColumn c1 = gram_column(active_[j + 1]);
     const GramColumn c2 = gram_column(active_[j + 2]);
     const GramColumn c3 = gram_column(active_[j + 3]);
+    if constexpr (!kCompactStorage) {  // every column contiguous over all items
+      const int items = n_ + m_;
+      const Scalar *g0 = c0.top, *g1 = c1.top, *g2 = c2.top, *g3 = c3.top;
+      for (int c = 0; c < items; ++c) y[c] = from[c] + a0 * g0[c] + a1 * g1[c] + a2 * g2[c] + a3 * g3[c];
+      return;
+    }
     if (c0.top_stride == 1 && c1.top_stride == 1 && c2.top_stride == 1 && c3.top_stride == 1) {
       for (int c = 0; c < n_; ++c) {
         y[c] = from[c] + a0 * c0.top[c] + a1 * c1.top[c] + a2 * c2.top[c] + a3 * c3.top[c];
@@ -831,6 +856,11 @@ class ActiveSetSolver {
     const Scalar* from = kFromUnconstrained ? g_.data() : y_.data();
     const Scalar a = sign_[j] * u_(j);
     const GramColumn g = gram_column(active_[j]);
+    if constexpr (!kCompactStorage) {
+      const int items = n_ + m_;
+      for (int c = 0; c < items; ++c) y[c] = from[c] + a * g.top[c];
+      return;
+    }
     if (g.top_stride == 1) {
       for (int c = 0; c < n_; ++c) y[c] = from[c] + a * g.top[c];
     } else {
@@ -1007,7 +1037,7 @@ class ActiveSetSolver {
   Square H_;
   RowsTransposed At_;  // A', so that a row of A (normal_dot, add_normal, verify) is contiguous
   GramBounds gram_bounds_;  // G(:, bounds) = [H^{-1}; A H^{-1}] (update_gram)
-  GramRows gram_rows_;      // G(rows, rows) = A H^{-1} A'
+  GramRows gram_rows_;      // G(:, rows) = [H^{-1} A'; A H^{-1} A'] (compact: A H^{-1} A' only)
   Square R_;   // upper triangular, R'R = N_W' H^{-1} N_W, q x q used (set-up: chol(H) scratch)
   ItemVector inv_norm_;  // 1 / ||a_c|| (1 for bounds and zero rows)
   ItemVector g_;         // N' z0
