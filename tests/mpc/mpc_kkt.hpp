@@ -7,7 +7,11 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+
+#include "rlmpc/qp/constraint_state.hpp"
 
 namespace rlmpc::test {
 
@@ -61,6 +65,38 @@ Kkt kkt_residuals(const M& mpc, const typename M::State& x, const typename M::Re
   const Eigen::VectorXd az = A * z;
   for (int i = 0; i < Problem::kRows; ++i) check(az(i), lbA(i), ubA(i), yc(i));
   return k;
+}
+
+// The 2-norm condition number of the dual Hessian of the MPC's last working set, in double from
+// the QP's data: N_W' H^{-1} N_W with N_W the normals of the active items (unit vectors of the
+// bounds, rows of A), the matrix whose system the solver's multipliers solve (1 for an empty
+// working set). A solve in precision eps carries multiplier errors of about eps cond relative
+// to the largest multiplier (Higham, "Accuracy and Stability of Numerical Algorithms", 7.1):
+// the scale of a float solve's wrong-sign multipliers on a weakly active item.
+template <typename M>
+double working_set_condition(const M& mpc) {
+  using Problem = typename M::Problem;
+  const Eigen::MatrixXd H = mpc.problem().hessian().template cast<double>();
+  const Eigen::MatrixXd A = mpc.problem().constraint_matrix().template cast<double>();
+  Eigen::MatrixXd normals(Problem::kVariables, 0);
+  const auto append = [&normals](const Eigen::VectorXd& a) {
+    normals.conservativeResize(Eigen::NoChange, normals.cols() + 1);
+    normals.col(normals.cols() - 1) = a;
+  };
+  const auto bounds = mpc.bound_states();
+  for (int i = 0; i < Problem::kVariables; ++i) {
+    if (bounds[static_cast<std::size_t>(i)] != ConstraintState::Inactive) {
+      append(Eigen::VectorXd::Unit(Problem::kVariables, i));
+    }
+  }
+  const auto rows = mpc.constraint_states();
+  for (int r = 0; r < Problem::kRows; ++r) {
+    if (rows[static_cast<std::size_t>(r)] != ConstraintState::Inactive) append(A.row(r).transpose());
+  }
+  if (normals.cols() == 0) return 1.0;
+  const Eigen::MatrixXd dual = normals.transpose() * Eigen::LLT<Eigen::MatrixXd>(H).solve(normals);
+  const Eigen::VectorXd lambda = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(dual).eigenvalues();
+  return lambda.maxCoeff() / lambda.minCoeff();
 }
 
 }  // namespace rlmpc::test

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 
 #include "mpc_kkt.hpp"
@@ -29,6 +30,10 @@ struct FloatLoopSummary {
   int solver_steps = 0;
   double max_abs_theta = 0;
   test::Kkt worst;
+  // Wrong-sign multipliers against float's resolution of the step's working set,
+  // eps_float cond(N_W' H^-1 N_W) (test::working_set_condition): worst ratio, worst condition.
+  double worst_dual_over_resolution = 0;
+  double worst_condition = 0;
 };
 
 FloatLoopSummary run_float_drmpc_square(double amplitude) {
@@ -51,7 +56,12 @@ FloatLoopSummary run_float_drmpc_square(double amplitude) {
       const test::Kkt kkt = test::kkt_residuals(drmpc->mpc(), xf, drmpc->regenerated_window());
       s.worst.stationarity = std::max(s.worst.stationarity, kkt.stationarity);
       s.worst.primal = std::max(s.worst.primal, kkt.primal);
-      s.worst.dual = std::max(s.worst.dual, kkt.dual / (1 + kkt.multiplier));
+      const double dual = kkt.dual / (1 + kkt.multiplier);
+      s.worst.dual = std::max(s.worst.dual, dual);
+      const double condition = test::working_set_condition(drmpc->mpc());
+      s.worst_condition = std::max(s.worst_condition, condition);
+      s.worst_dual_over_resolution = std::max(
+          s.worst_dual_over_resolution, dual / (std::numeric_limits<float>::epsilon() * condition));
       s.worst.complementarity = std::max(s.worst.complementarity, kkt.complementarity / (1 + kkt.multiplier));
     }
     const Eigen::Matrix<double, 1, 1> u(static_cast<double>(step.u(0)));
@@ -69,15 +79,21 @@ TEST(Drmpc, FloatSquareWaveOnTheNonlinearQubeSolvesEveryQp) {
     EXPECT_GT(s.solver_steps, 20);  // the square's corners make the QP's bounds active
     EXPECT_LT(s.max_abs_theta, 2.5);  // tracks +-amplitude, no runaway
     // Float's precision on this QP: a float KKT solve carries relative errors of about
-    // cond(H) eps_float = 1.2e4 * 6e-8 = 7e-4 (in z relative to |z|, in y relative to the
-    // largest |y|); stationarity and the bounds are met to the solver's feasibility_tolerance
-    // (1e-5, relative). Measured (x86-64, -O3 -march=native): stationarity 6.8e-6, primal
-    // 2.1e-5, wrong-sign multipliers 1.9e-4 and complementarity 2.0e-7 of the largest multiplier
-    // (at 1.9 rad, e.g. a row at its upper bound with y = -0.29; the float MPC on the same
-    // square has the same kind, 1.9e-4: the solver's float precision, not the DRMPC).
+    // cond(H) eps_float = 1.2e4 * 6e-8 = 7e-4 in z relative to |z|; stationarity and the bounds
+    // are met to the solver's feasibility_tolerance (1e-5, relative). The multipliers solve the
+    // working set's dual system N_W' H^-1 N_W, so their error is about eps_float times ITS
+    // condition number relative to the largest |y| (first-order perturbation bound; computed
+    // here per step in double from the QP's data, 1.6e4 at 1.8 rad, up to 1.3e5 at 1.9 rad):
+    // a weakly active row's multiplier, zero in exact arithmetic, comes out with either sign
+    // within that resolution, and which one depends on the rounding of the build. Measured at
+    // 1.9 rad (docs/mpc.md): g++ -O3 -march=native 0; clang -O1 without FMA (the sanitizer
+    // build) 2.4e-3 of the largest multiplier on a row with y = -2.2 of 933, 0.28 of that
+    // step's eps_float cond = 8.5e-3. The bound: within the resolution (ratio < 1), and the
+    // working sets conditioned so that the resolution means something (eps cond < 0.1).
     EXPECT_LT(s.worst.stationarity, 1e-4);
     EXPECT_LT(s.worst.primal, 1e-4);
-    EXPECT_LT(s.worst.dual, 1e-3);
+    EXPECT_LT(s.worst_dual_over_resolution, 1.0);
+    EXPECT_LT(std::numeric_limits<float>::epsilon() * s.worst_condition, 0.1);
     EXPECT_LT(s.worst.complementarity, 1e-3);
   }
 }

@@ -684,7 +684,7 @@ class CondensedQp {
       detail::cholesky_solve_in_place<Scalar>(factor, kInputVariables, column);
       column = -column;
     };
-    const auto add_state_rows = [this](auto& map) {  // mat-vecs: no GEMM workspace on the stack
+    const auto add_state_rows = [&](auto& map) {  // mat-vecs: no GEMM workspace on the stack
       if constexpr (!kCompactStorage && NS > 0) {
         for (int c = 0; c < map.cols(); ++c) {
           map.template bottomRows<N * NS>().col(c).noalias() =
