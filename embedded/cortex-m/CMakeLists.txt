@@ -12,9 +12,10 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
-# -O3 as the main build's examples and benchmarks, whose figures docs/ reports (the NNMPC step
-# takes about 26 % fewer instructions than at -O2: docs/embedded.md).
-set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+# The optimization level (RLMPC_MCU_OPTIMIZATION, -O3 as the main build's examples and
+# benchmarks, whose figures docs/ reports; docs/embedded.md compares -O2 and -O3).
+set(RLMPC_MCU_OPTIMIZATION "-O3" CACHE STRING "optimization flag of the Cortex-M programs and their host builds")
+set(CMAKE_CXX_FLAGS_RELEASE "${RLMPC_MCU_OPTIMIZATION} -DNDEBUG")
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 get_filename_component(rlmpc_root "${CMAKE_CURRENT_SOURCE_DIR}/../.." ABSOLUTE)
