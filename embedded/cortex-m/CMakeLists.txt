@@ -33,7 +33,7 @@ function(rlmpc_mcu_program name source)
   add_executable(${name} ${source})
   target_compile_definitions(${name} PRIVATE ${ARGN})
   # The compact storage layout of the MPC and its solver (include/rlmpc/core/storage_layout.hpp:
-  # about 61 kB less RAM for the paper's float MPC, the 256 KiB goal), on both machines, so that
+  # 111 kB less RAM for the paper's float MPC, the 256 KiB goal), on both machines, so that
   # the host's build of the same source does the same operations.
   target_compile_definitions(${name} PRIVATE RLMPC_COMPACT_STORAGE=1)
   target_include_directories(${name} PRIVATE "${rlmpc_root}/include" "${rlmpc_root}/examples")
