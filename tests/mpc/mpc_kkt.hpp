@@ -5,11 +5,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 
 #include "rlmpc/qp/constraint_state.hpp"
 
@@ -67,36 +67,37 @@ Kkt kkt_residuals(const M& mpc, const typename M::State& x, const typename M::Re
   return k;
 }
 
-// The 2-norm condition number of the dual Hessian of the MPC's last working set, in double from
-// the QP's data: N_W' H^{-1} N_W with N_W the normals of the active items (unit vectors of the
-// bounds, rows of A), the matrix whose system the solver's multipliers solve (1 for an empty
-// working set). A solve in precision eps carries multiplier errors of about eps cond relative
-// to the largest multiplier (Higham, "Accuracy and Stability of Numerical Algorithms", 7.1):
-// the scale of a float solve's wrong-sign multipliers on a weakly active item.
+// The condition number, in the max-norm, of the dual Hessian of the MPC's last working set, in
+// double from the QP's data: S = N_W' H^{-1} N_W with N_W the normals of the active items (unit
+// vectors of the bounds, rows of A), the matrix whose system the solver's multipliers solve;
+// cond = ||S||_inf ||S^{-1}||_inf (1 for an empty working set). A solve in precision eps carries
+// multiplier errors of about eps cond relative to the largest multiplier (first-order
+// perturbation bound, in the max-norm that Kkt's dual residual uses: Higham, "Accuracy and
+// Stability of Numerical Algorithms", 7.1): the scale of a float solve's wrong-sign multipliers
+// on a weakly active item.
 template <typename M>
 double working_set_condition(const M& mpc) {
   using Problem = typename M::Problem;
   const Eigen::MatrixXd H = mpc.problem().hessian().template cast<double>();
   const Eigen::MatrixXd A = mpc.problem().constraint_matrix().template cast<double>();
-  Eigen::MatrixXd normals(Problem::kVariables, 0);
-  const auto append = [&normals](const Eigen::VectorXd& a) {
-    normals.conservativeResize(Eigen::NoChange, normals.cols() + 1);
-    normals.col(normals.cols() - 1) = a;
-  };
+  Eigen::MatrixXd normals(Problem::kVariables, Problem::kVariables + Problem::kRows);
+  int q = 0;
   const auto bounds = mpc.bound_states();
   for (int i = 0; i < Problem::kVariables; ++i) {
     if (bounds[static_cast<std::size_t>(i)] != ConstraintState::Inactive) {
-      append(Eigen::VectorXd::Unit(Problem::kVariables, i));
+      normals.col(q++) = Eigen::VectorXd::Unit(Problem::kVariables, i);
     }
   }
   const auto rows = mpc.constraint_states();
   for (int r = 0; r < Problem::kRows; ++r) {
-    if (rows[static_cast<std::size_t>(r)] != ConstraintState::Inactive) append(A.row(r).transpose());
+    if (rows[static_cast<std::size_t>(r)] != ConstraintState::Inactive) normals.col(q++) = A.row(r).transpose();
   }
-  if (normals.cols() == 0) return 1.0;
-  const Eigen::MatrixXd dual = normals.transpose() * Eigen::LLT<Eigen::MatrixXd>(H).solve(normals);
-  const Eigen::VectorXd lambda = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(dual).eigenvalues();
-  return lambda.maxCoeff() / lambda.minCoeff();
+  if (q == 0) return 1.0;
+  const Eigen::MatrixXd nw = normals.leftCols(q);
+  const Eigen::MatrixXd dual = nw.transpose() * Eigen::LLT<Eigen::MatrixXd>(H).solve(nw);
+  const Eigen::MatrixXd inverse = Eigen::LLT<Eigen::MatrixXd>(dual).solve(Eigen::MatrixXd::Identity(q, q));
+  const auto max_row_sum = [](const Eigen::MatrixXd& m) { return m.cwiseAbs().rowwise().sum().maxCoeff(); };
+  return max_row_sum(dual) * max_row_sum(inverse);
 }
 
 }  // namespace rlmpc::test

@@ -82,13 +82,14 @@ TEST(Drmpc, FloatSquareWaveOnTheNonlinearQubeSolvesEveryQp) {
     // cond(H) eps_float = 1.2e4 * 6e-8 = 7e-4 in z relative to |z|; stationarity and the bounds
     // are met to the solver's feasibility_tolerance (1e-5, relative). The multipliers solve the
     // working set's dual system N_W' H^-1 N_W, so their error is about eps_float times ITS
-    // condition number relative to the largest |y| (first-order perturbation bound; computed
-    // here per step in double from the QP's data, 1.6e4 at 1.8 rad, up to 1.3e5 at 1.9 rad):
+    // condition number relative to the largest |y| (first-order perturbation bound, max-norm;
+    // computed here per step in double from the QP's data, 2.1e4 at 1.8 rad, up to 3.5e5 at
+    // 1.9 rad):
     // a weakly active row's multiplier, zero in exact arithmetic, comes out with either sign
     // within that resolution, and which one depends on the rounding of the build. Measured at
     // 1.9 rad (docs/mpc.md): g++ -O3 -march=native 0; clang -O1 without FMA (the sanitizer
-    // build) 2.4e-3 of the largest multiplier on a row with y = -2.2 of 933, 0.28 of that
-    // step's eps_float cond = 8.5e-3. The bound: within the resolution (ratio < 1), and the
+    // build) 2.4e-3 of the largest multiplier on a row with y = -2.2 of 933, 0.21 of that
+    // step's eps_float cond = 1.1e-2. The bound: within the resolution (ratio < 1), and the
     // working sets conditioned so that the resolution means something (eps cond < 0.1).
     EXPECT_LT(s.worst.stationarity, 1e-4);
     EXPECT_LT(s.worst.primal, 1e-4);
