@@ -12,9 +12,10 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
-# -O3 as the main build's examples and benchmarks, whose figures docs/ reports (the NNMPC step
-# takes about 26 % fewer instructions than at -O2: docs/embedded.md).
-set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+# The optimization level (RLMPC_MCU_OPTIMIZATION, -O3 as the main build's examples and
+# benchmarks, whose figures docs/ reports; docs/embedded.md compares -O2 and -O3).
+set(RLMPC_MCU_OPTIMIZATION "-O3" CACHE STRING "optimization flag of the Cortex-M programs and their host builds")
+set(CMAKE_CXX_FLAGS_RELEASE "${RLMPC_MCU_OPTIMIZATION} -DNDEBUG")
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 get_filename_component(rlmpc_root "${CMAKE_CURRENT_SOURCE_DIR}/../.." ABSOLUTE)
@@ -31,6 +32,10 @@ option(RLMPC_MCU_STRICT_FP "no FMA contraction, no host SIMD" OFF)
 function(rlmpc_mcu_program name source)
   add_executable(${name} ${source})
   target_compile_definitions(${name} PRIVATE ${ARGN})
+  # The compact storage layout of the MPC and its solver (include/rlmpc/core/storage_layout.hpp:
+  # 111 kB less RAM for the paper's float MPC, the 256 KiB goal), on both machines, so that
+  # the host's build of the same source does the same operations.
+  target_compile_definitions(${name} PRIVATE RLMPC_COMPACT_STORAGE=1)
   target_include_directories(${name} PRIVATE "${rlmpc_root}/include" "${rlmpc_root}/examples")
   target_link_libraries(${name} PRIVATE Eigen3::Eigen)
   target_compile_options(${name} PRIVATE -Wall -Wextra -Wpedantic -Werror)
