@@ -9,8 +9,8 @@ include_guard(GLOBAL)
 #   (docs/architecture.md "Build time").
 #   Every target calls the common QUBE instantiations (include/rlmpc/instantiate_templates.hpp)
 #   from one static library (rlmpc_instances) instead of compiling them itself, unless its
-#   RLMPC_OWN_INSTANTIATIONS property is set (the allocation proofs: their instantiations must
-#   be compiled with their own EIGEN_RUNTIME_NO_MALLOC checks).
+#   RLMPC_OWN_INSTANTIATIONS property is set (tests/freestanding: compiled without exceptions, it
+#   must not mix with a library compiled with them).
 function(rlmpc_project_target target)
   cmake_parse_arguments(ARG "OPTIMIZED;INSTANCES" "" "" ${ARGN})
   target_link_libraries(${target} PRIVATE rlmpc::rlmpc)

@@ -31,18 +31,18 @@ function(rlmpc_add_test name)
 endfunction()
 
 # rlmpc_count_allocations(<target>)
-#   For the executables that prove "allocates nothing": Eigen asserts on any allocation in a
-#   ScopedNoAllocation scope (EIGEN_RUNTIME_NO_MALLOC) and tests/support/allocation_counter.hpp
-#   counts every other one. GCC 12 reports a false -Wmismatched-new-delete inside GoogleTest once
-#   the global operator new/delete are replaced in the same translation unit, so that one
-#   warning is off for these executables only.
+#   For the executables that prove "allocates nothing": tests/support/allocation_counter.hpp
+#   counts every call of the C allocator that the executable makes, Eigen's included, through the
+#   linker's --wrap. The executable links the shared rlmpc_instances like every other target, so
+#   the proofs check the code the examples run. -fno-builtin-*: so that the compiler treats the
+#   allocation functions as ordinary calls and reads the count after them (see the header). GCC
+#   12 reports a false -Wmismatched-new-delete inside GoogleTest once the global operator
+#   new/delete are replaced in the same translation unit, so that one warning is off here only.
 function(rlmpc_count_allocations target)
-  # Its own instantiations, compiled with these checks (cmake/rlmpc_project_options.cmake).
-  set_target_properties(${target} PROPERTIES RLMPC_OWN_INSTANTIATIONS ON)
-  target_compile_definitions(${target} PRIVATE EIGEN_RUNTIME_NO_MALLOC)
-  # Eigen reports forbidden allocations through eigen_assert: keep it live under NDEBUG too.
-  target_compile_options(${target} PRIVATE
-    -include ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/support/eigen_checks_allocations.hpp)
+  foreach(symbol malloc calloc realloc aligned_alloc posix_memalign)
+    target_link_options(${target} PRIVATE "LINKER:--wrap=${symbol}")
+    target_compile_options(${target} PRIVATE -fno-builtin-${symbol})
+  endforeach()
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     target_compile_options(${target} PRIVATE -Wno-mismatched-new-delete)
   endif()
@@ -56,16 +56,17 @@ foreach(module model qp mpc reference nn rl control io eval)
 endforeach()
 
 # The allocation proofs of every module (docs/architecture.md, "Build time"): one executable,
-# compiled as one translation unit with Eigen's allocation checks and the counting global
-# operator new of tests/support/allocation_counter.hpp (which must not reach the other tests).
+# compiled as one translation unit with the allocation counting of
+# tests/support/allocation_counter.hpp (which must not reach the other tests).
 # They instantiate the same QUBE controllers and networks (Mpc<4, 1, 50>, the DRMPC, the
 # 10-128-1 networks, the DDPG learners): seven executables compiled each of them again.
-# qp_test_support.cpp is compiled here again, with the same checks (one definition of Eigen's
-# allocation functions per executable).
+# qp_test_support.cpp is compiled here again (see tests/qp/CMakeLists.txt for why it is not a
+# library).
 rlmpc_add_test(allocation_tests
   SOURCES qp/test_qp_allocation.cpp qp/qp_test_support.cpp mpc/test_mpc_allocation.cpp
           nn/test_allocation.cpp rl/test_ddpg_allocation.cpp control/test_nnmpc_allocation.cpp
           control/test_rlmpc_allocation.cpp io/test_loop_allocation.cpp
+          support/test_allocation_counter.cpp
   LABELS allocation)
 rlmpc_count_allocations(allocation_tests)
 

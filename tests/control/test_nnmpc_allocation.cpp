@@ -1,8 +1,5 @@
-// Proves that Nnmpc::act and act_from_points allocate nothing (counting operator new plus
-// EIGEN_RUNTIME_NO_MALLOC; NDEBUG lifted so Eigen's malloc check is live in Release builds).
-#ifdef NDEBUG
-#undef NDEBUG
-#endif
+// Proves that Nnmpc::act and act_from_points allocate nothing (every call of the C allocator
+// counted: tests/support/allocation_counter.hpp).
 
 #include "support/allocation_counter.hpp"
 

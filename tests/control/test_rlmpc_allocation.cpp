@@ -1,7 +1,7 @@
 // The RLMPC hot paths allocate nothing: act() of Warm Start RL and RL + MPC (float, the paper's
 // 10-128-1 networks) and whole trainer steps (read, estimate, supervisor, act with exploration,
 // observe, DDPG update, plant step) through training, an episode end, recovery and settling,
-// under ScopedNoAllocation (counting operator new, Eigen asserting on heap use).
+// under ScopedNoAllocation (every call of the C allocator counted, Eigen's included).
 #include <gtest/gtest.h>
 
 #include <memory>

@@ -1,6 +1,6 @@
 // The loop's hot path allocates nothing: a full run (lab profile with delay, quantization,
 // friction and noise, LQR policy, estimator, J_ac, observer) and a run stopped by a fault,
-// inside ScopedNoAllocation with Eigen's runtime malloc check on; the same for the generic
+// inside ScopedNoAllocation (every call of the C allocator counted); the same for the generic
 // instantiation on the double integrator (SimulatedLtiPlant, MeasuredPositionsShape).
 #include <gtest/gtest.h>
 

@@ -1,7 +1,6 @@
 // Proves that Mpc::step/act (also with input-rate terms, capped or not), OffsetFreeMpc::step/act,
-// Drmpc::step/act/act_from_points and a closed-loop run allocate nothing: a counting global operator new (tests/support/allocation_counter.hpp) plus
-// EIGEN_RUNTIME_NO_MALLOC, live in every build type (rlmpc_count_allocations in
-// tests/CMakeLists.txt).
+// Drmpc::step/act/act_from_points and a closed-loop run allocate nothing: every call of the C
+// allocator is counted, Eigen's included (tests/support/allocation_counter.hpp).
 #include "support/allocation_counter.hpp"
 
 #include <gtest/gtest.h>

@@ -1,7 +1,6 @@
 // Hot paths of the nn module allocate nothing: single and batch forward, backward, Adam and SGD
-// steps, clipping and soft update. Uses the counting operator new (tests/support) together with
-// EIGEN_RUNTIME_NO_MALLOC, so both heap use and any Eigen temporary would be caught (Eigen's
-// check is live in every build type: rlmpc_count_allocations in tests/CMakeLists.txt).
+// steps, clipping and soft update. Every call of the C allocator is counted (tests/support/
+// allocation_counter.hpp), so an Eigen temporary on the heap is caught as well as any `new`.
 #include "support/allocation_counter.hpp"
 
 #include <gtest/gtest.h>

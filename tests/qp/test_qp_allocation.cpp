@@ -1,5 +1,5 @@
-// solve() allocates nothing: counted with a replaced global operator new and with Eigen's
-// EIGEN_RUNTIME_NO_MALLOC, for static and Dynamic sizes, cold, warm and constrained solves.
+// solve() allocates nothing (every call of the C allocator counted: tests/support/
+// allocation_counter.hpp), for static and Dynamic sizes, cold, warm and constrained solves.
 #include "support/allocation_counter.hpp"
 
 #include <gtest/gtest.h>

@@ -1,6 +1,6 @@
 // Proves that the DDPG hot path allocates nothing: update() (DDPG and TD3, with gradient
 // clipping), act(), explore(), observe() and reset_episode() run under ScopedNoAllocation,
-// which counts every operator new and makes Eigen assert on any heap use. And that constructing
+// which counts every call of the C allocator, Eigen's included. And that constructing
 // the learner allocates nothing either (a microcontroller without a heap places it in static
 // memory: embedded/cortex-m/on_device_learning.cpp).
 #include <gtest/gtest.h>
