@@ -118,6 +118,27 @@ TEST(MpcAllocation, DrmpcStepActAndActFromPointsAllocateNothing) {
   EXPECT_EQ(b.status, PolicyStatus::Ok);
 }
 
+// The host's default storage layout is heap-free too (core/storage_layout.hpp; the compact one
+// is proven by tests/freestanding and the Cortex-M run): constructed in place, the paper's MPC
+// and DRMPC allocate nothing, and they are the real controllers (the same first step as
+// heap-placed ones).
+TEST(MpcAllocation, ConstructionAllocatesNothing) {
+  const auto model = test::qube_discrete_model();
+  const auto settings = qube_paper_mpc_settings<double>();
+  const Eigen::Vector4d x(0.3, -0.1, 0.5, 0.2);
+  const PaperMpc::ReferenceWindow w = PaperMpc::ReferenceWindow::Constant(1.0);
+  {
+    test::ConstructedInPlace<PaperMpc> mpc(model, settings);
+    EXPECT_EQ(mpc.allocations(), 0u);
+    const auto reference = std::make_unique<PaperMpc>(model, settings);
+    EXPECT_EQ(mpc->step(x, w).u, reference->step(x, w).u);
+  }
+  test::ConstructedInPlace<PaperDrmpc> drmpc(model, settings);
+  EXPECT_EQ(drmpc.allocations(), 0u);
+  const auto reference = std::make_unique<PaperDrmpc>(model, settings);
+  EXPECT_EQ(drmpc->step(x, w).u, reference->step(x, w).u);
+}
+
 TEST(MpcAllocation, ClosedLoopRunAllocatesNothing) {
   const auto model = test::qube_discrete_model();
   auto mpc = std::make_unique<PaperMpc>(model, qube_paper_mpc_settings<double>());

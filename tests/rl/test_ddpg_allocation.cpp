@@ -56,23 +56,14 @@ void expect_construction_without_allocation() {
   DdpgSettings<float> s;
   s.action_bound = 3.0f;
   s.seed = 7;
-  struct Storage {
-    alignas(Learner) unsigned char bytes[sizeof(Learner)];
-  };
-  auto storage = std::make_unique<Storage>();
-  Learner* learner = nullptr;
-  {
-    test::ScopedNoAllocation guard;
-    learner = new (storage->bytes) Learner(s);
-    EXPECT_EQ(guard.allocations(), 0u);
-  }
+  test::ConstructedInPlace<Learner> learner(s);
+  EXPECT_EQ(learner.allocations(), 0u);
   // Constructed for real: the same networks as a heap-constructed learner with the same seed.
   const auto reference = std::make_unique<Learner>(s);
   EXPECT_EQ(learner->actor().parameters(), reference->actor().parameters());
   EXPECT_EQ(learner->critic().parameters(), reference->critic().parameters());
   EXPECT_EQ(learner->critic_gradient(0).size(), C::kParameterCount);
   EXPECT_EQ(learner->actor_gradient().size(), Actor::kParameterCount);
-  learner->~Learner();
 }
 
 TEST(DdpgAllocation, ConstructionAllocatesNothing) {

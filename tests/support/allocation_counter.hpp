@@ -17,7 +17,9 @@
 
 #include <cstddef>
 #include <cstdlib>
+#include <memory>
 #include <new>
+#include <utility>
 
 namespace rlmpc::test {
 
@@ -33,6 +35,35 @@ class ScopedNoAllocation {
 
  private:
   std::size_t start_;
+};
+
+// A T constructed in place, in storage allocated beforehand, with the allocations its
+// construction made (a microcontroller without a heap places the controllers and learners in
+// static memory: their constructors must not need one). The arguments are formed by the caller,
+// before the count starts.
+template <typename T>
+class ConstructedInPlace {
+ public:
+  template <typename... Args>
+  explicit ConstructedInPlace(Args&&... args) : storage_(std::make_unique<Storage>()) {
+    const ScopedNoAllocation guard;
+    object_ = new (storage_->bytes) T(std::forward<Args>(args)...);
+    allocations_ = guard.allocations();
+  }
+  ~ConstructedInPlace() { object_->~T(); }
+  ConstructedInPlace(const ConstructedInPlace&) = delete;
+  ConstructedInPlace& operator=(const ConstructedInPlace&) = delete;
+  [[nodiscard]] std::size_t allocations() const { return allocations_; }
+  T& operator*() { return *object_; }
+  T* operator->() { return object_; }
+
+ private:
+  struct Storage {
+    alignas(T) unsigned char bytes[sizeof(T)];
+  };
+  std::unique_ptr<Storage> storage_;
+  T* object_ = nullptr;
+  std::size_t allocations_ = 0;
 };
 
 }  // namespace rlmpc::test
