@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <string>
 
@@ -184,6 +185,50 @@ TEST(FloatVerification, CapReachedDuringVerificationIsIterationLimit) {
     solver.settings().max_iterations = 0;
   }
   EXPECT_GT(capped, 0);
+}
+
+// One verification round enters every item it found violated, not only the most violated:
+// items violated between the verification tolerance (1e-6 for float) and the feasibility one
+// (1e-5), too little for the iteration's scan, used to cost a round each (refinement, z and A z,
+// the scan); the worst MPC step of the Cortex-M closed loop re-entered five times, one row
+// each (docs/qp.md "Verification"). H = I, so z0 = -f and the solution is closed form:
+// z_i = min(z0_i, 1) for the items violated beyond the verification tolerance, z0 for those
+// within it (tolerated: never entered, as before).
+TEST(FloatVerification, OneRoundEntersEveryItemItFoundViolated) {
+  using FloatSolver = ActiveSetSolver<Eigen::Dynamic, Eigen::Dynamic, float>;
+  constexpr int n = 16;
+  constexpr int m = 4;
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  // Variables 0..7: bounds z_i <= 1; 8..11: rows e_i' z <= 1; 12..15: bounds, violated by less
+  // than the verification limit 1e-6 (1 + |u|) = 2e-6. The feasibility limit is 2e-5.
+  Eigen::VectorXf z0(n);
+  for (int i = 0; i < 12; ++i) z0(i) = 1.0f + 3e-6f + 1e-6f * static_cast<float>(i);
+  for (int i = 12; i < n; ++i) z0(i) = 1.0f + 0.5e-6f;
+  Eigen::MatrixXf A = Eigen::MatrixXf::Zero(m, n);
+  for (int j = 0; j < m; ++j) A(j, 8 + j) = 1.0f;
+  Eigen::VectorXf lb = Eigen::VectorXf::Constant(n, -10.0f);
+  Eigen::VectorXf ub = Eigen::VectorXf::Constant(n, 1.0f);
+  ub.segment(8, 4).setConstant(kInf);
+  const Eigen::VectorXf lbA = Eigen::VectorXf::Constant(m, -kInf);
+  const Eigen::VectorXf ubA = Eigen::VectorXf::Constant(m, 1.0f);
+
+  FloatSolver solver(n, m);
+  ASSERT_EQ(solver.set_hessian(Eigen::MatrixXf::Identity(n, n)), QpStatus::Optimal);
+  ASSERT_EQ(solver.set_constraints(A), QpStatus::Optimal);
+  solver.settings().verification_rounds = 1;
+  const auto r = solver.solve(-z0, lb, ub, lbA, ubA);
+  ASSERT_EQ(r.status, QpStatus::Optimal);
+  EXPECT_EQ(r.active_bounds, 8);
+  EXPECT_EQ(r.active_constraints, 4);
+  const Eigen::VectorXf& z = solver.solution();
+  for (int i = 0; i < 12; ++i) EXPECT_NEAR(z(i), 1.0f, 2.5e-7f) << i;  // two float ulps of 1
+  for (int i = 12; i < n; ++i) EXPECT_EQ(z(i), z0(i)) << i;
+  EXPECT_LE(r.max_violation, 2e-6f);
+  // The multipliers of the closed form: H z + f + y = 0 gives y_i = z0_i - 1 > 0 (upper side).
+  for (int i = 0; i < 8; ++i) EXPECT_NEAR(solver.bound_multipliers()(i), z0(i) - 1.0f, 2.5e-7f) << i;
+  for (int j = 0; j < m; ++j) {
+    EXPECT_NEAR(solver.constraint_multipliers()(j), z0(8 + j) - 1.0f, 2.5e-7f) << j;
+  }
 }
 
 }  // namespace

@@ -343,6 +343,7 @@ class ActiveSetSolver {
           // Still violated after the re-entries: Optimal only within the feasibility tolerance.
           // The cap, not the rounds, stopped the re-entries: IterationLimit (a dual feasible
           // iterate, resumable), as anywhere else the cap is reached.
+          restore_feasibility_limits();
           violation = most_violated<false>();
           if (violation.item >= 0) {
             status = rounds < settings_.verification_rounds ? QpStatus::IterationLimit
@@ -367,6 +368,7 @@ class ActiveSetSolver {
       if (!add_constraint(violation, bounds, iterations)) {
         status = QpStatus::Infeasible;
         update_constraint_values();
+        restore_feasibility_limits();
         violation = most_violated<false>();
         break;
       }
@@ -547,6 +549,7 @@ class ActiveSetSolver {
     }
     has_equalities_ = equalities != 0;
     fill_limits(settings_.feasibility_tolerance, limit_lo_, limit_up_);
+    scan_tightened_ = false;
     return bad == 0;
   }
 
@@ -953,7 +956,37 @@ class ActiveSetSolver {
     // (The defaults for double use one tolerance for both: the feasibility limits serve.)
     if (tol == settings_.feasibility_tolerance) return most_violated<false>();
     fill_limits(tol, verify_lo_, verify_up_);
-    return most_violated<true>();
+    const Violation v = most_violated<true>();
+    if (v.item >= 0) tighten_scan_limits();
+    return v;
+  }
+
+  // After a verification found violations between its tolerance and the feasibility one: the
+  // iteration's scan holds every item violated at the data beyond the verification tolerance to
+  // that tolerance too (below_ holds their excess, the working set masked). Otherwise each such
+  // item, too small a violation for the scan, costs a verification round of its own
+  // (refinement, z and A z, the scan): the worst MPC step of the Cortex-M closed loop re-entered
+  // five times, one item each (docs/qp.md "Verification"). Only items the data showed violated
+  // are tightened, so the scan's error on the Gram values (docs/qp.md) cannot add others.
+  void tighten_scan_limits() noexcept {
+    const int items = n_ + m_;
+    const Scalar* excess = below_.data();
+    const Scalar* verify_lo = verify_lo_.data();
+    const Scalar* verify_up = verify_up_.data();
+    Scalar* limit_lo = limit_lo_.data();
+    Scalar* limit_up = limit_up_.data();
+    for (int c = 0; c < items; ++c) {
+      const bool violated = excess[c] > Scalar(0);
+      limit_lo[c] = violated ? verify_lo[c] : limit_lo[c];
+      limit_up[c] = violated ? verify_up[c] : limit_up[c];
+    }
+    scan_tightened_ = true;
+  }
+  // The feasibility tolerance's limits again, for the result's primal feasibility.
+  void restore_feasibility_limits() noexcept {
+    if (!scan_tightened_) return;
+    fill_limits(settings_.feasibility_tolerance, limit_lo_, limit_up_);
+    scan_tightened_ = false;
   }
 
   // One GI addition of the violated item p: dual steps that drop blocking members (partial
@@ -1033,6 +1066,7 @@ class ActiveSetSolver {
   QpStatus hessian_status_ = QpStatus::InvalidInput;
   bool constraints_ready_ = false;
   bool has_equalities_ = false;  // some lo == up this solve (inputs_valid)
+  bool scan_tightened_ = false;  // limit_lo_ / limit_up_ hold verification limits for some items
 
   Square H_;
   RowsTransposed At_;  // A', so that a row of A (normal_dot, add_normal, verify) is contiguous
@@ -1043,7 +1077,8 @@ class ActiveSetSolver {
   ItemVector g_;         // N' z0
   ItemVector lo_;        // lower bounds of all items (this solve)
   ItemVector up_;        // upper bounds of all items (this solve)
-  ItemVector limit_lo_;  // thresholds (fill_limits) at the feasibility tolerance, this solve
+  ItemVector limit_lo_;  // the scan's thresholds (fill_limits) at the feasibility tolerance, this
+                         // solve, tightened for items a verification found violated
   ItemVector limit_up_;
   ItemVector verify_lo_;  // fill_limits at the verification tolerance, when it is tighter
   ItemVector verify_up_;
