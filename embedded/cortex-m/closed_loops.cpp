@@ -82,6 +82,15 @@ struct Work {
 
 std::uint32_t g_ticks[kSteps];  // one loop's step ticks, for its median
 
+#ifdef RLMPC_MCU_PROFILE_STEP
+// Markers around step RLMPC_MCU_PROFILE_STEP of every loop, for a guest profile of that step
+// alone (tools/cortex_m_step_profile.py counts qemu's executed blocks between the calls of
+// these two functions). Distinct stores, so that the linker cannot fold them into one.
+volatile int g_profile_marker = 0;
+extern "C" [[gnu::noinline, gnu::used]] void rlmpc_mcu_profile_begin() { g_profile_marker = 1; }
+extern "C" [[gnu::noinline, gnu::used]] void rlmpc_mcu_profile_end() { g_profile_marker = 2; }
+#endif
+
 template <typename Reference, typename StepFn>
 int run_loop(const char* name, const Reference& reference, StepFn&& step) {
   const rlmpc::QubeServo2<double> plant;
@@ -98,7 +107,13 @@ int run_loop(const char* name, const Reference& reference, StepFn&& step) {
     window = window_d.cast<float>();
     const Eigen::Vector4f xf = x.cast<float>();
     const std::uint32_t start = rlmpc_mcu::counter_now();
+#ifdef RLMPC_MCU_PROFILE_STEP
+    if (k == RLMPC_MCU_PROFILE_STEP) rlmpc_mcu_profile_begin();
+#endif
     const StepReport r = step(xf, window);
+#ifdef RLMPC_MCU_PROFILE_STEP
+    if (k == RLMPC_MCU_PROFILE_STEP) rlmpc_mcu_profile_end();
+#endif
     const std::uint32_t ticks = rlmpc_mcu::ticks_since(start);
     g_ticks[k] = ticks;
     work.max_ticks = std::max(work.max_ticks, ticks);

@@ -321,6 +321,11 @@ class ActiveSetSolver {
     bool multipliers_exact = true;  // u solves the working set's equations from scratch
     bool polished = false;
     int rounds = 0;  // verification re-entries
+    // The item a verification re-entered, while it is the only change since then (it entered
+    // with one change, no other has entered since): if the multipliers' re-solve then drops it
+    // alone, the working set, and so the next verification, are those of the last one.
+    int reentered = -1;
+    bool reentering = false;  // the violation to add is a verification's
     Violation violation;
     for (;;) {
       update_constraint_values();
@@ -329,8 +334,17 @@ class ActiveSetSolver {
         // Optimal up to the drift of the incremental dual steps: re-solve the working set's
         // equations once from the factor (O(q^2)) and re-check before declaring optimality.
         if (!multipliers_exact && q_ > 0) {
-          iterations += restore_dual_feasibility();
+          const int dropped = restore_dual_feasibility();
+          iterations += dropped;
           multipliers_exact = true;
+          if (dropped == 1 && reentered >= 0 && in_set_[reentered] == 0) {
+            // No progress: the re-entry was undone (in float, a member whose multiplier the
+            // incremental steps and the re-solve give opposite signs; docs/qp.md
+            // "Verification"). Every further round would repeat it: the next verification
+            // decides the status as after the last round.
+            rounds = settings_.verification_rounds;
+          }
+          reentered = -1;
           continue;
         }
         // Refine, then verify against the data (docs/qp.md "Verification").
@@ -359,13 +373,18 @@ class ActiveSetSolver {
         iterations += dropped;
         if (dropped > 0) continue;
         // y_(p) holds p's value at the refined z (from the data): the entering slack.
+        reentering = true;
       }
       if (iterations >= cap) {
         status = QpStatus::IterationLimit;
         break;
       }
       multipliers_exact = false;
-      if (!add_constraint(violation, bounds, iterations)) {
+      const int before = iterations;
+      const bool entered = add_constraint(violation, bounds, iterations);
+      reentered = reentering && iterations == before + 1 ? violation.item : -1;
+      reentering = false;
+      if (!entered) {
         status = QpStatus::Infeasible;
         update_constraint_values();
         restore_feasibility_limits();
