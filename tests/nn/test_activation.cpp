@@ -1,5 +1,10 @@
-// Activations: the rational Tanh against std::tanh (long double) over the whole real line,
-// its derivative identity, NaN propagation, and ReLU / Identity.
+// Activations: the rational Tanh against std::tanh over the whole real line, its derivative
+// identity, NaN propagation, and ReLU / Identity.
+//
+// The reference is the C library's double tanh (glibc: within 2 ulp, 4.4e-16, eight orders
+// below the bounds checked). Not long double: on 64-bit ARM that is IEEE quad precision in
+// software, 28x slower than double under qemu-user (14.7 us a call against 0.5), and these two
+// tests took 43 s of the emulated suite (docs/embedded.md "In CI").
 #include <gtest/gtest.h>
 
 #include <bit>
@@ -22,7 +27,7 @@ TEST(Tanh, FloatErrorBoundOverEveryMagnitude) {
   for (std::uint32_t bits = 0; bits < 0x7f800000u; bits += 97) {
     const float x = std::bit_cast<float>(bits);
     const float y = Tanh::apply(x);
-    const double e = std::abs(static_cast<double>(y) - static_cast<double>(std::tanh(static_cast<long double>(x))));
+    const double e = std::abs(static_cast<double>(y) - std::tanh(static_cast<double>(x)));
     worst = std::max(worst, e);
     ASSERT_EQ(Tanh::apply(-x), -y) << "odd symmetry at " << x;
     // The float rational rounds one ulp above 1 on parts of [8.1, 9]: the clamp must hold it.
@@ -35,7 +40,7 @@ TEST(Tanh, FloatErrorBoundOverEveryMagnitude) {
 TEST(Tanh, DoubleErrorBoundOverTheRealLine) {
   double worst = 0;
   for (double x = 0; x < 25; x += 1.3e-5) {
-    const double e = std::abs(Tanh::apply(x) - static_cast<double>(std::tanh(static_cast<long double>(x))));
+    const double e = std::abs(Tanh::apply(x) - std::tanh(x));
     worst = std::max(worst, e);
     ASSERT_EQ(Tanh::apply(-x), -Tanh::apply(x));
   }
