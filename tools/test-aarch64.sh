@@ -37,17 +37,16 @@ targets=(model_tests qp_tests mpc_tests nn_tests nn_gradient_tests_1 nn_gradient
          nn_gradient_tests_3 rl_tests reference_tests)
 cmake --build "$suite" -j2 --target "${targets[@]}"
 # ctest runs the longest tests first once it knows their cost (Testing/Temporary/CTestCostData.txt,
-# written by a run); a fresh build does not know them, and the emulator's six longest tests
-# (the four DDPG learning tests and the tanh checks over every magnitude: 15-65 s each under
-# qemu-user, 0.1-0.8 s natively, because qemu emulates each fused multiply-add in software)
-# could then run one after another at the end of a -j2 run. Seed their cost when none is known.
+# written by a run); a fresh build does not know them, and the emulator's four longest tests
+# (the DDPG learning tests: 23-43 s each under qemu-user, 0.1 s natively, because qemu emulates
+# each fused multiply-add in software) could then run one after another at the end of a -j2
+# run. Seed their cost when none is known.
 costs=$suite/Testing/Temporary/CTestCostData.txt
 if [ ! -f "$costs" ]; then
   mkdir -p "$(dirname "$costs")"
   printf '%s 1 60\n' DdpgLearning.ScalarLqrReachesTheRiccatiGain \
     DdpgLearning.Td3ScalarLqrReachesTheRiccatiGain DdpgLearning.BanditReachesTheClosedFormOptimalAction \
-    Tanh.FloatErrorBoundOverEveryMagnitude DdpgLearning.Td3BanditReachesTheClosedFormOptimalAction \
-    Tanh.DoubleErrorBoundOverTheRealLine >"$costs"
+    DdpgLearning.Td3BanditReachesTheClosedFormOptimalAction >"$costs"
   echo --- >>"$costs"
 fi
 # The executables not built here have only a placeholder test without labels; the hostile label
