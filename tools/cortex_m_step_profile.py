@@ -23,6 +23,7 @@ inlined (Eigen's matrix-vector kernel) by their call site. Every marked step is 
 per closed loop in the program: use a single-controller program).
 """
 import collections
+import os
 import re
 import subprocess
 import sys
@@ -63,7 +64,14 @@ def main():
     if len(sys.argv) != 3:
         sys.exit("usage: cortex_m_step_profile.py ELF TRACE_LOG")
     elf, trace = sys.argv[1], sys.argv[2]
-    table = symbols(elf)
+    for path in (elf, trace):
+        if not os.path.isfile(path):
+            sys.exit(f"cortex_m_step_profile: no such file: {path}")
+    try:
+        table = symbols(elf)
+    except (subprocess.CalledProcessError, FileNotFoundError) as e:
+        sys.exit(f"cortex_m_step_profile: cannot read the symbols of {elf} with arm-none-eabi-nm "
+                 f"(tools/install-deps.sh --embedded installs it): {e}")
     try:
         begin = table["rlmpc_mcu_profile_begin"][0]
         end = table["rlmpc_mcu_profile_end"][0]
