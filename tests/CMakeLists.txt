@@ -55,6 +55,15 @@ foreach(module model qp mpc reference nn rl control io eval)
   endif()
 endforeach()
 
+# The numerical suites (the executables of the labels model, qp, mpc, nn, rl and reference) as
+# one target, which tools/test-aarch64.sh builds for 64-bit ARM. One target, because CMake's
+# Makefiles build the targets listed on one command line one after another (the top-level
+# Makefile is .NOTPARALLEL), and each of these is one translation unit: listed, the nine took
+# 239 s wall for 214 s of CPU on 2 cores.
+add_custom_target(rlmpc_numerical_tests)
+add_dependencies(rlmpc_numerical_tests model_tests qp_tests mpc_tests nn_tests nn_gradient_tests_1
+                 nn_gradient_tests_2 nn_gradient_tests_3 rl_tests reference_tests)
+
 # The allocation proofs of every module (docs/architecture.md, "Build time"): one executable,
 # compiled as one translation unit with the allocation counting of
 # tests/support/allocation_counter.hpp (which must not reach the other tests).

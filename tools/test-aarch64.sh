@@ -33,9 +33,9 @@ fi
 cmake -S . -B "$suite" -DCMAKE_TOOLCHAIN_FILE="$toolchain" -DCMAKE_BUILD_TYPE=Release \
   -DCMAKE_PREFIX_PATH="$PWD/$build/deps" -DRLMPC_BUILD_EXAMPLES=OFF -DRLMPC_BUILD_BENCHMARKS=OFF \
   -DRLMPC_DOWNSTREAM_TESTS=OFF -DRLMPC_NATIVE=OFF
-targets=(model_tests qp_tests mpc_tests nn_tests nn_gradient_tests_1 nn_gradient_tests_2
-         nn_gradient_tests_3 rl_tests reference_tests)
-cmake --build "$suite" -j2 --target "${targets[@]}"
+# One target for the nine executables (tests/CMakeLists.txt: listed one by one, make builds them
+# one after another, a single translation unit each).
+cmake --build "$suite" -j2 --target rlmpc_numerical_tests
 # ctest runs the longest tests first once it knows their cost (Testing/Temporary/CTestCostData.txt,
 # written by a run); a fresh build does not know them, and the emulator's four longest tests
 # (the DDPG learning tests: 23-43 s each under qemu-user, 0.1 s natively, because qemu emulates
