@@ -149,18 +149,39 @@ constexpr bool fits_register_blocks() {
   return M % kProductRows<Scalar> == 0 && N % kProductCols<Scalar> == 0;
 }
 
+//
+// The inner loop is written in Eigen's packets with pmadd, not as `acc.col(c) += column * b`:
+// that expression is a multiply and an add, which g++ contracts into an FMA but clang (its
+// default -ffp-contract=on contracts within one source expression only) does not, so the
+// aarch64 build ran two instructions per multiply-add, and qemu-user two emulated operations;
+// and at clang -O1 (the sanitizer build) the expression's evaluators stayed out of line.
+// Where Eigen has no SIMD the packet is the scalar and pmadd is a * b + c, as before.
 template <typename Scalar, int M, int N, int K, int SK, int SN, typename Store>
 RLMPC_FLATTEN inline void register_blocked_product(const Scalar* a, const Scalar* b, const Store& store) noexcept {
+  using Packet = typename Eigen::internal::packet_traits<Scalar>::type;
+  constexpr int kP = kProductPacket<Scalar>;
   constexpr int kR = kProductRows<Scalar>;
   constexpr int kC = kProductCols<Scalar>;
+  static_assert(kR == 2 * kP, "register_blocked_product: a block is two packets tall");
   static_assert(fits_register_blocks<Scalar, M, N>(), "register_blocked_product: sizes must fit the blocks");
-  using Column = Eigen::Map<const Eigen::Matrix<Scalar, kR, 1>>;
   for (int r = 0; r < M; r += kR) {
     for (int n = 0; n < N; n += kC) {
-      Eigen::Matrix<Scalar, kR, kC> acc = Eigen::Matrix<Scalar, kR, kC>::Zero();
+      Packet top[kC];
+      Packet bottom[kC];
+      for (int c = 0; c < kC; ++c) top[c] = bottom[c] = Eigen::internal::pset1<Packet>(Scalar(0));
       for (int k = 0; k < K; ++k) {
-        const Eigen::Matrix<Scalar, kR, 1> column = Column(a + k * M + r);
-        for (int c = 0; c < kC; ++c) acc.col(c) += column * b[k * SK + (n + c) * SN];
+        const Packet column_top = Eigen::internal::ploadu<Packet>(a + k * M + r);
+        const Packet column_bottom = Eigen::internal::ploadu<Packet>(a + k * M + r + kP);
+        for (int c = 0; c < kC; ++c) {
+          const Packet factor = Eigen::internal::pset1<Packet>(b[k * SK + (n + c) * SN]);
+          top[c] = Eigen::internal::pmadd(column_top, factor, top[c]);
+          bottom[c] = Eigen::internal::pmadd(column_bottom, factor, bottom[c]);
+        }
+      }
+      Eigen::Matrix<Scalar, kR, kC> acc;
+      for (int c = 0; c < kC; ++c) {
+        Eigen::internal::pstoreu(acc.data() + c * kR, top[c]);
+        Eigen::internal::pstoreu(acc.data() + c * kR + kP, bottom[c]);
       }
       store(r, n, acc);
     }
