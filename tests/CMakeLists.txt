@@ -34,21 +34,26 @@ endfunction()
 #   For the executables that prove "allocates nothing": tests/support/allocation_counter.hpp
 #   counts every call of the C allocator that the executable makes, Eigen's included, through the
 #   linker's --wrap (the counting functions: tests/support/allocation_counter.cpp and their test,
-#   added here).
-#   The executable links the shared rlmpc_instances like every other target, so the proofs check
-#   the code the examples run. -fno-builtin-*: so that the compiler treats the
+#   added here). The executable links the shared rlmpc_instances like every other target, so the
+#   proofs check the code the examples run. -fno-builtin-*: so that the compiler treats the
 #   allocation functions as ordinary calls and reads the count after them (see the header). GCC
 #   12 reports a false -Wmismatched-new-delete inside GoogleTest once the global operator
 #   new/delete are replaced in the executable, so that one warning is off here only.
 function(rlmpc_count_allocations target)
   # The counting functions, in one translation unit with the counter's own test: that test needs
   # the replaced operator new in sight, or g++ removes its new/delete pair as a whole (C++14
-  # allows that) and nothing reaches the counter. The proofs' files are compiled one by one.
+  # allows that) and nothing reaches the counter.
   set(counter ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/support/allocation_counter.cpp)
   set(counter_test ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/support/test_allocation_counter.cpp)
   target_sources(${target} PRIVATE ${counter} ${counter_test})
-  set_source_files_properties(${counter} ${counter_test} PROPERTIES UNITY_GROUP allocation_counter)
-  set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+  # g++ compiles the proofs' files one by one (the rest of the executable's unity file cost more
+  # than its files did separately: 195 against 141 s of CPU, g++ 12 -O2); clang keeps the one
+  # unity file (133 s against 170 s one by one, the sanitize preset). docs/architecture.md,
+  # "Build time".
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    set_source_files_properties(${counter} ${counter_test} PROPERTIES UNITY_GROUP allocation_counter)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD_MODE GROUP)
+  endif()
   foreach(symbol malloc calloc realloc aligned_alloc posix_memalign)
     target_link_options(${target} PRIVATE "LINKER:--wrap=${symbol}")
     target_compile_options(${target} PRIVATE -fno-builtin-${symbol})
@@ -67,9 +72,8 @@ endforeach()
 
 # The allocation proofs of every module (docs/architecture.md, "Build time"): one executable
 # with the allocation counting of tests/support/allocation_counter.hpp (which must not reach the
-# other tests). Its files are compiled one by one, not as one unity file: since they link the
-# shared QUBE instantiations (rlmpc_instances) they share little else, and separately they took
-# 146 s of compile CPU against 195 s as one file (g++ 12 -O2), and make runs them side by side.
+# other tests). Since they link the shared QUBE instantiations (rlmpc_instances) its files share
+# little else, and g++ compiles them one by one (rlmpc_count_allocations).
 # qp_test_support.cpp is compiled here again (see tests/qp/CMakeLists.txt for why it is not a
 # library).
 rlmpc_add_test(allocation_tests
