@@ -1,5 +1,5 @@
-// Activations: the rational Tanh against std::tanh (long double) over the whole real line,
-// its derivative identity, NaN propagation, and ReLU / Identity.
+// Activations: the rational Tanh against std::tanh over the whole real line, its derivative
+// identity, NaN propagation, and ReLU / Identity.
 #include <gtest/gtest.h>
 
 #include <bit>
@@ -16,13 +16,20 @@ namespace {
 constexpr double kFloatBound = 4e-7;
 constexpr double kDoubleBound = 1e-8;
 
+// The reference of the two error-bound sweeps: the C library's double tanh, whose own error (a
+// few 1e-16) is eight orders of magnitude below either bound; the sweeps' worst errors are the
+// same to all 17 digits against std::tanh in long double (x86-64). Not long double itself: on
+// 64-bit ARM it is quadruple precision in software, and under qemu-user the float sweep took
+// 33 s of it (docs/architecture.md, "Build time", session 16).
+double reference_tanh(double x) { return std::tanh(x); }
+
 TEST(Tanh, FloatErrorBoundOverEveryMagnitude) {
   // Every 97th positive float bit pattern, from 0 through denormals to FLT_MAX, and its negative.
   double worst = 0;
   for (std::uint32_t bits = 0; bits < 0x7f800000u; bits += 97) {
     const float x = std::bit_cast<float>(bits);
     const float y = Tanh::apply(x);
-    const double e = std::abs(static_cast<double>(y) - static_cast<double>(std::tanh(static_cast<long double>(x))));
+    const double e = std::abs(static_cast<double>(y) - reference_tanh(static_cast<double>(x)));
     worst = std::max(worst, e);
     ASSERT_EQ(Tanh::apply(-x), -y) << "odd symmetry at " << x;
     // The float rational rounds one ulp above 1 on parts of [8.1, 9]: the clamp must hold it.
@@ -35,7 +42,7 @@ TEST(Tanh, FloatErrorBoundOverEveryMagnitude) {
 TEST(Tanh, DoubleErrorBoundOverTheRealLine) {
   double worst = 0;
   for (double x = 0; x < 25; x += 1.3e-5) {
-    const double e = std::abs(Tanh::apply(x) - static_cast<double>(std::tanh(static_cast<long double>(x))));
+    const double e = std::abs(Tanh::apply(x) - reference_tanh(x));
     worst = std::max(worst, e);
     ASSERT_EQ(Tanh::apply(-x), -Tanh::apply(x));
   }
