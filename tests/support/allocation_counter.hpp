@@ -6,9 +6,9 @@
 // -Wl,--wrap for malloc, calloc, realloc, aligned_alloc and posix_memalign, so the executable's
 // own calls of them (Eigen's aligned_malloc, inlined into the tests and into the shared
 // rlmpc_instances library alike; the global operator new of allocation_counter.cpp) come to the
-// __wrap_ functions there first. The shared C and C++
-// runtimes' calls from inside themselves are not wrapped; the C++ runtime's own `new` calls reach
-// the replaced operator new below, which allocates through malloc and so is counted once.
+// __wrap_ functions there first. The shared C and C++ runtimes' calls from inside themselves are
+// not wrapped; the C++ runtime's own `new` calls reach the replaced operator new there, which
+// allocates through malloc and so is counted once.
 //
 // Counting at the allocator instead of Eigen's EIGEN_RUNTIME_NO_MALLOC check means the proofs
 // run the very code the examples and benchmarks run (rlmpc_instances, compiled once per build)
