@@ -7,6 +7,9 @@ include(GoogleTest)
 #   and template instantiation, not parsing, is what this suite's compile time is made of
 #   (docs/architecture.md "Build time": the four mpc test files took 130 s of front end
 #   separately, 82 s as one). So a file's file-scope names must not clash with its neighbours'.
+#   A module may compile a file that shares little with the others apart, with g++ only, whose
+#   cost grows faster than a translation unit's size (UNITY_GROUP in tests/mpc and tests/qp,
+#   allocation_tests below; session 16).
 function(rlmpc_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
