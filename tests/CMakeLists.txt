@@ -7,6 +7,9 @@ include(GoogleTest)
 #   and template instantiation, not parsing, is what this suite's compile time is made of
 #   (docs/architecture.md "Build time": the four mpc test files took 130 s of front end
 #   separately, 82 s as one). So a file's file-scope names must not clash with its neighbours'.
+#   A module may compile a file that shares little with the others apart, with g++ only, whose
+#   cost grows faster than a translation unit's size (UNITY_GROUP in tests/mpc and tests/qp,
+#   allocation_tests below; session 16).
 function(rlmpc_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -33,12 +36,27 @@ endfunction()
 # rlmpc_count_allocations(<target>)
 #   For the executables that prove "allocates nothing": tests/support/allocation_counter.hpp
 #   counts every call of the C allocator that the executable makes, Eigen's included, through the
-#   linker's --wrap. The executable links the shared rlmpc_instances like every other target, so
-#   the proofs check the code the examples run. -fno-builtin-*: so that the compiler treats the
+#   linker's --wrap (the counting functions: tests/support/allocation_counter.cpp and their test,
+#   added here). The executable links the shared rlmpc_instances like every other target, so the
+#   proofs check the code the examples run. -fno-builtin-*: so that the compiler treats the
 #   allocation functions as ordinary calls and reads the count after them (see the header). GCC
 #   12 reports a false -Wmismatched-new-delete inside GoogleTest once the global operator
-#   new/delete are replaced in the same translation unit, so that one warning is off here only.
+#   new/delete are replaced in the executable, so that one warning is off here only.
 function(rlmpc_count_allocations target)
+  # The counting functions, in one translation unit with the counter's own test: that test needs
+  # the replaced operator new in sight, or g++ removes its new/delete pair as a whole (C++14
+  # allows that) and nothing reaches the counter.
+  set(counter ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/support/allocation_counter.cpp)
+  set(counter_test ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/support/test_allocation_counter.cpp)
+  target_sources(${target} PRIVATE ${counter} ${counter_test})
+  # g++ compiles the proofs' files one by one (the rest of the executable's unity file cost more
+  # than its files did separately: 195 against 141 s of CPU, g++ 12 -O2); clang keeps the one
+  # unity file (133 s against 170 s one by one, the sanitize preset). docs/architecture.md,
+  # "Build time".
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    set_source_files_properties(${counter} ${counter_test} PROPERTIES UNITY_GROUP allocation_counter)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD_MODE GROUP)
+  endif()
   foreach(symbol malloc calloc realloc aligned_alloc posix_memalign)
     target_link_options(${target} PRIVATE "LINKER:--wrap=${symbol}")
     target_compile_options(${target} PRIVATE -fno-builtin-${symbol})
@@ -64,18 +82,16 @@ add_custom_target(rlmpc_numerical_tests)
 add_dependencies(rlmpc_numerical_tests model_tests qp_tests mpc_tests nn_tests nn_gradient_tests_1
                  nn_gradient_tests_2 nn_gradient_tests_3 rl_tests reference_tests)
 
-# The allocation proofs of every module (docs/architecture.md, "Build time"): one executable,
-# compiled as one translation unit with the allocation counting of
-# tests/support/allocation_counter.hpp (which must not reach the other tests).
-# They instantiate the same QUBE controllers and networks (Mpc<4, 1, 50>, the DRMPC, the
-# 10-128-1 networks, the DDPG learners): seven executables compiled each of them again.
+# The allocation proofs of every module (docs/architecture.md, "Build time"): one executable
+# with the allocation counting of tests/support/allocation_counter.hpp (which must not reach the
+# other tests). Since they link the shared QUBE instantiations (rlmpc_instances) its files share
+# little else, and g++ compiles them one by one (rlmpc_count_allocations).
 # qp_test_support.cpp is compiled here again (see tests/qp/CMakeLists.txt for why it is not a
 # library).
 rlmpc_add_test(allocation_tests
   SOURCES qp/test_qp_allocation.cpp qp/qp_test_support.cpp mpc/test_mpc_allocation.cpp
           nn/test_allocation.cpp rl/test_ddpg_allocation.cpp control/test_nnmpc_allocation.cpp
           control/test_rlmpc_allocation.cpp io/test_loop_allocation.cpp
-          support/test_allocation_counter.cpp
   LABELS allocation)
 rlmpc_count_allocations(allocation_tests)
 
