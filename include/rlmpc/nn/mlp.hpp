@@ -149,13 +149,13 @@ constexpr bool fits_register_blocks() {
   return M % kProductRows<Scalar> == 0 && N % kProductCols<Scalar> == 0;
 }
 
-//
-// The inner loop is written in Eigen's packets with pmadd, not as `acc.col(c) += column * b`:
-// that expression is a multiply and an add, which g++ contracts into an FMA but clang (its
-// default -ffp-contract=on contracts within one source expression only) does not, so the
-// aarch64 build ran two instructions per multiply-add, and qemu-user two emulated operations;
-// and at clang -O1 (the sanitizer build) the expression's evaluators stayed out of line.
-// Where Eigen has no SIMD the packet is the scalar and pmadd is a * b + c, as before.
+// register_blocked_product's inner loop is written in Eigen's packets with pmadd, not as
+// `acc.col(c) += column * b`: that expression is a multiply and an add, which g++ contracts
+// into an FMA but clang (its default -ffp-contract=on contracts within one source expression
+// only) does not, so the aarch64 build ran two instructions per multiply-add, and qemu-user two
+// emulated operations; and at clang -O1 (the sanitizer build) the expression's evaluators
+// stayed out of line. Where Eigen has no SIMD the packet is the scalar and pmadd is a * b + c,
+// as before.
 template <typename Scalar, int M, int N, int K, int SK, int SN, typename Store>
 RLMPC_FLATTEN inline void register_blocked_product(const Scalar* a, const Scalar* b, const Store& store) noexcept {
   using Packet = typename Eigen::internal::packet_traits<Scalar>::type;
