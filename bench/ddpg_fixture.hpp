@@ -47,7 +47,7 @@ std::unique_ptr<Learner> filled_learner(const Settings& settings, int transition
 // instead of being reported as an update.
 template <typename BenchmarkState, typename Learner>
 void time_updates(BenchmarkState& state, Learner& learner) {
-  for (auto _ : state) {
+  for ([[maybe_unused]] auto _ : state) {
     const auto d = learner.update();
     if (d.status != rlmpc::DdpgStatus::Updated) {
       state.SkipWithError("the DDPG update did not take a step");
