@@ -30,7 +30,11 @@ set(prefix ${CMAKE_BINARY_DIR}/downstream/prefix)
 
 add_test(NAME downstream.install
   COMMAND ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix ${prefix})
-set_tests_properties(downstream.install PROPERTIES FIXTURES_SETUP rlmpc_installed)
+# COST: ctest starts the costliest tests first, and a fresh build has no measured times yet
+# (Testing/Temporary/CTestCostData.txt): find_package's consumer compiles an Mpc for about 20 s,
+# which otherwise started near the end of the suite and ran alone on one core. The install it
+# needs comes first.
+set_tests_properties(downstream.install PROPERTIES FIXTURES_SETUP rlmpc_installed COST 1000)
 
 add_test(NAME downstream.find_package
   COMMAND ${CMAKE_CTEST_COMMAND}
@@ -41,7 +45,7 @@ add_test(NAME downstream.find_package
                     -DRLMPC_README_SAMPLE=${RLMPC_README_SAMPLE}
                     -DRLMPC_EXPECTED_VERSION=${PROJECT_VERSION}
     --test-command consumer)
-set_tests_properties(downstream.find_package PROPERTIES FIXTURES_REQUIRED rlmpc_installed)
+set_tests_properties(downstream.find_package PROPERTIES FIXTURES_REQUIRED rlmpc_installed COST 900)
 
 add_test(NAME downstream.add_subdirectory
   COMMAND ${CMAKE_CTEST_COMMAND}
