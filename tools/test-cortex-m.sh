@@ -35,6 +35,8 @@ for mode in default strict; do
   [ "$mode" = strict ] && strict=ON
   cmake -S embedded/cortex-m -B "$out/target-$mode" -DCMAKE_TOOLCHAIN_FILE="$toolchain" \
     -DRLMPC_MCU_STRICT_FP=$strict > /dev/null
+  # (--ci builds no default host program: it reports the default target's work, not its values.)
+  [ $ci = 1 ] && [ $mode = default ] && continue
   cmake -S embedded/cortex-m -B "$out/host-$mode" -DRLMPC_MCU_STRICT_FP=$strict > /dev/null
 done
 programs=(closed_loops_all on_device_learning)
