@@ -40,8 +40,7 @@ cmake --build "$suite" -j2 --target rlmpc_numerical_tests
 # written by a run); a fresh build does not know them, and the emulator's four longest tests
 # (the DDPG learning tests: 20-43 s each under qemu-user, 0.1 s natively: every floating-point
 # operation is a call into qemu, 4.5-10 ns each: docs/embedded.md) could then run one after
-# another at the end of a -j2
-# run. Seed their cost when none is known.
+# another at the end of a -j2 run. Seed their cost when none is known.
 costs=$suite/Testing/Temporary/CTestCostData.txt
 if [ ! -f "$costs" ]; then
   mkdir -p "$(dirname "$costs")"
