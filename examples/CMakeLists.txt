@@ -1,10 +1,15 @@
-# Every example is one readable file (plus cli.hpp, their command lines: CLI11 with strict
+# Every example is one readable file (plus cli.hpp and cli.cpp, their command lines: CLI11 with strict
 # numbers, ranges, checked paths and one error-to-exit-code wrapper; train_rlmpc keeps its ~45
 # flags in train_rlmpc_flags.hpp and its printing in train_rlmpc_report.hpp), built with the project's
 # optimisation flags (-O3, and -march=native when RLMPC_NATIVE) because their timing and cost
 # figures are quoted in docs/. CLI11 (header-only, Debian libcli11-dev, tools/install-deps.sh) is
 # the examples' dependency only: the library target rlmpc never links it.
 find_package(CLI11 CONFIG REQUIRED)
+# CLI11 is header-only and costs ~7 s of compile in every file that includes it; only cli.cpp
+# does, compiled once (at -O2: parsing a command line is not where the examples' time goes).
+add_library(rlmpc_example_cli STATIC cli.cpp)
+rlmpc_project_target(rlmpc_example_cli)
+target_link_libraries(rlmpc_example_cli PRIVATE CLI11::CLI11)
 # Largest compile first (make starts them in this order; on 2 cores a large one started last
 # runs alone at the end of the build: docs/architecture.md, "Build time").
 set(RLMPC_EXAMPLES train_rlmpc double_integrator train_nnmpc qube_model pendulum_compare
@@ -13,7 +18,7 @@ foreach(example ${RLMPC_EXAMPLES})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${example}.cpp)
     add_executable(${example} ${example}.cpp)
     rlmpc_project_target(${example} OPTIMIZED)
-    target_link_libraries(${example} PRIVATE CLI11::CLI11)
+    target_link_libraries(${example} PRIVATE rlmpc_example_cli)
     target_compile_definitions(${example} PRIVATE
       RLMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endif()

@@ -130,9 +130,9 @@ int compare() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app("rlmpc on a second plant, a cart on a rail (double integrator): MPC and DRMPC track a "
-               "square wave of position for 5 s (docs/new-plant.md). No flags.",
-               "double_integrator");
-  rlmpc_examples::configure(app);
-  return rlmpc_examples::run(app, argc, argv, compare);
+  rlmpc_examples::CommandLine cli(
+      "rlmpc on a second plant, a cart on a rail (double integrator): MPC and DRMPC track a "
+      "square wave of position for 5 s (docs/new-plant.md). No flags.",
+      "double_integrator");
+  return cli.run(argc, argv, compare);
 }

@@ -100,24 +100,23 @@ int run_loop(const Options& o) {
 
 int main(int argc, char** argv) {
   Options o;
-  CLI::App app("Runs a controller through the PlantIo concept against the simulated QUBE-Servo 2 in real "
-               "time (Ts = 10 ms, 50 ms watchdog) and prints the step timing, the stop reason and J_ac. "
-               "Exit 1 when the loop stopped before the end (the reason is printed).",
-               "hardware_loop");
-  rlmpc_examples::configure(app);
-  using rlmpc_examples::add_number;
+  rlmpc_examples::CommandLine cli(
+      "Runs a controller through the PlantIo concept against the simulated QUBE-Servo 2 in real "
+      "time (Ts = 10 ms, 50 ms watchdog) and prints the step timing, the stop reason and J_ac. "
+      "Exit 1 when the loop stopped before the end (the reason is printed).",
+      "hardware_loop");
   using rlmpc_examples::closed;
-  add_number(app, "--seconds", o.seconds, "run length [s] (14: the paper's 7-14 s J_ac window)",
-             closed(0.01, kMaxSeconds));
-  rlmpc_examples::add_choice(app, "--policy", o.policy, {{"mpc", "mpc"}, {"drmpc", "drmpc"}},
-                             "controller: the paper's MPC or the downsampled-reference DRMPC");
-  rlmpc_examples::add_choice(app, "--profile", o.profile, {{"lab", "lab"}, {"nominal", "nominal"}},
-                             "simulated plant: the lab mismatch profile or the nominal model");
-  add_number(app, "--amplitude", o.amplitude, "reference A sin(t) [rad] (the arm's soft limit is 1.5)",
-             closed(0.0, 1.5));
-  add_number(app, "--max-misses", o.max_misses, "deadline misses tolerated before the safe stop",
-             closed(0, 1000000));
-  add_number(app, "--spin-us", o.spin_us, "busy-wait the last US microseconds of each 10 ms period (less jitter)",
-             closed(0.0, 10000.0));
-  return rlmpc_examples::run(app, argc, argv, [&] { return run_loop(o); });
+  cli.add_number("--seconds", o.seconds, "run length [s] (14: the paper's 7-14 s J_ac window)",
+                 closed(0.01, kMaxSeconds));
+  cli.add_choice("--policy", o.policy, {{"mpc", "mpc"}, {"drmpc", "drmpc"}},
+                 "controller: the paper's MPC or the downsampled-reference DRMPC");
+  cli.add_choice("--profile", o.profile, {{"lab", "lab"}, {"nominal", "nominal"}},
+                 "simulated plant: the lab mismatch profile or the nominal model");
+  cli.add_number("--amplitude", o.amplitude, "reference A sin(t) [rad] (the arm's soft limit is 1.5)",
+                 closed(0.0, 1.5));
+  cli.add_number("--max-misses", o.max_misses, "deadline misses tolerated before the safe stop",
+                 closed(0, 1000000));
+  cli.add_number("--spin-us", o.spin_us, "busy-wait the last US microseconds of each 10 ms period (less jitter)",
+                 closed(0.0, 10000.0));
+  return cli.run(argc, argv, [&] { return run_loop(o); });
 }

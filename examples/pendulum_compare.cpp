@@ -228,19 +228,19 @@ int main(int argc, char** argv) {
   Options options;
   std::string out = options.out.string();
   bool no_csv = false;
-  CLI::App app("Table II analog: MPC, DRMPC and NNMPC on the linear and the nonlinear QUBE-Servo 2 "
-               "(sin(t), 0.8 sin(t), sin(2t)), then the paper-scale table; CSV trajectories.",
-               "pendulum_compare");
-  rlmpc_examples::configure(app);
-  app.add_option("--out", out, "directory of the CSV trajectories (created if its parent exists)")->type_name("DIR");
-  rlmpc_examples::add_number(app, "--seconds", options.seconds,
-                             "simulated time and J_ac window [0, T] of table 1 [s]",
-                             rlmpc_examples::closed(0.01, kMaxSeconds));
-  app.add_flag("--no-csv", no_csv, "write no CSV files");
-  return rlmpc_examples::run(app, argc, argv, [&] {
+  rlmpc_examples::CommandLine cli(
+      "Table II analog: MPC, DRMPC and NNMPC on the linear and the nonlinear QUBE-Servo 2 "
+      "(sin(t), 0.8 sin(t), sin(2t)), then the paper-scale table; CSV trajectories.",
+      "pendulum_compare");
+  cli.add_text("--out", out, "directory of the CSV trajectories (created if its parent exists)", "DIR");
+  cli.add_number("--seconds", options.seconds,
+                 "simulated time and J_ac window [0, T] of table 1 [s]",
+                 rlmpc_examples::closed(0.01, kMaxSeconds));
+  cli.add_flag("--no-csv", no_csv, "write no CSV files");
+  return cli.run(argc, argv, [&] {
     options.out = out;
     options.csv = !no_csv;
-    if (options.csv) rlmpc_examples::require_output_directory(app, "--out", options.out);  // before any work
+    if (options.csv) rlmpc_examples::require_output_directory(cli, "--out", options.out);  // before any work
     return compare(options);
   });
 }

@@ -69,11 +69,11 @@ int print_model(bool fuller) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app("Prints the QUBE-Servo 2 linearisation A_s, B_s, its exact ZOH discretisation A, B at "
-               "Ts = 0.01 s and the eigenvalues.",
-               "qube_model");
-  rlmpc_examples::configure(app);
+  rlmpc_examples::CommandLine cli(
+      "Prints the QUBE-Servo 2 linearisation A_s, B_s, its exact ZOH discretisation A, B at "
+      "Ts = 0.01 s and the eigenvalues.",
+      "qube_model");
   bool fuller = false;
-  app.add_flag("--fuller", fuller, "J_r also counts the pendulum mass at the arm tip (default: Quanser script)");
-  return rlmpc_examples::run(app, argc, argv, [&] { return print_model(fuller); });
+  cli.add_flag("--fuller", fuller, "J_r also counts the pendulum mass at the arm tip (default: Quanser script)");
+  return cli.run(argc, argv, [&] { return print_model(fuller); });
 }

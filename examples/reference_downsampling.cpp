@@ -76,17 +76,16 @@ int illustrate_both(const std::filesystem::path& out, double start) {
 int main(int argc, char** argv) {
   std::string out_flag = "build/results";
   double start = 0.3;
-  CLI::App app("The paper's Figure 3: one reference window downsampled to C = 6 points and regenerated "
-               "(linear, cubic); writes <out>/downsampling_{sine,square}.csv.",
-               "reference_downsampling");
-  rlmpc_examples::configure(app);
-  app.add_option("--out", out_flag, "directory of the CSV files (created if its parent exists)")
-      ->type_name("DIR");
-  rlmpc_examples::add_number(app, "--start", start, "start time of the window [s]",
-                             rlmpc_examples::closed(0.0, 1000.0));
-  return rlmpc_examples::run(app, argc, argv, [&] {
+  rlmpc_examples::CommandLine cli(
+      "The paper's Figure 3: one reference window downsampled to C = 6 points and regenerated "
+      "(linear, cubic); writes <out>/downsampling_{sine,square}.csv.",
+      "reference_downsampling");
+  cli.add_text("--out", out_flag, "directory of the CSV files (created if its parent exists)", "DIR");
+  cli.add_number("--start", start, "start time of the window [s]",
+                 rlmpc_examples::closed(0.0, 1000.0));
+  return cli.run(argc, argv, [&] {
     const std::filesystem::path out = out_flag;
-    rlmpc_examples::require_output_directory(app, "--out", out);  // before any work
+    rlmpc_examples::require_output_directory(cli, "--out", out);  // before any work
     return illustrate_both(out, start);
   });
 }

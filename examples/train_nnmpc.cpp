@@ -227,20 +227,20 @@ int train(const Options& options) {
 
 int main(int argc, char** argv) {
   Options o;
-  CLI::App app("Builds the paper's NNMPC: DRMPC data (random samples, rollouts, DAgger), the 10-128-1 fit, "
-               "the weight file, then a closed-loop check against the MPC on Table II's references.",
-               "train_nnmpc");
-  rlmpc_examples::configure(app);
-  auto* full = app.add_flag("--full", o.full, "the run that produced the shipped weights (default: a short run for CI)");
-  app.add_flag("--smoke", o.smoke, "every stage on a tiny dataset, seconds (the network is not usable): for tests")
-      ->excludes(full);
-  app.add_flag("--ship", o.ship, "also write examples/weights/nnmpc_qube_float.{rlw,hpp} in the source tree")
-      ->excludes("--smoke");
-  app.add_flag("--quiet", o.quiet, "no per-epoch progress lines");
-  app.add_option("--out", o.out, "weight file to write (never the shipped one)")->type_name("FILE");
-  rlmpc_examples::add_number(app, "--seed", o.seed, "seed of the data, the split and the initialisation",
-                             rlmpc_examples::closed<std::uint64_t>(0, std::numeric_limits<std::uint64_t>::max()));
-  return rlmpc_examples::run(app, argc, argv, [&] {
+  rlmpc_examples::CommandLine cli(
+      "Builds the paper's NNMPC: DRMPC data (random samples, rollouts, DAgger), the 10-128-1 fit, "
+      "the weight file, then a closed-loop check against the MPC on Table II's references.",
+      "train_nnmpc");
+  cli.add_flag("--full", o.full, "the run that produced the shipped weights (default: a short run for CI)");
+  cli.add_flag("--smoke", o.smoke, "every stage on a tiny dataset, seconds (the network is not usable): for tests");
+  cli.add_flag("--ship", o.ship, "also write examples/weights/nnmpc_qube_float.{rlw,hpp} in the source tree");
+  cli.excludes("--smoke", "--full");
+  cli.excludes("--ship", "--smoke");
+  cli.add_flag("--quiet", o.quiet, "no per-epoch progress lines");
+  cli.add_text("--out", o.out, "weight file to write (never the shipped one)", "FILE");
+  cli.add_number("--seed", o.seed, "seed of the data, the split and the initialisation",
+                 rlmpc_examples::closed<std::uint64_t>(0, std::numeric_limits<std::uint64_t>::max()));
+  return cli.run(argc, argv, [&] {
     // Every output is checked before the training, which would otherwise be lost at the end.
     rlmpc_examples::require_output_file(o.out, "--out");
     if (o.ship) {

@@ -121,21 +121,21 @@ int train_or_evaluate(const Options& o, bool stand_in) {
 int main(int argc, char** argv) {
   Options o;
   Switches w;
-  CLI::App app("The paper's RLMPC training (Algorithm 1): critic pre-training on the nominal model, transfer "
-               "to the simulated lab plant; --evaluate: the Table III analog. Exit 1 when a run faulted.",
-               "train_rlmpc");
-  rlmpc_examples::configure(app);
-  app.get_formatter()->column_width(40);
-  add_flags(app, o, w);
-  return rlmpc_examples::run(app, argc, argv, [&] {
-    finish(app, o, w);
+  rlmpc_examples::CommandLine cli(
+      "The paper's RLMPC training (Algorithm 1): critic pre-training on the nominal model, transfer "
+      "to the simulated lab plant; --evaluate: the Table III analog. Exit 1 when a run faulted.",
+      "train_rlmpc");
+  cli.set_column_width(40);
+  add_flags(cli, o, w);
+  return cli.run(argc, argv, [&] {
+    finish(cli, o, w);
     if (w.print_config) {
       // With the stand-in, no NNMPC file (so that the printed settings read back without a conflict).
-      if (w.stand_in) app.get_option("--nnmpc")->default_function([] { return std::string(); });
-      std::fputs(rlmpc_examples::settings_text(app).c_str(), stdout);
+      if (w.stand_in) cli.clear_default("--nnmpc");
+      std::fputs(cli.settings_text().c_str(), stdout);
       return 0;
     }
-    rlmpc_examples::require_output_directory(app, "--out", o.out);  // before any work
+    rlmpc_examples::require_output_directory(cli, "--out", o.out);  // before any work
     return train_or_evaluate(o, w.stand_in);
   });
 }

@@ -66,110 +66,106 @@ struct Switches {
 };
 
 // Every flag, with its description, default and range (the config file uses the same names).
-inline void add_flags(CLI::App& app, Options& o, Switches& w) {
-  using rlmpc_examples::add_number;
+inline void add_flags(rlmpc_examples::CommandLine& cli, Options& o, Switches& w) {
   using rlmpc_examples::closed;
   using rlmpc_examples::left_open;
   using rlmpc_examples::Infinity;
-  app.set_config("--config", "", "read the flags below from a TOML/INI file (key = value, the flag names "
-                 "without --; examples/config/table3.toml); the command line wins")
-      ->type_name("FILE");
-  app.allow_config_extras(CLI::config_extras_mode::error);
-  app.add_flag("--print-config", w.print_config, "print the settings (TOML, usable as --config) and exit")
-      ->configurable(false);
-  app.add_flag("--evaluate", o.evaluate, "the Table III analog: MPC, offset-free MPC, NNMPC and both RL architectures on 5 amplitudes");
-  rlmpc_examples::add_choice(app, "--arch", o.arch, {{"warm", Arch::WarmStartRl}, {"plus", Arch::RlPlusMpc}},
-                             "architecture trained (not with --evaluate, which trains both)");
-  rlmpc_examples::add_choice(app, "--plant", o.plant, {{"lab", std::string("lab")}, {"heavy", std::string("heavy")}},
-                             "the real world of the lab phase and every evaluation: lab (the tuned-on profile) or "
-                             "heavy (+15 % pendulum mass, more friction, 2 samples of delay; io/lab_profile.hpp)");
-  app.add_flag("--full", w.full, "the paper's run: 50 simulation + 300 lab episodes (unless given)");
-  add_number(app, "--episodes", o.run.lab_episodes, "lab episodes (7 s each)", closed(1, kMaxEpisodes));
-  add_number(app, "--pretrain", o.run.pretrain_episodes, "simulation episodes of critic pre-training", closed(0, kMaxEpisodes));
-  add_number(app, "--seed", o.seed, "seed of a training run",
-             closed<std::uint64_t>(0, std::numeric_limits<std::uint64_t>::max()));
-  add_number(app, "--seeds", o.table.seeds, "--evaluate: training runs per architecture", closed(1, kMaxSeeds));
-  add_number(app, "--first-seed", o.table.first_seed, "--evaluate: the seeds are first-seed .. first-seed + seeds - 1",
-             closed(0, 1000000000));
-  app.add_option("--out", w.out, "directory of the CSV and weight files (created if its parent exists)")
-      ->type_name("DIR");
-  app.add_option("--nnmpc", w.nnmpc, "the NNMPC weight file (10-128-1 float network)")->type_name("FILE");
-  app.add_flag("--stand-in-nnmpc", w.stand_in, "use an LQR tracking law written as a 10-128-1 network instead "
+  cli.add_config_file("--config", "read the flags below from a TOML/INI file (key = value, the flag names "
+                      "without --; examples/config/table3.toml); the command line wins");
+  cli.add_flag("--print-config", w.print_config, "print the settings (TOML, usable as --config) and exit");
+  cli.not_configurable("--print-config");
+  cli.add_flag("--evaluate", o.evaluate, "the Table III analog: MPC, offset-free MPC, NNMPC and both RL architectures on 5 amplitudes");
+  cli.add_choice("--arch", o.arch, {{"warm", Arch::WarmStartRl}, {"plus", Arch::RlPlusMpc}},
+                 "architecture trained (not with --evaluate, which trains both)");
+  cli.add_choice("--plant", o.plant, {{"lab", std::string("lab")}, {"heavy", std::string("heavy")}},
+                 "the real world of the lab phase and every evaluation: lab (the tuned-on profile) or "
+                 "heavy (+15 % pendulum mass, more friction, 2 samples of delay; io/lab_profile.hpp)");
+  cli.add_flag("--full", w.full, "the paper's run: 50 simulation + 300 lab episodes (unless given)");
+  cli.add_number("--episodes", o.run.lab_episodes, "lab episodes (7 s each)", closed(1, kMaxEpisodes));
+  cli.add_number("--pretrain", o.run.pretrain_episodes, "simulation episodes of critic pre-training", closed(0, kMaxEpisodes));
+  cli.add_number("--seed", o.seed, "seed of a training run",
+                 closed<std::uint64_t>(0, std::numeric_limits<std::uint64_t>::max()));
+  cli.add_number("--seeds", o.table.seeds, "--evaluate: training runs per architecture", closed(1, kMaxSeeds));
+  cli.add_number("--first-seed", o.table.first_seed, "--evaluate: the seeds are first-seed .. first-seed + seeds - 1",
+                 closed(0, 1000000000));
+  cli.add_text("--out", w.out, "directory of the CSV and weight files (created if its parent exists)", "DIR");
+  cli.add_text("--nnmpc", w.nnmpc, "the NNMPC weight file (10-128-1 float network)", "FILE");
+  cli.add_flag("--stand-in-nnmpc", w.stand_in, "use an LQR tracking law written as a 10-128-1 network instead "
                "of an NNMPC file (not with --nnmpc)");
-  app.add_flag("--quiet", o.quiet, "no per-episode lines (--evaluate: no progress lines on stderr)");
-  add_number(app, "--progress-every", o.progress_every, "--evaluate: a progress line on stderr every N episodes (0: none)",
-             closed(0, kMaxEpisodes));
-  rlmpc_examples::add_choice(app, "--base", w.base,
-                             {{"nnmpc", std::string("nnmpc")}, {"offset-free", std::string("offset-free")}},
-                             "RL + MPC's base input: the NNMPC (the paper) or the offset-free MPC (RL on top of it)");
+  cli.add_flag("--quiet", o.quiet, "no per-episode lines (--evaluate: no progress lines on stderr)");
+  cli.add_number("--progress-every", o.progress_every, "--evaluate: a progress line on stderr every N episodes (0: none)",
+                 closed(0, kMaxEpisodes));
+  cli.add_choice("--base", w.base,
+                 {{"nnmpc", std::string("nnmpc")}, {"offset-free", std::string("offset-free")}},
+                 "RL + MPC's base input: the NNMPC (the paper) or the offset-free MPC (RL on top of it)");
   // The offset-free MPC (the row of --evaluate, and --base offset-free; rlmpc::qube_offset_free_settings).
-  add_number(app, "--of-state-noise", w.of_state_noise, "offset-free MPC: Kalman W of the states (x I)",
-             left_open(0.0, 1e6));
-  add_number(app, "--of-disturbance-noise", w.of_disturbance_noise, "offset-free MPC: Kalman W of the input disturbance",
-             left_open(0.0, 1e6));
-  add_number(app, "--of-measurement-noise", w.of_measurement_noise, "offset-free MPC: Kalman V of the measured state (x I)",
-             left_open(0.0, 1e6));
+  cli.add_number("--of-state-noise", w.of_state_noise, "offset-free MPC: Kalman W of the states (x I)",
+                 left_open(0.0, 1e6));
+  cli.add_number("--of-disturbance-noise", w.of_disturbance_noise, "offset-free MPC: Kalman W of the input disturbance",
+                 left_open(0.0, 1e6));
+  cli.add_number("--of-measurement-noise", w.of_measurement_noise, "offset-free MPC: Kalman V of the measured state (x I)",
+                 left_open(0.0, 1e6));
   // The learner.
-  app.add_flag("--ddpg", w.ddpg, "plain DDPG instead of TD3 (twin critics, smoothing, delayed actor)");
-  add_number(app, "--critic", o.run.critic_layers, "hidden layers of the critic (1x128 or 2x128)", closed(1, 2));
-  add_number(app, "--actor-lr", o.run.actor_lr, "Adam step of the RL + MPC actor in the lab", closed(0.0f, 1.0f));
-  add_number(app, "--warm-actor-lr", o.run.warm_actor_lr, "Adam step of the Warm Start RL actor in the lab", closed(0.0f, 1.0f));
-  add_number(app, "--critic-lr", o.run.critic_lr, "Adam step of the critic(s)", left_open(0.0f, 1.0f));
-  add_number(app, "--tau", o.run.tau, "soft target update factor", left_open(0.0f, 1.0f));
-  add_number(app, "--reward-scale", o.run.reward_scale, "rewards are stored times this (critic scale)", left_open(0.0f, 1000.0f));
-  add_number(app, "--anchor", o.run.anchor, "Warm Start RL: weight of the actor's anchor to the NNMPC (0: off)",
-             closed(0.0f, 1e6f));
-  add_number(app, "--plus-anchor", o.run.plus_anchor, "RL + MPC: weight of the anchor to the initial correction",
-             closed(0.0f, 1e6f));
-  add_number(app, "--actor-lr-decay", o.run.checkpoint.actor_lr_decay, "actor step lr / (1 + episode / T) (0: constant)",
-             closed(0.0, 1e9));
-  add_number(app, "--updates-per-step", o.run.updates_per_step, "learner updates per control step (0: no learning)",
-             closed(0, 100));
-  app.add_flag("--denormals", w.denormals, "keep IEEE subnormals (default: flushed to zero, x86 FTZ/DAZ)");
+  cli.add_flag("--ddpg", w.ddpg, "plain DDPG instead of TD3 (twin critics, smoothing, delayed actor)");
+  cli.add_number("--critic", o.run.critic_layers, "hidden layers of the critic (1x128 or 2x128)", closed(1, 2));
+  cli.add_number("--actor-lr", o.run.actor_lr, "Adam step of the RL + MPC actor in the lab", closed(0.0f, 1.0f));
+  cli.add_number("--warm-actor-lr", o.run.warm_actor_lr, "Adam step of the Warm Start RL actor in the lab", closed(0.0f, 1.0f));
+  cli.add_number("--critic-lr", o.run.critic_lr, "Adam step of the critic(s)", left_open(0.0f, 1.0f));
+  cli.add_number("--tau", o.run.tau, "soft target update factor", left_open(0.0f, 1.0f));
+  cli.add_number("--reward-scale", o.run.reward_scale, "rewards are stored times this (critic scale)", left_open(0.0f, 1000.0f));
+  cli.add_number("--anchor", o.run.anchor, "Warm Start RL: weight of the actor's anchor to the NNMPC (0: off)",
+                 closed(0.0f, 1e6f));
+  cli.add_number("--plus-anchor", o.run.plus_anchor, "RL + MPC: weight of the anchor to the initial correction",
+                 closed(0.0f, 1e6f));
+  cli.add_number("--actor-lr-decay", o.run.checkpoint.actor_lr_decay, "actor step lr / (1 + episode / T) (0: constant)",
+                 closed(0.0, 1e9));
+  cli.add_number("--updates-per-step", o.run.updates_per_step, "learner updates per control step (0: no learning)",
+                 closed(0, 100));
+  cli.add_flag("--denormals", w.denormals, "keep IEEE subnormals (default: flushed to zero, x86 FTZ/DAZ)");
   // Safety.
-  add_number(app, "--lookahead", o.run.lookahead, "soft-range lookahead [s] (0: the paper's table)", closed(0.0f, 1.0f));
-  app.add_flag("--no-shield", w.no_shield, "no recovery shield");
-  add_number(app, "--shield-horizon", o.run.shield_horizon, "prediction horizon of the shield [steps]", closed(1, 1000));
-  add_number(app, "--shield-alpha", o.run.shield_alpha, "alpha limit of the shield's fallback prediction [rad] (hard limit 0.5)",
-             left_open(0.0f, 0.5f));
-  add_number(app, "--shield-theta", o.run.shield_theta, "theta limit of the shield's fallback prediction [rad] (hard limit 2)",
-             left_open(0.0f, 2.0f));
-  app.add_flag("--shield-linear", w.shield_linear, "the shield predicts with the linear model A, B (default: nonlinear)");
-  add_number(app, "--recovery-rate", o.run.recovery_rate, "rate of the recovery reference [rad/s] (inf: the paper's reset)",
-             left_open(0.0f, std::numeric_limits<float>::infinity()), Infinity::Allowed);
-  app.add_flag("--trace", o.trace, "print the last plant states before a fault or a soft violation");
+  cli.add_number("--lookahead", o.run.lookahead, "soft-range lookahead [s] (0: the paper's table)", closed(0.0f, 1.0f));
+  cli.add_flag("--no-shield", w.no_shield, "no recovery shield");
+  cli.add_number("--shield-horizon", o.run.shield_horizon, "prediction horizon of the shield [steps]", closed(1, 1000));
+  cli.add_number("--shield-alpha", o.run.shield_alpha, "alpha limit of the shield's fallback prediction [rad] (hard limit 0.5)",
+                 left_open(0.0f, 0.5f));
+  cli.add_number("--shield-theta", o.run.shield_theta, "theta limit of the shield's fallback prediction [rad] (hard limit 2)",
+                 left_open(0.0f, 2.0f));
+  cli.add_flag("--shield-linear", w.shield_linear, "the shield predicts with the linear model A, B (default: nonlinear)");
+  cli.add_number("--recovery-rate", o.run.recovery_rate, "rate of the recovery reference [rad/s] (inf: the paper's reset)",
+                 left_open(0.0f, std::numeric_limits<float>::infinity()), Infinity::Allowed);
+  cli.add_flag("--trace", o.trace, "print the last plant states before a fault or a soft violation");
   // Selection of the deployed actor and rollback.
-  rlmpc_examples::add_choice(app, "--select", o.run.checkpoint.selection,
-                             {{"eval", Selection::Evaluation}, {"return", Selection::Return}, {"last", Selection::Last}},
-                             "deployed actor: lowest evaluation cost, best 10-episode return, or the last");
-  app.add_flag("--keep-last", w.keep_last, "the same as --select last");
-  add_number(app, "--eval-every", o.run.checkpoint.eval_every, "--select eval: lab episodes between two evaluations",
-             closed(1, kMaxEpisodes));
-  add_number(app, "--eval-phase", o.run.checkpoint.eval_phase, "phase of the first evaluation episode's sin reference [rad]",
-             closed(-7.0, 7.0));
-  add_number(app, "--eval-phases", o.run.checkpoint.eval_phases, "evaluation episodes per evaluation (phases spread over the period)",
-             closed(1, 100));
-  add_number(app, "--revert", o.run.checkpoint.revert, "RL + MPC: roll back when an evaluation costs > (1 + F) x the best (0: never)",
-             closed(0.0, 100.0));
-  add_number(app, "--warm-revert", o.run.checkpoint.warm_revert, "the same for Warm Start RL (0: never)", closed(0.0, 100.0));
-  add_number(app, "--revert-lr", o.run.checkpoint.revert_lr, "the actor's step is multiplied by G at each rollback",
-             left_open(0.0, 1.0));
-  app.add_flag("--trace-eval", o.trace_eval, "print every evaluation's cost");
-  rlmpc_examples::add_numbers(app, "--trace-amplitude", o.trace_amplitudes,
-                              "with --trace-eval, also print J on A sin(t) (repeatable)", closed(0.0, 1.5));
+  cli.add_choice("--select", o.run.checkpoint.selection,
+                 {{"eval", Selection::Evaluation}, {"return", Selection::Return}, {"last", Selection::Last}},
+                 "deployed actor: lowest evaluation cost, best 10-episode return, or the last");
+  cli.add_flag("--keep-last", w.keep_last, "the same as --select last");
+  cli.add_number("--eval-every", o.run.checkpoint.eval_every, "--select eval: lab episodes between two evaluations",
+                 closed(1, kMaxEpisodes));
+  cli.add_number("--eval-phase", o.run.checkpoint.eval_phase, "phase of the first evaluation episode's sin reference [rad]",
+                 closed(-7.0, 7.0));
+  cli.add_number("--eval-phases", o.run.checkpoint.eval_phases, "evaluation episodes per evaluation (phases spread over the period)",
+                 closed(1, 100));
+  cli.add_number("--revert", o.run.checkpoint.revert, "RL + MPC: roll back when an evaluation costs > (1 + F) x the best (0: never)",
+                 closed(0.0, 100.0));
+  cli.add_number("--warm-revert", o.run.checkpoint.warm_revert, "the same for Warm Start RL (0: never)", closed(0.0, 100.0));
+  cli.add_number("--revert-lr", o.run.checkpoint.revert_lr, "the actor's step is multiplied by G at each rollback",
+                 left_open(0.0, 1.0));
+  cli.add_flag("--trace-eval", o.trace_eval, "print every evaluation's cost");
+  cli.add_numbers("--trace-amplitude", o.trace_amplitudes,
+                  "with --trace-eval, also print J on A sin(t) (repeatable)", closed(0.0, 1.5));
 }
 
 // The settings after parsing: the switches applied, --full's episode counts where not given.
-inline void finish(const CLI::App& app, Options& o, const Switches& w) {
-  if (w.stand_in && app.count("--nnmpc") > 0 && !w.nnmpc.empty()) {  // (--print-config writes nnmpc = "")
+inline void finish(const rlmpc_examples::CommandLine& cli, Options& o, const Switches& w) {
+  if (w.stand_in && cli.count("--nnmpc") > 0 && !w.nnmpc.empty()) {  // (--print-config writes nnmpc = "")
     throw rlmpc_examples::UsageError("--stand-in-nnmpc: not with --nnmpc (which NNMPC is meant?)");
   }
   if (w.base == "offset-free" && o.arch == Arch::WarmStartRl && !o.evaluate) {
     throw rlmpc_examples::UsageError("--base offset-free: the base input of RL + MPC; not with --arch warm "
                                      "(Warm Start RL's actor drives the plant alone)");
   }
-  if (w.full && app.count("--episodes") == 0) o.run.lab_episodes = 300;
-  if (w.full && app.count("--pretrain") == 0) o.run.pretrain_episodes = 50;
+  if (w.full && cli.count("--episodes") == 0) o.run.lab_episodes = 300;
+  if (w.full && cli.count("--pretrain") == 0) o.run.pretrain_episodes = 50;
   if (w.ddpg) o.run.td3 = false;
   if (w.no_shield) o.run.shield = false;
   if (w.shield_linear) o.run.shield_nonlinear = false;
