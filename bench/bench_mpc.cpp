@@ -11,8 +11,11 @@
 // passes, and each as a multiple of that step's FLOP floor at this process's double FMA peak
 // (x_floor_*; flop_count.hpp has the counts); the same for the steps that call the solver
 // (solver_*), the time per working-set change (per_change_us, its floor multiple, and the
-// fitted marginal cost per_change_slope_us); mean and max QP iterations, the share of steps with
-// active state rows / input bounds; FLOP and peak_share of the whole pass.
+// fitted marginal cost per_change_slope_us); each step's own time (its fastest pass: the replays
+// repeat the same work, so a preemption, which enters max_us, does not enter these unless it hits
+// the step in every pass): own_median_us, own_p99_us, own_max_us and their ratios, also for the
+// solver steps (solver_own_*); mean and max QP iterations, the share of steps with active state
+// rows / input bounds; FLOP and peak_share of the whole pass.
 //
 //   ./bench_mpc --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
@@ -97,7 +100,7 @@ void replay(benchmark::State& state, Scenario s, bool cold = false, int cap = 0)
     state.SetIterationTime(pass * 1e-6);
   }
   const bool floors = rlmpc_bench::IsMpc<Controller>::value;
-  rlmpc_bench::step_counters(state, std::move(samples), peak, true);
+  rlmpc_bench::step_counters(state, std::move(samples), peak, true, "", kSteps);
   if (floors) {
     rlmpc_bench::flop_counters(state, flops / static_cast<double>(state.iterations()), peak);
   }

@@ -149,10 +149,39 @@ StepSample timed_step(Controller& c, const typename Controller::State& x,
 // marginal cost of one change, without the step's fixed work) and per_change_slope_x_floor = that
 // / the floor of one change. A preempted step (the machine is shared) enters every figure: read
 // the max and the slope with that in mind.
+// With `steps_per_pass` (samples holding whole passes of the same replayed steps, which repeat
+// the same work in every pass), also each step's own time: its fastest pass, which a preemption
+// does not enter unless it hits that step in every pass:
+//   own_median_us, own_p99_us, own_max_us       over the steps' own times (one per step)
+//   own_p99_over_median, own_max_over_median
+//   solver_own_*                                the same over the steps that called the solver
 inline void step_counters(benchmark::State& state, std::vector<StepSample> samples, double peak_gflops,
-                          bool solver_detail, const char* prefix = "") {
+                          bool solver_detail, const char* prefix = "", int steps_per_pass = 0) {
   const std::string p = prefix;
   auto put = [&](const std::string& name, double v) { state.counters[p + name] = v; };
+  const auto per_pass = static_cast<std::size_t>(steps_per_pass);
+  if (per_pass > 0 && samples.size() >= 2 * per_pass) {
+    std::vector<StepSample> own(samples.begin(), samples.begin() + static_cast<std::ptrdiff_t>(per_pass));
+    const std::size_t whole = samples.size() / per_pass * per_pass;
+    for (std::size_t i = per_pass; i < whole; ++i) own[i % per_pass].us = std::min(own[i % per_pass].us, samples[i].us);
+    auto own_times = [&](const std::string& tag, bool solver_only) {
+      std::vector<double> t;
+      for (const auto& s : own) {
+        if (!solver_only || s.solver) t.push_back(s.us);
+      }
+      if (t.empty()) return;
+      std::sort(t.begin(), t.end());
+      const double median = t[(t.size() - 1) / 2];
+      const double p99 = t[static_cast<std::size_t>(0.99 * static_cast<double>(t.size() - 1))];
+      put(tag + "own_median_us", median);
+      put(tag + "own_p99_us", p99);
+      put(tag + "own_max_us", t.back());
+      put(tag + "own_p99_over_median", p99 / median);
+      put(tag + "own_max_over_median", t.back() / median);
+    };
+    own_times("", false);
+    if (solver_detail) own_times("solver_", true);
+  }
   auto quantiles = [&](const std::string& tag, std::vector<StepSample> v) {
     if (v.empty()) return;
     auto q = [&](const std::vector<double>& x, double f) {
