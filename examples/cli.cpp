@@ -147,8 +147,6 @@ void CommandLine::set_column_width(std::size_t width) { parser_->app.get_formatt
 
 std::size_t CommandLine::count(const std::string& name) const { return parser_->app.count(name); }
 
-const std::string& CommandLine::name() const { return parser_->app.get_name(); }
-
 std::string CommandLine::settings_text() {
   for (CLI::Option* option : parser_->app.get_options()) option->capture_default_str();
   return parser_->app.config_to_str(true, false);

@@ -185,7 +185,6 @@ class CommandLine {
 
   // How often `name` was given (0: its default stands).
   std::size_t count(const std::string& name) const;
-  const std::string& name() const;
 
   // The settings as a TOML config file (readable by the config flag): every flag's current value,
   // the defaults refreshed from their targets (so that values derived after parsing show).
