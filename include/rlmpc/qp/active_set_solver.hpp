@@ -62,6 +62,16 @@ using QpMatrixStorage = std::conditional_t<
          EIGEN_STACK_ALLOCATION_LIMIT),
     Eigen::Matrix<Scalar, Rows, Cols>, Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>>;
 
+// Eigen's packet width for Scalar in this build (1 where it does not vectorize: the Cortex-M
+// build), and a row count rounded up to whole packets (Dynamic stays Dynamic).
+template <typename Scalar>
+inline constexpr int kPacketLanes =
+    Eigen::internal::packet_traits<Scalar>::Vectorizable ? Eigen::internal::packet_traits<Scalar>::size : 1;
+template <typename Scalar>
+constexpr int packet_rows(int rows) {
+  return rows == Eigen::Dynamic ? Eigen::Dynamic : (rows + kPacketLanes<Scalar> - 1) / kPacketLanes<Scalar> * kPacketLanes<Scalar>;
+}
+
 template <typename T, int N>
 using QpArray =
     std::conditional_t<N == Eigen::Dynamic, std::vector<T>, std::array<T, (N == Eigen::Dynamic ? 0 : N)>>;
@@ -116,10 +126,15 @@ class ActiveSetSolver {
           detail::message("ActiveSetSolver: sizes ", n_, ", ", m_, " differ from the compile-time sizes"));
     }
     const int items = n_ + m_;
-    H_.setZero(n_, n_);
+    H_.setZero(padded(n_), n_);
     At_.setZero(n_, m_);
-    gram_bounds_.setZero(items, n_);
-    gram_rows_.setZero(row_top() + m_, m_);
+    if constexpr (!kCompactStorage) {
+      inverse_hessian_.setZero(padded(n_), n_);
+      A_.setZero(padded(m_), n_);
+      az_.setZero(padded(m_));
+    }
+    gram_bounds_.setZero(padded(items), n_);
+    gram_rows_.setZero(padded(row_top() + m_), m_);
     R_.setZero(n_, n_);
     inv_norm_.setOnes(items);
     g_.setZero(items);
@@ -138,7 +153,7 @@ class ActiveSetSolver {
     dir_.setZero(n_);
     x_.setZero(n_);
     rho_.setZero(n_);
-    w_.setZero(n_);
+    w_.setZero(padded(n_));
     y_b_.setZero(n_);
     y_c_.setZero(m_);
     detail::qp_array_init(active_, n_, 0);
@@ -159,7 +174,7 @@ class ActiveSetSolver {
   // Optimal on success. Keeps the working set, so a changed H still warm-starts.
   QpStatus set_hessian(const Hessian& H) {
     hessian_status_ = check_and_factorize(H);
-    if (hessian_status_ == QpStatus::Optimal) H_ = H;
+    if (hessian_status_ == QpStatus::Optimal) hessian() = H;
     if (hessian_status_ == QpStatus::Optimal && constraints_ready_) update_gram(true);
     return hessian_status_;
   }
@@ -175,6 +190,7 @@ class ActiveSetSolver {
     }
     if constexpr (NC != 0) {
       At_ = A.transpose();
+      if constexpr (!kCompactStorage) A_.topRows(m_) = A;
       for (int i = 0; i < m_; ++i) {
         const Scalar norm = At_.col(i).norm();
         inv_norm_(n_ + i) = norm > Scalar(0) ? Scalar(1) / norm : Scalar(1);
@@ -306,7 +322,7 @@ class ActiveSetSolver {
     if (unconstrained != nullptr) {
       g_ = *unconstrained;
     } else {
-      g_.noalias() = gram_bounds_ * (-f);
+      g_.noalias() = gram_bounds_.topRows(n_ + m_) * (-f);
     }
     // Finite data can still overflow here (|f| near the top of the range times H^{-1}): the
     // iteration would then compare infinities and report a meaningless status.
@@ -400,12 +416,27 @@ class ActiveSetSolver {
     return result;
   }
 
+  // Matrices whose columns a product or the value update reads have their rows padded to whole
+  // packets (zero rows): every column then starts on a packet boundary, and Eigen's fixed-size
+  // products of the padded matrices take full packets without a scalar tail per column (a
+  // 51 x 51 product with x 1.9x the time of a 56 x 51 one; docs/qp.md "Padded columns").
+  static constexpr int padded(int rows) { return detail::packet_rows<Scalar>(rows); }
+  static constexpr int kPaddedNV = padded(NV);
+  static constexpr int kPaddedNC = padded(NC);
   using Square = detail::QpMatrixStorage<Scalar, NV, NV>;
-  using GramBounds = detail::QpMatrixStorage<Scalar, kItems, NV>;
+  using PaddedSquare = detail::QpMatrixStorage<Scalar, kPaddedNV, NV>;
+  using GramBounds = detail::QpMatrixStorage<Scalar, padded(kItems), NV>;
   // The rows' columns of G: all of them (default) or their general-row part (compact).
   static constexpr int kRowColumnTop = kCompactStorage ? 0 : NV;  // where A H^{-1} A' starts
-  using GramRows = detail::QpMatrixStorage<Scalar, (NC == Eigen::Dynamic || NV == Eigen::Dynamic) ? Eigen::Dynamic : kRowColumnTop + NC, NC>;
+  using GramRows = detail::QpMatrixStorage<Scalar, (NC == Eigen::Dynamic || NV == Eigen::Dynamic) ? Eigen::Dynamic : padded(kRowColumnTop + NC), NC>;
   using RowsTransposed = detail::QpMatrixStorage<Scalar, NV, NC>;
+  // The default layout's padded copies for the refinement's H^{-1} rho and the verification's
+  // A z (the compact layout reads gram_bounds_ and At_ instead: no copies in its RAM).
+  using PaddedRows = detail::QpMatrixStorage<Scalar, kPaddedNC, NV>;
+  using PaddedVector = Eigen::Matrix<Scalar, kPaddedNV, 1>;
+  using PaddedRowVector = Eigen::Matrix<Scalar, kPaddedNC, 1>;
+  template <typename T>
+  using DefaultLayoutOnly = std::conditional_t<kCompactStorage, Eigen::Matrix<Scalar, 0, 0>, T>;
   using ItemVector = Eigen::Matrix<Scalar, kItems, 1>;
   using ActiveVector = Eigen::Matrix<Scalar, NV, 1>;  // at most NV independent constraints
 
@@ -436,7 +467,14 @@ class ActiveSetSolver {
     Scalar side = Scalar(1);  // +1: below its lower bound, -1: above its upper bound
   };
 
-  QpStatus check_and_factorize(const Hessian& H) {
+  // H without the padding rows of H_.
+  [[nodiscard]] auto hessian() {
+    if constexpr (NV == Eigen::Dynamic) return H_.topRows(n_);
+    else return H_.template topRows<NV>();
+  }
+
+  template <typename Derived>
+  QpStatus check_and_factorize(const Eigen::MatrixBase<Derived>& H) {
     if (H.rows() != n_ || H.cols() != n_ || !H.allFinite()) return QpStatus::InvalidInput;
     const Scalar eps = std::numeric_limits<Scalar>::epsilon();
     const Scalar scale = H.cwiseAbs().maxCoeff();
@@ -466,7 +504,7 @@ class ActiveSetSolver {
   // copied to exact symmetry (lower triangle) so that columns and rows agree. `factored`: R_
   // already holds chol(H) (set_hessian just checked it); otherwise it is formed again from H_.
   void update_gram(bool factored) {
-    if (!factored) (void)check_and_factorize(H_);  // accepted before: cannot fail
+    if (!factored) (void)check_and_factorize(hessian());  // accepted before: cannot fail
     detail::invert_lower_in_place<Scalar>(R_, n_);
     const Square& Li = R_;  // J0 = Li'
     const int items = n_ + m_;
@@ -511,6 +549,7 @@ class ActiveSetSolver {
         for (int i = 0; i < n_; ++i) gram_rows_(i, j) = gram_bounds_(n_ + j, i);
       }
     }
+    if constexpr (!kCompactStorage) inverse_hessian_.topRows(n_) = gram_bounds_.topRows(n_);
     work_.setZero();
     R_.setZero();
   }
@@ -690,22 +729,29 @@ class ActiveSetSolver {
     for (int step = 0; step < settings_.refinement_steps; ++step) {
       // Product first, negation after: a negated product would need a temporary for Dynamic
       // sizes (found by the allocation test in the Debug/sanitizer build).
-      rho_.noalias() = H_ * x_;
+      // H z into w_ (padded: H_'s padding rows give zeros there), then rho.
+      w_.noalias() = H_ * x_;
       // (Plain loops over the NV entries: Eigen's fixed-size vectors of odd length take 2-wide
       // packets, these loops the full width plus a scalar tail.)
       Scalar* rho = rho_.data();
+      const Scalar* hz = w_.data();
       const Scalar* fv = f.data();
-      for (int i = 0; i < n_; ++i) rho[i] = -rho[i] - fv[i];
+      for (int i = 0; i < n_; ++i) rho[i] = -hz[i] - fv[i];
       for (int j = 0; j < q_; ++j) add_normal(rho_, active_[j], sign_[j] * u_(j));
-      w_.noalias() = gram_bounds_.topRows(n_) * rho_;  // H^{-1} rho
+      // H^{-1} rho
+      if constexpr (kCompactStorage) {
+        w_.head(n_).noalias() = gram_bounds_.topRows(n_) * rho_;
+      } else {
+        w_.noalias() = inverse_hessian_ * rho_;
+      }
       for (int j = 0; j < q_; ++j) {
-        work_(j) = b_(j) - sign_[j] * (normal_dot(active_[j], x_) + normal_dot(active_[j], w_));
+        work_(j) = b_(j) - sign_[j] * (normal_dot(active_[j], x_.data()) + normal_dot(active_[j], w_.data()));
       }
       solve_dual_hessian(work_);
       for (int j = 0; j < q_; ++j) {
         const Scalar du = work_(j);
         u_(j) += du;
-        add_gram_head(active_[j], sign_[j] * du, w_);
+        add_gram_head(active_[j], sign_[j] * du, w_.data());
       }
       Scalar* x = x_.data();
       const Scalar* w = w_.data();
@@ -715,14 +761,14 @@ class ActiveSetSolver {
 
   // a_c' v and v += alpha a_c for item c (a unit vector for a bound, a row of A otherwise).
   // (Run-time-sized views and plain loops: full-width packets for an odd NV, see polish.)
-  Scalar normal_dot(int c, const Vector& v) const {
+  Scalar normal_dot(int c, const Scalar* v) const {
     if constexpr (NC != 0) {
       if (c >= n_) {
         using Map = Eigen::Map<const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>>;
-        return Map(At_.col(c - n_).data(), n_).dot(Map(v.data(), n_));
+        return Map(At_.col(c - n_).data(), n_).dot(Map(v, n_));
       }
     }
-    return v(c);
+    return v[c];
   }
   void add_normal(Vector& v, int c, Scalar alpha) const {
     if constexpr (NC != 0) {
@@ -832,9 +878,8 @@ class ActiveSetSolver {
     return {gram_bounds_.data() + c, gram_bounds_.outerStride(), gram_rows_.col(c - n_).data()};
   }
   // v(0..NV-1) += alpha G(0..NV-1, c): H^{-1} n_c.
-  void add_gram_head(int c, Scalar alpha, Vector& v) const {
+  void add_gram_head(int c, Scalar alpha, Scalar* out) const {
     const GramColumn g = gram_column(c);
-    Scalar* out = v.data();
     for (int i = 0; i < n_; ++i) out[i] += alpha * g.top[i * g.top_stride];
   }
 
@@ -969,7 +1014,17 @@ class ActiveSetSolver {
   Violation verify() {
     y_.head(n_) = x_;
     if constexpr (NC != 0) {
-      if (m_ > 0) y_.tail(m_).noalias() = At_.transpose() * x_;
+      if constexpr (kCompactStorage) {
+        if (m_ > 0) y_.tail(m_).noalias() = At_.transpose() * x_;
+      } else if constexpr (NC == Eigen::Dynamic) {
+        if (m_ > 0) {
+          az_.noalias() = A_ * x_;
+          y_.tail(m_) = az_.head(m_);
+        }
+      } else {
+        az_.noalias() = A_ * x_;  // padded rows: zeros
+        y_.template tail<NC>() = az_.template head<NC>();
+      }
     }
     const Scalar tol = std::min(settings_.verification_tolerance, settings_.feasibility_tolerance);
     // (The defaults for double use one tolerance for both: the feasibility limits serve.)
@@ -1087,8 +1142,13 @@ class ActiveSetSolver {
   bool has_equalities_ = false;  // some lo == up this solve (inputs_valid)
   bool scan_tightened_ = false;  // limit_lo_ / limit_up_ hold verification limits for some items
 
-  Square H_;
-  RowsTransposed At_;  // A', so that a row of A (normal_dot, add_normal, verify) is contiguous
+  PaddedSquare H_;     // H (padding rows zero)
+  RowsTransposed At_;  // A', so that a row of A (normal_dot, add_normal) is contiguous
+  // Default layout: H^{-1} and A with padded columns, for the refinement's and the
+  // verification's products (empty with the compact layout).
+  DefaultLayoutOnly<PaddedSquare> inverse_hessian_;
+  DefaultLayoutOnly<PaddedRows> A_;
+  DefaultLayoutOnly<PaddedRowVector> az_;  // verify: A z
   GramBounds gram_bounds_;  // G(:, bounds) = [H^{-1}; A H^{-1}] (update_gram)
   GramRows gram_rows_;      // G(:, rows) = [H^{-1} A'; A H^{-1} A'] (compact: A H^{-1} A' only)
   Square R_;   // upper triangular, R'R = N_W' H^{-1} N_W, q x q used (set-up: chol(H) scratch)
@@ -1117,7 +1177,7 @@ class ActiveSetSolver {
   detail::QpArray<ConstraintState, NC> row_states_{};
   Vector x_;
   Vector rho_;  // polish: stationarity residual
-  Vector w_;    // polish: correction of z
+  PaddedVector w_;  // polish: H z, then the correction of z (padded for the products)
   Vector y_b_;
   RowVector y_c_;
 };
