@@ -153,6 +153,7 @@ class ActiveSetSolver {
     dir_.setZero(n_);
     x_.setZero(n_);
     rho_.setZero(n_);
+    hessian_row_norms_.setZero(n_);
     w_.setZero(padded(n_));
     y_b_.setZero(n_);
     y_c_.setZero(m_);
@@ -174,7 +175,10 @@ class ActiveSetSolver {
   // Optimal on success. Keeps the working set, so a changed H still warm-starts.
   QpStatus set_hessian(const Hessian& H) {
     hessian_status_ = check_and_factorize(H);
-    if (hessian_status_ == QpStatus::Optimal) hessian() = H;
+    if (hessian_status_ == QpStatus::Optimal) {
+      hessian() = H;
+      for (int i = 0; i < n_; ++i) hessian_row_norms_(i) = H.row(i).template lpNorm<1>();
+    }
     if (hessian_status_ == QpStatus::Optimal && constraints_ready_) update_gram(true);
     return hessian_status_;
   }
@@ -738,8 +742,13 @@ class ActiveSetSolver {
       const Scalar* fv = f.data();
       for (int i = 0; i < n_; ++i) rho[i] = -hz[i] - fv[i];
       for (int j = 0; j < q_; ++j) add_normal(rho_, active_[j], sign_[j] * u_(j));
-      // H^{-1} rho
-      if constexpr (kCompactStorage) {
+      // H^{-1} rho, unless rho is within the rounding error of its own evaluation: then z is a
+      // backward-stable stationary point already and H^{-1} rho would add rounding noise
+      // (amplified by up to cond(H)), not a correction; the working set's residuals e are
+      // still refined (docs/qp.md "Refinement").
+      if (stationarity_at_rounding_level(f)) {
+        w_.setZero();
+      } else if constexpr (kCompactStorage) {
         w_.head(n_).noalias() = gram_bounds_.topRows(n_) * rho_;
       } else {
         w_.noalias() = inverse_hessian_ * rho_;
@@ -757,6 +766,27 @@ class ActiveSetSolver {
       const Scalar* w = w_.data();
       for (int i = 0; i < n_; ++i) x[i] += w[i];
     }
+  }
+
+  // Whether every |rho_i| (polish, with w_ = H z) is at most the bound of its evaluation's
+  // rounding error, (NV + 3) eps (||H(i, :)||_1 ||z||_inf + |f_i| + |(N_W u)_i|), where
+  // (N_W u)_i = rho_i + (H z)_i + f_i and the row norms are formed at set-up
+  // (hessian_row_norms_). One branch-free pass over NV entries.
+  bool stationarity_at_rounding_level(const Vector& f) const noexcept {
+    const Scalar* rho = rho_.data();
+    const Scalar* hz = w_.data();
+    const Scalar* fv = f.data();
+    const Scalar* row_norm = hessian_row_norms_.data();
+    // (A run-time-sized view: vectorized, see most_violated.)
+    const Scalar z_max = Eigen::Map<const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>>(x_.data(), n_).cwiseAbs().maxCoeff();
+    const Scalar gamma = Scalar(n_ + 3) * std::numeric_limits<Scalar>::epsilon();
+    Lane above = 0;
+    for (int i = 0; i < n_; ++i) {
+      const Scalar normals = std::abs(rho[i] + hz[i] + fv[i]);
+      const Scalar bound = gamma * (row_norm[i] * z_max + std::abs(fv[i]) + normals);
+      above |= static_cast<Lane>(!(std::abs(rho[i]) <= bound));
+    }
+    return above == 0;
   }
 
   // a_c' v and v += alpha a_c for item c (a unit vector for a bound, a row of A otherwise).
@@ -1177,6 +1207,7 @@ class ActiveSetSolver {
   detail::QpArray<ConstraintState, NC> row_states_{};
   Vector x_;
   Vector rho_;  // polish: stationarity residual
+  Vector hessian_row_norms_;  // ||H(i, :)||_1 (stationarity_at_rounding_level)
   PaddedVector w_;  // polish: H z, then the correction of z (padded for the products)
   Vector y_b_;
   RowVector y_c_;
