@@ -180,5 +180,6 @@ BENCHMARK(BM_MpcColdSolveAtSquareJump)->UseManualTime()->Unit(benchmark::kMicros
 
 // This process's double FMA peak (the one the floors above use is measured the same way).
 BENCHMARK(rlmpc_bench::BM_FmaPeak<double>)->Name("Calibration/FmaPeak/double");
+BENCHMARK(rlmpc_bench::BM_StreamPeak)->Name("Calibration/StreamPeak");
 
 }  // namespace

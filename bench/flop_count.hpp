@@ -1,4 +1,4 @@
-// FLOP counts of the benchmarked work, derived from the problem and network sizes (never
+// FLOP counts (and, for the MPC step, byte counts) of the benchmarked work, derived from the problem and network sizes (never
 // literals), and the counters that set a time against the FMA peak measured in the same process
 // (fma_peak.hpp). A FLOP floor is "the work at the peak": count / peak. Multiply-adds count 2,
 // comparisons 1; element-wise work that is O(parameters) or O(outputs) and not multiply-add
@@ -12,6 +12,7 @@
 
 #include "fma_peak.hpp"
 #include "rlmpc/core/storage_layout.hpp"
+#include "rlmpc/qp/active_set_solver.hpp"
 
 namespace rlmpc_bench {
 
@@ -108,6 +109,55 @@ constexpr double mpc_solver_step_flops(int nonzero_references, int iterations, i
   const double solve = 2.0 * (kNv + kNc) * kNv + 4.0 * (kNv + kNc);
   return mpc_fast_path_flops<MpcT>(nonzero_references) + f + rows + solve +
          iterations * mpc_working_set_change_flops<MpcT>(q);
+}
+
+// ---- bytes the MPC step must read: its memory floor (stream_peak.hpp) ----
+// The stored operators a step reads, each once, sizeof(Scalar) per entry; vectors of O(NV + NC)
+// and the working set's q x q factor are left out, so each count is a lower bound of the step's
+// memory traffic (docs/qp.md, "The memory floor"). From one step to the next these operators
+// do not stay in a first-level cache (over 100 kB for the paper's MPC), so the floor is the count
+// over the second-level read bandwidth measured in the same run.
+
+// Fast path: default layout, the plan maps [K_x; S_x] (P x NX) and [K_r; S_r] of each referenced
+// component (P x N); compact, K_x (NU_N x NX), K_r (NU_N x N each), Phi_c (N NS x NX) and
+// Gamma_c (N NS x NU_N) for X_c* (as mpc_fast_path_flops).
+template <typename MpcT>
+constexpr double mpc_fast_path_bytes(int nonzero_references) {
+  using P = typename MpcT::Problem;
+  using Scalar = typename MpcT::Scalar;
+  constexpr double kP = P::kPredictions;
+  constexpr double kNu = P::kInputVariables;
+  constexpr double kXc = kP - kNu;
+  const double entries = !rlmpc::kCompactStorage
+                             ? kP * MpcT::kStates + kP * MpcT::kHorizon * nonzero_references
+                             : kNu * MpcT::kStates + kNu * MpcT::kHorizon * nonzero_references +
+                                   kXc * MpcT::kStates + kXc * kNu;
+  return entries * sizeof(Scalar);
+}
+
+// A step that calls the solver: the fast path's operators, the linear term's (the state gain
+// NU_N x NX and, default layout, the stored reference part NU_N x N of each referenced
+// component; compact, the Markov parameters N NX NU), the row offsets' Phi_c (N NS x NX), and
+// the solver's: H (rows padded to whole packets, ActiveSetSolver), A for the verification
+// (default, A with padded columns; compact, A'), the q Gram columns of the working set (NV + NC
+// entries each, padded with the default layout) and the working set's q_rows rows of A (NV
+// each, the refinement). H^{-1} (the refinement's correction) is left out: it is skipped when
+// the stationarity residual is at its rounding level, the usual case.
+template <typename MpcT>
+constexpr double mpc_solver_step_bytes(int nonzero_references, int q, int q_rows) {
+  using P = typename MpcT::Problem;
+  using Scalar = typename MpcT::Scalar;
+  constexpr int kNv = MpcT::kVariables;
+  constexpr int kNc = MpcT::kRows;
+  constexpr double kNu = P::kInputVariables;
+  constexpr double kXc = P::kPredictions - P::kInputVariables;
+  const double f = kNu * MpcT::kStates + (!rlmpc::kCompactStorage ? kNu * MpcT::kHorizon * nonzero_references
+                                                                  : 1.0 * MpcT::kHorizon * MpcT::kStates * MpcT::kInputs);
+  const double rows = kXc * MpcT::kStates;
+  constexpr auto padded = [](int n) { return rlmpc::kCompactStorage ? n : rlmpc::detail::packet_rows<Scalar>(n); };
+  const double solver = 1.0 * padded(kNv) * kNv + 1.0 * padded(kNc) * kNv + 1.0 * q * padded(kNv + kNc) +
+                        1.0 * q_rows * kNv;
+  return mpc_fast_path_bytes<MpcT>(nonzero_references) + (f + rows + solver) * sizeof(Scalar);
 }
 
 // ---- counters ----

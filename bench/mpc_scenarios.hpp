@@ -27,6 +27,7 @@
 #include <rlmpc/reference/reference_signal.hpp>
 
 #include "flop_count.hpp"
+#include "stream_peak.hpp"
 
 namespace rlmpc_bench {
 
@@ -109,6 +110,7 @@ struct StepSample {
   double us = 0.0;
   double flops = 0.0;
   double change_flops = 0.0;  // iterations x the floor of one working-set change
+  double bytes = 0.0;         // the stored operators it reads (0 when not an Mpc)
   int iterations = 0;
   int rows = 0;         // active soft state rows at the solution
   double u0 = 0.0;      // the input applied
@@ -134,6 +136,7 @@ StepSample timed_step(Controller& c, const typename Controller::State& x,
     const int q = step.active_bounds + step.active_constraints;
     s.flops = s.solver ? mpc_solver_step_flops<Controller>(r, step.iterations, q) : mpc_fast_path_flops<Controller>(r);
     s.change_flops = step.iterations * mpc_working_set_change_flops<Controller>(q);
+    s.bytes = s.solver ? mpc_solver_step_bytes<Controller>(r, q, step.active_constraints) : mpc_fast_path_bytes<Controller>(r);
     s.capped = step.status == rlmpc::MpcStatus::IterationLimit;
   }
   return s;
@@ -142,6 +145,9 @@ StepSample timed_step(Controller& c, const typename Controller::State& x,
 // Counters over `samples` (a 1000-step pass or more), names prefixed by `prefix`:
 //   median_us, p99_us, max_us                   the per-step time
 //   x_floor_median, x_floor_p99, x_floor_max    the per-step time / its own FLOP floor at the peak
+//   x_memory_floor_median, x_memory_floor_p99   the per-step time / its memory floor (its bytes,
+//                                               flop_count.hpp, at stream_gbytes_per_s()), and
+//   memory_floor_over_floor                     the median step's memory floor / its FLOP floor
 // and, when `solver_detail`, the same for the steps that called the solver (solver_*; share of
 // them: solver_share), per_change_us = the solver steps' time / their working-set changes,
 // per_change_x_floor = that / the floor of one change (mean over the changes), and
@@ -187,10 +193,15 @@ inline void step_counters(benchmark::State& state, std::vector<StepSample> sampl
     auto q = [&](const std::vector<double>& x, double f) {
       return x[static_cast<std::size_t>(f * static_cast<double>(x.size() - 1))];
     };
-    std::vector<double> t, x;
+    std::vector<double> t, x, xm, floors;
     for (const auto& s : v) {
       t.push_back(s.us);
       if (s.flops > 0) x.push_back(s.us * 1e-6 / (s.flops / (peak_gflops * 1e9)));
+      if (s.bytes > 0) {
+        const double memory_floor = s.bytes / (stream_gbytes_per_s() * 1e9);
+        xm.push_back(s.us * 1e-6 / memory_floor);
+        if (s.flops > 0) floors.push_back(memory_floor / (s.flops / (peak_gflops * 1e9)));
+      }
     }
     std::sort(t.begin(), t.end());
     put(tag + "median_us", q(t, 0.5));
@@ -201,6 +212,13 @@ inline void step_counters(benchmark::State& state, std::vector<StepSample> sampl
       put(tag + "x_floor_median", q(x, 0.5));
       put(tag + "x_floor_p99", q(x, 0.99));
       put(tag + "x_floor_max", x.back());
+    }
+    if (!xm.empty()) {
+      std::sort(xm.begin(), xm.end());
+      std::sort(floors.begin(), floors.end());
+      put(tag + "x_memory_floor_median", q(xm, 0.5));
+      put(tag + "x_memory_floor_p99", q(xm, 0.99));
+      put(tag + "memory_floor_over_floor", q(floors, 0.5));
     }
   };
   quantiles("", samples);

@@ -153,7 +153,6 @@ class ActiveSetSolver {
     dir_.setZero(n_);
     x_.setZero(n_);
     rho_.setZero(n_);
-    hessian_row_norms_.setZero(n_);
     w_.setZero(padded(n_));
     y_b_.setZero(n_);
     y_c_.setZero(m_);
@@ -177,7 +176,7 @@ class ActiveSetSolver {
     hessian_status_ = check_and_factorize(H);
     if (hessian_status_ == QpStatus::Optimal) {
       hessian() = H;
-      for (int i = 0; i < n_; ++i) hessian_row_norms_(i) = H.row(i).template lpNorm<1>();
+      hessian_norm_ = H.cwiseAbs().rowwise().sum().maxCoeff();
     }
     if (hessian_status_ == QpStatus::Optimal && constraints_ready_) update_gram(true);
     return hessian_status_;
@@ -769,21 +768,22 @@ class ActiveSetSolver {
   }
 
   // Whether every |rho_i| (polish, with w_ = H z) is at most the bound of its evaluation's
-  // rounding error, (NV + 3) eps (||H(i, :)||_1 ||z||_inf + |f_i| + |(N_W u)_i|), where
-  // (N_W u)_i = rho_i + (H z)_i + f_i and the row norms are formed at set-up
-  // (hessian_row_norms_). One branch-free pass over NV entries.
+  // rounding error, (NV + 3) eps (||H||_inf ||z||_inf + |f_i| + |(N_W u)_i|), where
+  // (N_W u)_i = rho_i + (H z)_i + f_i: z is then a stationary point of the data to a backward
+  // error at rounding level (normwise in H, componentwise in f and N_W u). One branch-free pass
+  // over NV entries.
   bool stationarity_at_rounding_level(const Vector& f) const noexcept {
     const Scalar* rho = rho_.data();
     const Scalar* hz = w_.data();
     const Scalar* fv = f.data();
-    const Scalar* row_norm = hessian_row_norms_.data();
     // (A run-time-sized view: vectorized, see most_violated.)
     const Scalar z_max = Eigen::Map<const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>>(x_.data(), n_).cwiseAbs().maxCoeff();
     const Scalar gamma = Scalar(n_ + 3) * std::numeric_limits<Scalar>::epsilon();
+    const Scalar hz_bound = hessian_norm_ * z_max;
     Lane above = 0;
     for (int i = 0; i < n_; ++i) {
       const Scalar normals = std::abs(rho[i] + hz[i] + fv[i]);
-      const Scalar bound = gamma * (row_norm[i] * z_max + std::abs(fv[i]) + normals);
+      const Scalar bound = gamma * (hz_bound + std::abs(fv[i]) + normals);
       above |= static_cast<Lane>(!(std::abs(rho[i]) <= bound));
     }
     return above == 0;
@@ -1171,6 +1171,7 @@ class ActiveSetSolver {
   bool constraints_ready_ = false;
   bool has_equalities_ = false;  // some lo == up this solve (inputs_valid)
   bool scan_tightened_ = false;  // limit_lo_ / limit_up_ hold verification limits for some items
+  Scalar hessian_norm_ = Scalar(0);  // ||H||_inf (stationarity_at_rounding_level)
 
   PaddedSquare H_;     // H (padding rows zero)
   RowsTransposed At_;  // A', so that a row of A (normal_dot, add_normal) is contiguous
@@ -1207,7 +1208,6 @@ class ActiveSetSolver {
   detail::QpArray<ConstraintState, NC> row_states_{};
   Vector x_;
   Vector rho_;  // polish: stationarity residual
-  Vector hessian_row_norms_;  // ||H(i, :)||_1 (stationarity_at_rounding_level)
   PaddedVector w_;  // polish: H z, then the correction of z (padded for the products)
   Vector y_b_;
   RowVector y_c_;
