@@ -40,7 +40,10 @@ TEST(ColdSolve, DenseFiftyVariableProblemsReachOptimalWithDefaults) {
         const Solved s = solve(solver, k.qp);
         ASSERT_EQ(s.result.status, QpStatus::Optimal) << "m " << m << " cond " << condition << " seed " << seed;
         EXPECT_EQ(s.result.active_bounds + s.result.active_constraints, o.active_bounds + o.active_rows);
-        EXPECT_LE(kkt_residuals(k.qp, s.z, s.yb, s.yc).max(), kKktTolerance)
+        // The refinement leaves the scaled residuals at rounding level, also where it skips
+        // H^{-1} rho (stationarity residual within 8 eps of its scale; 100 seeds a case: worst
+        // 5.7e-15, docs/qp.md "Refinement"), far inside kKktTolerance.
+        EXPECT_LE(kkt_residuals(k.qp, s.z, s.yb, s.yc).max(), 1e-13)
             << "m " << m << " cond " << condition << " seed " << seed;
         EXPECT_LE(s.result.iterations, solver.max_changes());
         max_iterations = std::max(max_iterations, s.result.iterations);

@@ -767,18 +767,19 @@ class ActiveSetSolver {
     }
   }
 
-  // Whether every |rho_i| (polish, with w_ = H z) is at most the bound of its evaluation's
-  // rounding error, (NV + 3) eps (||H||_inf ||z||_inf + |f_i| + |(N_W u)_i|), where
-  // (N_W u)_i = rho_i + (H z)_i + f_i: z is then a stationary point of the data to a backward
-  // error at rounding level (normwise in H, componentwise in f and N_W u). One branch-free pass
-  // over NV entries.
+  // Whether every |rho_i| (polish, with w_ = H z) is at most 8 eps (||H||_inf ||z||_inf + |f_i| +
+  // |(N_W u)_i|), where (N_W u)_i = rho_i + (H z)_i + f_i: z is then a stationary point of the
+  // data to a backward error of a few ulps (normwise in H, componentwise in f and N_W u). The
+  // evaluation's worst-case rounding bound, (NV + 3) eps, would pass residuals that a refinement
+  // still reduces: 8 eps keeps the scaled KKT residuals of the cold 50-variable test problems
+  // within 5.7e-15 (docs/qp.md "Refinement"). One branch-free pass over NV entries.
   bool stationarity_at_rounding_level(const Vector& f) const noexcept {
     const Scalar* rho = rho_.data();
     const Scalar* hz = w_.data();
     const Scalar* fv = f.data();
     // (A run-time-sized view: vectorized, see most_violated.)
     const Scalar z_max = Eigen::Map<const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>>(x_.data(), n_).cwiseAbs().maxCoeff();
-    const Scalar gamma = Scalar(n_ + 3) * std::numeric_limits<Scalar>::epsilon();
+    const Scalar gamma = Scalar(8) * std::numeric_limits<Scalar>::epsilon();
     const Scalar hz_bound = hessian_norm_ * z_max;
     Lane above = 0;
     for (int i = 0; i < n_; ++i) {
