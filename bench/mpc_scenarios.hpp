@@ -148,6 +148,7 @@ StepSample timed_step(Controller& c, const typename Controller::State& x,
 //   x_memory_floor_median, x_memory_floor_p99   the per-step time / its memory floor (its bytes,
 //                                               flop_count.hpp, at stream_gbytes_per_s()), and
 //   memory_floor_over_floor                     the median step's memory floor / its FLOP floor
+//   stream_GBps                                 the bandwidth used (stream_gbytes_per_s())
 // and, when `solver_detail`, the same for the steps that called the solver (solver_*; share of
 // them: solver_share), per_change_us = the solver steps' time / their working-set changes,
 // per_change_x_floor = that / the floor of one change (mean over the changes), and
@@ -219,6 +220,7 @@ inline void step_counters(benchmark::State& state, std::vector<StepSample> sampl
       put(tag + "x_memory_floor_median", q(xm, 0.5));
       put(tag + "x_memory_floor_p99", q(xm, 0.99));
       put(tag + "memory_floor_over_floor", q(floors, 0.5));
+      put("stream_GBps", stream_gbytes_per_s());
     }
   };
   quantiles("", samples);
