@@ -23,7 +23,9 @@
 // the bounds' ones and the rows' ones [H^{-1} A'; A H^{-1} A'], (NV + NC)^2 scalars, each
 // column contiguous; with the compact layout (core/storage_layout.hpp, the Cortex-M build) the
 // rows' columns keep only A H^{-1} A' and read H^{-1} A' transposed from the bounds' columns
-// (update_gram): (NV + NC) NV + NC^2 scalars.
+// (update_gram): (NV + NC) NV + NC^2 scalars. Where Eigen vectorizes, the columns are padded to
+// whole packets, and the default layout keeps padded copies of H^{-1} and A for the refinement's
+// and the verification's products (docs/qp.md, "Session 19").
 // A solve with an empty working set whose unconstrained minimum is feasible costs one
 // (NV + NC) x NV mat-vec [z0; A z0] = -G(:, bounds) f plus the feasibility scan.
 #pragma once
@@ -870,23 +872,23 @@ class ActiveSetSolver {
     return q_ > 0 ? restore_dual_feasibility() : 0;
   }
 
-  // y = N'z for all items at z = z0 + H^{-1} N_W u: y = g + G(:, W) (sign .* u). Four
-  // columns per pass over y (one load and store of y per four columns, not per column); the
-  // first pass reads g itself, so that y is not first copied from g.
+  // y = N'z for all items at z = z0 + H^{-1} N_W u: y = g + G(:, W) (sign .* u). Up to four
+  // columns per pass over y (one load and store of y per four columns, not per column): the
+  // first pass takes the 1-4 columns that make the rest whole fours and reads g itself, so that y
+  // is not first copied from g; ceil(q / 4) passes.
   void update_constraint_values() {
     if (q_ == 0) {
       y_ = g_;
       return;
     }
-    int j = 0;
-    if (q_ >= 4) {
-      add_four_columns<true>(0);
-      for (j = 4; j + 4 <= q_; j += 4) add_four_columns<false>(j);
-    } else {
-      add_column<true>(0);
-      j = 1;
+    const int first = (q_ - 1) % 4 + 1;
+    switch (first) {
+      case 1: add_columns<1, true>(0); break;
+      case 2: add_columns<2, true>(0); break;
+      case 3: add_columns<3, true>(0); break;
+      default: add_columns<4, true>(0); break;
     }
-    for (; j < q_; ++j) add_column<false>(j);
+    for (int j = first; j < q_; j += 4) add_columns<4, false>(j);
   }
   // Column c of G in two parts: rows 0..NV-1 (bounds) at `top` with stride `top_stride`, rows
   // NV.. (general rows) contiguous at `bottom`. A bound's column is contiguous in gram_bounds_;
@@ -914,59 +916,51 @@ class ActiveSetSolver {
     for (int i = 0; i < n_; ++i) out[i] += alpha * g.top[i * g.top_stride];
   }
 
-  // y = from + the columns of members j..j+3 (from: g for the first pass, else y itself). The
-  // same order of operations as four single-column updates (identical rounding). The general
-  // rows' part is contiguous for every member; the bounds' part too unless a member is a row.
-  template <bool kFromUnconstrained>
-  void add_four_columns(int j) {
+  // y = from + the columns of members j..j+K-1 (from: g for the first pass, else y itself). The
+  // same order of operations as K single-column updates (identical rounding). The general rows'
+  // part is contiguous for every member; the bounds' part too unless a member is a row (compact
+  // layout).
+  template <int K, bool kFromUnconstrained>
+  void add_columns(int j) {
     Scalar* y = y_.data();
     const Scalar* from = kFromUnconstrained ? g_.data() : y_.data();
-    const Scalar a0 = sign_[j] * u_(j), a1 = sign_[j + 1] * u_(j + 1);
-    const Scalar a2 = sign_[j + 2] * u_(j + 2), a3 = sign_[j + 3] * u_(j + 3);
-    const GramColumn c0 = gram_column(active_[j]);
-    const GramColumn c1 = gram_column(active_[j + 1]);
-    const GramColumn c2 = gram_column(active_[j + 2]);
-    const GramColumn c3 = gram_column(active_[j + 3]);
+    std::array<Scalar, K> a;
+    std::array<GramColumn, K> g;
+    bool contiguous = true;
+    for (int k = 0; k < K; ++k) {
+      a[k] = sign_[j + k] * u_(j + k);
+      g[k] = gram_column(active_[j + k]);
+      contiguous = contiguous && g[k].top_stride == 1;
+    }
     if constexpr (!kCompactStorage) {  // every column contiguous over all items
       const int items = n_ + m_;
-      const Scalar *g0 = c0.top, *g1 = c1.top, *g2 = c2.top, *g3 = c3.top;
-      for (int c = 0; c < items; ++c) y[c] = from[c] + a0 * g0[c] + a1 * g1[c] + a2 * g2[c] + a3 * g3[c];
+      for (int c = 0; c < items; ++c) {
+        Scalar v = from[c];
+        for (int k = 0; k < K; ++k) v += a[k] * g[k].top[c];
+        y[c] = v;
+      }
       return;
     }
-    if (c0.top_stride == 1 && c1.top_stride == 1 && c2.top_stride == 1 && c3.top_stride == 1) {
+    if (contiguous) {
       for (int c = 0; c < n_; ++c) {
-        y[c] = from[c] + a0 * c0.top[c] + a1 * c1.top[c] + a2 * c2.top[c] + a3 * c3.top[c];
+        Scalar v = from[c];
+        for (int k = 0; k < K; ++k) v += a[k] * g[k].top[c];
+        y[c] = v;
       }
     } else {
       for (int c = 0; c < n_; ++c) {
-        y[c] = from[c] + a0 * c0.top[c * c0.top_stride] + a1 * c1.top[c * c1.top_stride] +
-               a2 * c2.top[c * c2.top_stride] + a3 * c3.top[c * c3.top_stride];
+        Scalar v = from[c];
+        for (int k = 0; k < K; ++k) v += a[k] * g[k].top[c * g[k].top_stride];
+        y[c] = v;
       }
     }
     Scalar* yb = y + n_;
     const Scalar* fb = from + n_;
-    const Scalar *g0 = c0.bottom, *g1 = c1.bottom, *g2 = c2.bottom, *g3 = c3.bottom;
-    for (int c = 0; c < m_; ++c) yb[c] = fb[c] + a0 * g0[c] + a1 * g1[c] + a2 * g2[c] + a3 * g3[c];
-  }
-  template <bool kFromUnconstrained>
-  void add_column(int j) {
-    Scalar* y = y_.data();
-    const Scalar* from = kFromUnconstrained ? g_.data() : y_.data();
-    const Scalar a = sign_[j] * u_(j);
-    const GramColumn g = gram_column(active_[j]);
-    if constexpr (!kCompactStorage) {
-      const int items = n_ + m_;
-      for (int c = 0; c < items; ++c) y[c] = from[c] + a * g.top[c];
-      return;
+    for (int c = 0; c < m_; ++c) {
+      Scalar v = fb[c];
+      for (int k = 0; k < K; ++k) v += a[k] * g[k].bottom[c];
+      yb[c] = v;
     }
-    if (g.top_stride == 1) {
-      for (int c = 0; c < n_; ++c) y[c] = from[c] + a * g.top[c];
-    } else {
-      for (int c = 0; c < n_; ++c) y[c] = from[c] + a * g.top[c * g.top_stride];
-    }
-    Scalar* yb = y + n_;
-    const Scalar* fb = from + n_;
-    for (int c = 0; c < m_; ++c) yb[c] = fb[c] + a * g.bottom[c];
   }
 
   // The most violated item outside the working set at the values y_: the largest scaled
