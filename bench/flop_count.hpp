@@ -138,13 +138,14 @@ constexpr double mpc_fast_path_bytes(int nonzero_references) {
 // A step that calls the solver: the fast path's operators, the linear term's (the state gain
 // NU_N x NX and, default layout, the stored reference part NU_N x N of each referenced
 // component; compact, the Markov parameters N NX NU), the row offsets' Phi_c (N NS x NX), and
-// the solver's: H (rows padded to whole packets, ActiveSetSolver), A for the verification
-// (default, A with padded columns; compact, A'), the q Gram columns of the working set (NV + NC
-// entries each, padded with the default layout) and the working set's q_rows rows of A (NV
-// each, the refinement). H^{-1} (the refinement's correction) is left out: it is skipped when
+// the solver's: H (rows padded to whole packets, ActiveSetSolver), the `verification_entries` of
+// A the verification reads (ActiveSetSolver::verification_entries: default layout, A's blocks of
+// columns without their leading zeros; compact, A'), the q Gram columns of the working set
+// (NV + NC entries each, padded with the default layout) and the working set's q_rows rows of A
+// (NV each, the refinement). H^{-1} (the refinement's correction) is left out: it is skipped when
 // the stationarity residual is at its rounding level, the usual case.
 template <typename MpcT>
-constexpr double mpc_solver_step_bytes(int nonzero_references, int q, int q_rows) {
+constexpr double mpc_solver_step_bytes(int nonzero_references, int q, int q_rows, double verification_entries) {
   using P = typename MpcT::Problem;
   using Scalar = typename MpcT::Scalar;
   constexpr int kNv = MpcT::kVariables;
@@ -155,7 +156,7 @@ constexpr double mpc_solver_step_bytes(int nonzero_references, int q, int q_rows
                                                                   : 1.0 * MpcT::kHorizon * MpcT::kStates * MpcT::kInputs);
   const double rows = kXc * MpcT::kStates;
   constexpr auto padded = [](int n) { return rlmpc::kCompactStorage ? n : rlmpc::detail::packet_rows<Scalar>(n); };
-  const double solver = 1.0 * padded(kNv) * kNv + 1.0 * padded(kNc) * kNv + 1.0 * q * padded(kNv + kNc) +
+  const double solver = 1.0 * padded(kNv) * kNv + verification_entries + 1.0 * q * padded(kNv + kNc) +
                         1.0 * q_rows * kNv;
   return mpc_fast_path_bytes<MpcT>(nonzero_references) + (f + rows + solver) * sizeof(Scalar);
 }

@@ -136,7 +136,9 @@ StepSample timed_step(Controller& c, const typename Controller::State& x,
     const int q = step.active_bounds + step.active_constraints;
     s.flops = s.solver ? mpc_solver_step_flops<Controller>(r, step.iterations, q) : mpc_fast_path_flops<Controller>(r);
     s.change_flops = step.iterations * mpc_working_set_change_flops<Controller>(q);
-    s.bytes = s.solver ? mpc_solver_step_bytes<Controller>(r, q, step.active_constraints) : mpc_fast_path_bytes<Controller>(r);
+    s.bytes = s.solver ? mpc_solver_step_bytes<Controller>(r, q, step.active_constraints,
+                                                           static_cast<double>(c.solver().verification_entries()))
+                       : mpc_fast_path_bytes<Controller>(r);
     s.capped = step.status == rlmpc::MpcStatus::IterationLimit;
   }
   return s;

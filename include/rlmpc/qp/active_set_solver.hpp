@@ -132,7 +132,9 @@ class ActiveSetSolver {
     At_.setZero(n_, m_);
     if constexpr (!kCompactStorage) {
       inverse_hessian_.setZero(padded(n_), n_);
-      A_.setZero(padded(m_), n_);
+      a_blocks_.setZero(padded(m_) * kBlockColumns * blocks(n_), 1);
+      detail::qp_array_init(block_start_, blocks(n_), 0);
+      detail::qp_array_init(block_offset_, blocks(n_), 0);
       az_.setZero(padded(m_));
     }
     gram_bounds_.setZero(padded(items), n_);
@@ -195,7 +197,7 @@ class ActiveSetSolver {
     }
     if constexpr (NC != 0) {
       At_ = A.transpose();
-      if constexpr (!kCompactStorage) A_.topRows(m_) = A;
+      if constexpr (!kCompactStorage) store_row_blocks();
       for (int i = 0; i < m_; ++i) {
         const Scalar norm = At_.col(i).norm();
         inv_norm_(n_ + i) = norm > Scalar(0) ? Scalar(1) / norm : Scalar(1);
@@ -267,6 +269,19 @@ class ActiveSetSolver {
     const double round = 12 * nv * nv + 2 * nc * nv + 8 * items;
     return fixed + static_cast<double>(max_changes()) * change +
            static_cast<double>(std::max(settings_.verification_rounds, 0) + 1) * round;
+  }
+
+  // The entries of A the verification reads per round (a benchmark's memory count): the default
+  // layout's blocks of columns without their leading zero rows (store_row_blocks), the compact
+  // layout's whole A'.
+  [[nodiscard]] long verification_entries() const noexcept {
+    if constexpr (kCompactStorage || NC == 0) {
+      return static_cast<long>(n_) * m_;
+    } else {
+      long entries = 0;
+      for (int b = 0; b < blocks(n_); ++b) entries += static_cast<long>(kBlockColumns) * (padded(m_) - block_start_[b]);
+      return entries;
+    }
   }
 
   // z* of the last solve (the last dual iterate's primal point if it was not Optimal).
@@ -437,7 +452,14 @@ class ActiveSetSolver {
   using RowsTransposed = detail::QpMatrixStorage<Scalar, NV, NC>;
   // The default layout's padded copies for the refinement's H^{-1} rho and the verification's
   // A z (the compact layout reads gram_bounds_ and At_ instead: no copies in its RAM).
-  using PaddedRows = detail::QpMatrixStorage<Scalar, kPaddedNC, NV>;
+  // A for the verification (default layout): blocks of kBlockColumns columns, each stored from
+  // its first nonzero row (rounded down to a packet) to the padded end, column-major; capacity
+  // for a dense A.
+  static constexpr int kBlockColumns = 4;
+  static constexpr int blocks(int columns) { return (columns + kBlockColumns - 1) / kBlockColumns; }
+  static constexpr int kBlocks = NV == Eigen::Dynamic ? Eigen::Dynamic : blocks(NV);
+  static constexpr int kLayoutBlocks = kCompactStorage ? 0 : kBlocks;
+  using RowBlocks = detail::QpMatrixStorage<Scalar, (kDynamic ? Eigen::Dynamic : kPaddedNC * kBlockColumns * (kDynamic ? 1 : kBlocks)), 1>;
   using PaddedVector = Eigen::Matrix<Scalar, kPaddedNV, 1>;
   using PaddedRowVector = Eigen::Matrix<Scalar, kPaddedNC, 1>;
   template <typename T>
@@ -1033,6 +1055,59 @@ class ActiveSetSolver {
     return std::max(Scalar(0), Eigen::Map<const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>>(violation, items).maxCoeff());
   }
 
+  // a_blocks_ from At_ (set_constraints): block b holds columns kBlockColumns b .. of A from
+  // the first row where one of them is nonzero (rounded down to a packet) to the padded end:
+  // the condensed MPC's A is half zeros (the soft rows of step i depend on u(0..i-1) only), so
+  // the verification's A z reads about 60 % of a dense A (docs/qp.md "Session 19").
+  void store_row_blocks() {
+    const int rows = padded(m_);
+    Scalar* stored = a_blocks_.data();
+    int offset = 0;
+    for (int b = 0; b < blocks(n_); ++b) {
+      int start = m_;
+      for (int k = 0; k < kBlockColumns; ++k) {
+        const int j = b * kBlockColumns + k;
+        if (j >= n_) break;
+        int first = 0;
+        while (first < m_ && At_(j, first) == Scalar(0)) ++first;
+        start = std::min(start, first);
+      }
+      start = start / detail::kPacketLanes<Scalar> * detail::kPacketLanes<Scalar>;
+      block_start_[b] = start;
+      block_offset_[b] = offset;
+      const int length = rows - start;
+      for (int k = 0; k < kBlockColumns; ++k) {
+        const int j = b * kBlockColumns + k;
+        for (int i = 0; i < length; ++i) {
+          const int r = start + i;
+          stored[offset + k * length + i] = (j < n_ && r < m_) ? At_(j, r) : Scalar(0);
+        }
+      }
+      offset += kBlockColumns * length;
+    }
+  }
+  // az_ = A x_ from a_blocks_ (padded rows: zeros).
+  void multiply_row_blocks() {
+    az_.setZero();
+    const int rows = padded(m_);
+    for (int b = 0; b < blocks(n_); ++b) {
+      std::array<Scalar, kBlockColumns> xs{};
+      for (int k = 0; k < kBlockColumns; ++k) {
+        const int j = b * kBlockColumns + k;
+        xs[k] = j < n_ ? x_(j) : Scalar(0);
+      }
+      const int start = block_start_[b];
+      const int length = rows - start;
+      const Scalar* p = a_blocks_.data() + block_offset_[b];
+      Scalar* out = az_.data() + start;
+      for (int i = 0; i < length; ++i) {
+        Scalar v = out[i];
+        for (int k = 0; k < kBlockColumns; ++k) v += p[k * length + i] * xs[k];
+        out[i] = v;
+      }
+    }
+  }
+
   // y_ = [z; A z] at the refined z from the data (O(NC NV)) and the most violated item outside
   // the working set against the verification thresholds, never looser than the feasibility
   // ones. The working set's members hold by construction (refined equations).
@@ -1041,14 +1116,9 @@ class ActiveSetSolver {
     if constexpr (NC != 0) {
       if constexpr (kCompactStorage) {
         if (m_ > 0) y_.tail(m_).noalias() = At_.transpose() * x_;
-      } else if constexpr (NC == Eigen::Dynamic) {
-        if (m_ > 0) {
-          az_.noalias() = A_ * x_;
-          y_.tail(m_) = az_.head(m_);
-        }
-      } else {
-        az_.noalias() = A_ * x_;  // padded rows: zeros
-        y_.template tail<NC>() = az_.template head<NC>();
+      } else if (m_ > 0) {
+        multiply_row_blocks();
+        std::copy(az_.data(), az_.data() + m_, y_.data() + n_);
       }
     }
     const Scalar tol = std::min(settings_.verification_tolerance, settings_.feasibility_tolerance);
@@ -1170,11 +1240,14 @@ class ActiveSetSolver {
 
   PaddedSquare H_;     // H (padding rows zero)
   RowsTransposed At_;  // A', so that a row of A (normal_dot, add_normal) is contiguous
-  // Default layout: H^{-1} and A with padded columns, for the refinement's and the
-  // verification's products (empty with the compact layout).
+  // Default layout: H^{-1} with padded columns for the refinement, and A by blocks of columns
+  // without their leading zero rows for the verification (store_row_blocks; empty with the
+  // compact layout).
   DefaultLayoutOnly<PaddedSquare> inverse_hessian_;
-  DefaultLayoutOnly<PaddedRows> A_;
-  DefaultLayoutOnly<PaddedRowVector> az_;  // verify: A z
+  DefaultLayoutOnly<RowBlocks> a_blocks_;
+  detail::QpArray<int, kLayoutBlocks> block_start_{};   // first stored row of each block
+  detail::QpArray<int, kLayoutBlocks> block_offset_{};  // where each block starts in a_blocks_
+  DefaultLayoutOnly<PaddedRowVector> az_;  // verify: A z (padded)
   GramBounds gram_bounds_;  // G(:, bounds) = [H^{-1}; A H^{-1}] (update_gram)
   GramRows gram_rows_;      // G(:, rows) = [H^{-1} A'; A H^{-1} A'] (compact: A H^{-1} A' only)
   Square R_;   // upper triangular, R'R = N_W' H^{-1} N_W, q x q used (set-up: chol(H) scratch)
