@@ -24,8 +24,8 @@
 // column contiguous; with the compact layout (core/storage_layout.hpp, the Cortex-M build) the
 // rows' columns keep only A H^{-1} A' and read H^{-1} A' transposed from the bounds' columns
 // (update_gram): (NV + NC) NV + NC^2 scalars. Where Eigen vectorizes, the columns are padded to
-// whole packets, and the default layout keeps padded copies of H^{-1} and A for the refinement's
-// and the verification's products (docs/qp.md, "Session 19").
+// whole packets, and the default layout keeps a padded copy of H^{-1} for the refinement and A by
+// blocks of columns for the verification (docs/qp.md, "Session 19").
 // A solve with an empty working set whose unconstrained minimum is feasible costs one
 // (NV + NC) x NV mat-vec [z0; A z0] = -G(:, bounds) f plus the feasibility scan.
 #pragma once
@@ -48,6 +48,7 @@
 #include "rlmpc/core/storage_layout.hpp"
 #include "rlmpc/detail/in_place_cholesky.hpp"
 #include "rlmpc/detail/message.hpp"
+#include "rlmpc/detail/packet_rows.hpp"
 #include "rlmpc/qp/constraint_state.hpp"
 #include "rlmpc/qp/qp_settings.hpp"
 #include "rlmpc/qp/qp_status.hpp"
@@ -63,16 +64,6 @@ using QpMatrixStorage = std::conditional_t<
      static_cast<long long>(Rows) * Cols * static_cast<long long>(sizeof(Scalar)) <=
          EIGEN_STACK_ALLOCATION_LIMIT),
     Eigen::Matrix<Scalar, Rows, Cols>, Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>>;
-
-// Eigen's packet width for Scalar in this build (1 where it does not vectorize: the Cortex-M
-// build), and a row count rounded up to whole packets (Dynamic stays Dynamic).
-template <typename Scalar>
-inline constexpr int kPacketLanes =
-    Eigen::internal::packet_traits<Scalar>::Vectorizable ? Eigen::internal::packet_traits<Scalar>::size : 1;
-template <typename Scalar>
-constexpr int packet_rows(int rows) {
-  return rows == Eigen::Dynamic ? Eigen::Dynamic : (rows + kPacketLanes<Scalar> - 1) / kPacketLanes<Scalar> * kPacketLanes<Scalar>;
-}
 
 template <typename T, int N>
 using QpArray =
@@ -450,9 +441,9 @@ class ActiveSetSolver {
   static constexpr int kRowColumnTop = kCompactStorage ? 0 : NV;  // where A H^{-1} A' starts
   using GramRows = detail::QpMatrixStorage<Scalar, (NC == Eigen::Dynamic || NV == Eigen::Dynamic) ? Eigen::Dynamic : padded(kRowColumnTop + NC), NC>;
   using RowsTransposed = detail::QpMatrixStorage<Scalar, NV, NC>;
-  // The default layout's padded copies for the refinement's H^{-1} rho and the verification's
+  // The default layout's copies for the refinement's H^{-1} rho (padded) and the verification's
   // A z (the compact layout reads gram_bounds_ and At_ instead: no copies in its RAM).
-  // A for the verification (default layout): blocks of kBlockColumns columns, each stored from
+  // A for the verification: blocks of kBlockColumns columns, each stored from
   // its first nonzero row (rounded down to a packet) to the padded end, column-major; capacity
   // for a dense A.
   static constexpr int kBlockColumns = 4;
