@@ -3,8 +3,9 @@
 // 100 seeds for each m = 25, 50, 100 and cond(H) = 1e2 ... 1e8 instead of the test's 8: the worst
 // scaled KKT residual (tests/qp's kkt_residuals) and the worst |z - z*| against the generator's
 // known solution (docs/qp.md, "Accuracy" and "Refinement"). Build and run from the repository root:
-//   g++ -O2 -DNDEBUG -std=c++20 -isystem /usr/include/eigen3 -Iinclude -Itests/qp \
-//     tools/ab/qp_accuracy.cpp tests/qp/qp_test_support.cpp -lgtest -pthread -o /tmp/qp_accuracy && /tmp/qp_accuracy
+//   g++ -O2 -DNDEBUG -std=c++20 -isystem /usr/include/eigen3 -Iinclude -Itests/qp
+//     tools/ab/qp_accuracy.cpp tests/qp/qp_test_support.cpp -lgtest -pthread -o /tmp/qp_accuracy
+//   /tmp/qp_accuracy
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
