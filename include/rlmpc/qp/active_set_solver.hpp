@@ -939,11 +939,9 @@ class ActiveSetSolver {
     const Scalar* from = kFromUnconstrained ? g_.data() : y_.data();
     std::array<Scalar, K> a;
     std::array<GramColumn, K> g;
-    bool contiguous = true;
     for (int k = 0; k < K; ++k) {
       a[k] = sign_[j + k] * u_(j + k);
       g[k] = gram_column(active_[j + k]);
-      contiguous = contiguous && g[k].top_stride == 1;
     }
     if constexpr (!kCompactStorage) {  // every column contiguous over all items
       const int items = n_ + m_;
@@ -954,6 +952,8 @@ class ActiveSetSolver {
       }
       return;
     }
+    bool contiguous = true;
+    for (int k = 0; k < K; ++k) contiguous = contiguous && g[k].top_stride == 1;
     if (contiguous) {
       for (int c = 0; c < n_; ++c) {
         Scalar v = from[c];
