@@ -57,22 +57,28 @@ void BM_FmaPeak(benchmark::State& state) {
       FmaKernel<Scalar>::kFlops, benchmark::Counter::kIsIterationInvariantRate, benchmark::Counter::kIs1000);
 }
 
+// A calibration kernel's best rate over `rounds` timed rounds of `runs_per_round` runs, in units
+// of 1e9 `work_per_run` per second (best, not mean: a loaded machine only slows a kernel down),
+// after one warm-up run (frequency, caches). Also stream_peak.hpp's.
+template <typename Kernel>
+double best_rate(Kernel& kernel, int rounds, int runs_per_round, double work_per_run) {
+  kernel.run();
+  double best = 0.0;
+  for (int r = 0; r < rounds; ++r) {
+    const auto start = std::chrono::steady_clock::now();
+    for (int i = 0; i < runs_per_round; ++i) kernel.run();
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    best = std::max(best, runs_per_round * work_per_run / s * 1e-9);
+  }
+  return best;
+}
+
 // This process's peak in GFLOP/s for Scalar (see above): ~25 ms (float) or ~50 ms (double) on first call, cached after.
 template <typename Scalar>
 double peak_gflops() {
   static const double peak = [] {
-    constexpr int kCalibrationRounds = 30;
-    constexpr int kRunsPerRound = 200;  // ~0.8 ms per round at ~100 GFLOP/s
     FmaKernel<Scalar> kernel;
-    kernel.run();  // warm-up (frequency, caches)
-    double best = 0.0;
-    for (int r = 0; r < kCalibrationRounds; ++r) {
-      const auto start = std::chrono::steady_clock::now();
-      for (int i = 0; i < kRunsPerRound; ++i) kernel.run();
-      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      best = std::max(best, kRunsPerRound * FmaKernel<Scalar>::kFlops / s * 1e-9);
-    }
-    return best;
+    return best_rate(kernel, 30, 200, FmaKernel<Scalar>::kFlops);  // ~0.8 ms per round at ~100 GFLOP/s
   }();
   return peak;
 }

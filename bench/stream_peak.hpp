@@ -11,16 +11,17 @@
 //
 // Two uses of the same kernel, as fma_peak.hpp:
 // - BM_StreamPeak: a benchmark of its own (counter "GBps"),
-// - stream_gbytes_per_s(): measured once per process, on first use: the best of its rounds.
+// - stream_gbytes_per_s(): measured once per process, on first use: the best of its rounds
+//   (best_rate, fma_peak.hpp).
 #pragma once
 
 #include <benchmark/benchmark.h>
 
-#include <algorithm>
-#include <chrono>
 #include <vector>
 
 #include <Eigen/Core>
+
+#include "fma_peak.hpp"
 
 namespace rlmpc_bench {
 
@@ -55,18 +56,8 @@ inline void BM_StreamPeak(benchmark::State& state) {
 // This process's second-level read bandwidth in GB/s (1e9 bytes): ~20 ms on first call, cached.
 inline double stream_gbytes_per_s() {
   static const double bandwidth = [] {
-    constexpr int kRounds = 30;
-    constexpr int kRunsPerRound = 40;  // ~0.1 ms per round at ~100 GB/s
     StreamKernel kernel;
-    kernel.run();  // warm-up (frequency, caches)
-    double best = 0.0;
-    for (int r = 0; r < kRounds; ++r) {
-      const auto start = std::chrono::steady_clock::now();
-      for (int i = 0; i < kRunsPerRound; ++i) kernel.run();
-      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      best = std::max(best, kRunsPerRound * static_cast<double>(StreamKernel::kBytes) / s * 1e-9);
-    }
-    return best;
+    return best_rate(kernel, 30, 40, static_cast<double>(StreamKernel::kBytes));  // ~0.1 ms per round at ~100 GB/s
   }();
   return bandwidth;
 }

@@ -118,4 +118,16 @@ KnownQp random_known_qp(std::mt19937& rng, int n, int m, const RandomQpOptions& 
   return k;
 }
 
+ColdProblem cold_dense_problem(int n, int m, double condition, int seed) {
+  std::mt19937 rng(static_cast<unsigned>(1000 * seed + m + static_cast<int>(std::log10(condition))));
+  std::uniform_int_distribution<int> total_active(25, 40);
+  const int total = total_active(rng);
+  ColdProblem p;
+  p.options.condition = condition;
+  p.options.active_rows = std::min(m, total / 2 + static_cast<int>(rng() % static_cast<unsigned>(total / 2)));
+  p.options.active_bounds = std::min(total - p.options.active_rows, n - p.options.active_rows);
+  p.known = random_known_qp(rng, n, m, p.options);
+  return p;
+}
+
 }  // namespace rlmpc::test

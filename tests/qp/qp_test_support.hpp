@@ -67,4 +67,13 @@ struct KnownQp {
 
 KnownQp random_known_qp(std::mt19937& rng, int n, int m, const RandomQpOptions& o);
 
+// The cold problems of ColdSolve.DenseFiftyVariableProblemsReachOptimalWithDefaults (and of
+// tools/ab/qp_accuracy.cpp, with more seeds): n variables, m rows, cond(H) = condition, 25-40
+// strictly active constraints split between rows and bounds, drawn from `seed`.
+struct ColdProblem {
+  KnownQp known;
+  RandomQpOptions options;  // options.active_bounds + options.active_rows are active at z*
+};
+ColdProblem cold_dense_problem(int n, int m, double condition, int seed);
+
 }  // namespace rlmpc::test

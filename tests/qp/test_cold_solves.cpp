@@ -26,14 +26,9 @@ TEST(ColdSolve, DenseFiftyVariableProblemsReachOptimalWithDefaults) {
   for (int m : {25, 50, 100}) {
     for (double condition : {1e2, 1e4, 1e6, 1e8}) {
       for (int seed = 0; seed < 8; ++seed) {
-        std::mt19937 rng(static_cast<unsigned>(1000 * seed + m + static_cast<int>(std::log10(condition))));
-        std::uniform_int_distribution<int> total_active(25, 40);
-        const int total = total_active(rng);
-        RandomQpOptions o;
-        o.condition = condition;
-        o.active_rows = std::min(m, total / 2 + static_cast<int>(rng() % static_cast<unsigned>(total / 2)));
-        o.active_bounds = std::min(total - o.active_rows, n - o.active_rows);
-        const KnownQp k = random_known_qp(rng, n, m, o);
+        const ColdProblem p = cold_dense_problem(n, m, condition, seed);
+        const KnownQp& k = p.known;
+        const RandomQpOptions& o = p.options;
         DynamicSolver solver(n, m);
         load(solver, k.qp);
         EXPECT_EQ(solver.iteration_cap(), QpSettings<double>::kIterationsPerItem * (n + m));

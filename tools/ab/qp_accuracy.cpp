@@ -9,30 +9,29 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <random>
+
 #include "qp_solve_helpers.hpp"
 #include "qp_test_support.hpp"
 #include "rlmpc/qp/active_set_solver.hpp"
+
 using namespace rlmpc;
 using namespace rlmpc::test;
+
 int main() {
   constexpr int n = 50;
   for (double condition : {1e2, 1e4, 1e6, 1e8}) {
-    double worst_kkt = 0, worst_z = 0; int optimal = 0, total_runs = 0;
+    double worst_kkt = 0;
+    double worst_z = 0;
+    int optimal = 0;
+    int total_runs = 0;
     for (int m : {25, 50, 100}) {
       for (int seed = 0; seed < 100; ++seed) {
-        std::mt19937 rng(static_cast<unsigned>(1000 * seed + m + static_cast<int>(std::log10(condition))));
-        std::uniform_int_distribution<int> total_active(25, 40);
-        const int total = total_active(rng);
-        RandomQpOptions o;
-        o.condition = condition;
-        o.active_rows = std::min(m, total / 2 + static_cast<int>(rng() % static_cast<unsigned>(total / 2)));
-        o.active_bounds = std::min(total - o.active_rows, n - o.active_rows);
-        const KnownQp k = random_known_qp(rng, n, m, o);
+        const KnownQp k = cold_dense_problem(n, m, condition, seed).known;
         ActiveSetSolver<Eigen::Dynamic, Eigen::Dynamic> solver(n, m);
         load(solver, k.qp);
         const Solved s = solve(solver, k.qp);
-        ++total_runs; optimal += s.result.status == QpStatus::Optimal;
+        ++total_runs;
+        optimal += s.result.status == QpStatus::Optimal;
         worst_kkt = std::max(worst_kkt, kkt_residuals(k.qp, s.z, s.yb, s.yc).max());
         worst_z = std::max(worst_z, (s.z - k.z_star).cwiseAbs().maxCoeff());
       }
