@@ -141,7 +141,7 @@ constexpr double mpc_fast_path_bytes(int nonzero_references) {
 // the solver's: H (rows padded to whole packets, ActiveSetSolver), the `verification_entries` of
 // A the verification reads (ActiveSetSolver::verification_entries: default layout, A's blocks of
 // columns without their leading zeros; compact, A'), the q Gram columns of the working set
-// (NV + NC entries each, padded with the default layout) and the working set's q_rows rows of A
+// (NV + NC entries each, padded in both layouts) and the working set's q_rows rows of A
 // (NV each, the refinement). H^{-1} (the refinement's correction) is left out: it is skipped when
 // the stationarity residual is at its rounding level, the usual case.
 template <typename MpcT>
@@ -155,7 +155,7 @@ constexpr double mpc_solver_step_bytes(int nonzero_references, int q, int q_rows
   const double f = kNu * MpcT::kStates + (!rlmpc::kCompactStorage ? kNu * MpcT::kHorizon * nonzero_references
                                                                   : 1.0 * MpcT::kHorizon * MpcT::kStates * MpcT::kInputs);
   const double rows = kXc * MpcT::kStates;
-  constexpr auto padded = [](int n) { return rlmpc::kCompactStorage ? n : rlmpc::detail::packet_rows<Scalar>(n); };
+  constexpr auto padded = [](int n) { return rlmpc::detail::packet_rows<Scalar>(n); };
   const double solver = 1.0 * padded(kNv) * kNv + verification_entries + 1.0 * q * padded(kNv + kNc) +
                         1.0 * q_rows * kNv;
   return mpc_fast_path_bytes<MpcT>(nonzero_references) + (f + rows + solver) * sizeof(Scalar);

@@ -222,10 +222,10 @@ inline void step_counters(benchmark::State& state, std::vector<StepSample> sampl
       put(tag + "x_memory_floor_median", q(xm, 0.5));
       put(tag + "x_memory_floor_p99", q(xm, 0.99));
       put(tag + "memory_floor_over_floor", q(floors, 0.5));
-      put("stream_GBps", stream_gbytes_per_s());
     }
   };
   quantiles("", samples);
+  if (!samples.empty() && samples.front().bytes > 0) put("stream_GBps", stream_gbytes_per_s());
   if (!solver_detail) return;
   std::vector<StepSample> solver;
   for (const auto& s : samples) {

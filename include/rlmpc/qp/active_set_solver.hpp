@@ -125,7 +125,6 @@ class ActiveSetSolver {
       inverse_hessian_.setZero(padded(n_), n_);
       a_blocks_.setZero(padded(m_) * kBlockColumns * blocks(n_), 1);
       detail::qp_array_init(block_start_, blocks(n_), 0);
-      detail::qp_array_init(block_offset_, blocks(n_), 0);
       az_.setZero(padded(m_));
     }
     gram_bounds_.setZero(padded(items), n_);
@@ -270,7 +269,7 @@ class ActiveSetSolver {
       return static_cast<long>(n_) * m_;
     } else {
       long entries = 0;
-      for (int b = 0; b < blocks(n_); ++b) entries += static_cast<long>(kBlockColumns) * (padded(m_) - block_start_[b]);
+      for (int b = 0; b < blocks(n_); ++b) entries += block_entries(b);
       return entries;
     }
   }
@@ -450,7 +449,7 @@ class ActiveSetSolver {
   static constexpr int blocks(int columns) { return (columns + kBlockColumns - 1) / kBlockColumns; }
   static constexpr int kBlocks = NV == Eigen::Dynamic ? Eigen::Dynamic : blocks(NV);
   static constexpr int kLayoutBlocks = kCompactStorage ? 0 : kBlocks;
-  using RowBlocks = detail::QpMatrixStorage<Scalar, (kDynamic ? Eigen::Dynamic : kPaddedNC * kBlockColumns * (kDynamic ? 1 : kBlocks)), 1>;
+  using RowBlocks = detail::QpMatrixStorage<Scalar, (kDynamic ? Eigen::Dynamic : kPaddedNC * kBlockColumns * kBlocks), 1>;
   using PaddedVector = Eigen::Matrix<Scalar, kPaddedNV, 1>;
   using PaddedRowVector = Eigen::Matrix<Scalar, kPaddedNC, 1>;
   template <typename T>
@@ -1050,6 +1049,7 @@ class ActiveSetSolver {
   // the first row where one of them is nonzero (rounded down to a packet) to the padded end:
   // the condensed MPC's A is half zeros (the soft rows of step i depend on u(0..i-1) only), so
   // the verification's A z reads about 60 % of a dense A (docs/qp.md "Session 19").
+  // (Block b follows block b - 1 in a_blocks_: its offset is the entries of those before it.)
   void store_row_blocks() {
     const int rows = padded(m_);
     Scalar* stored = a_blocks_.data();
@@ -1065,7 +1065,6 @@ class ActiveSetSolver {
       }
       start = start / detail::kPacketLanes<Scalar> * detail::kPacketLanes<Scalar>;
       block_start_[b] = start;
-      block_offset_[b] = offset;
       const int length = rows - start;
       for (int k = 0; k < kBlockColumns; ++k) {
         const int j = b * kBlockColumns + k;
@@ -1074,13 +1073,16 @@ class ActiveSetSolver {
           stored[offset + k * length + i] = (j < n_ && r < m_) ? At_(j, r) : Scalar(0);
         }
       }
-      offset += kBlockColumns * length;
+      offset += block_entries(b);
     }
   }
+  // The entries block b stores: kBlockColumns columns from block_start_[b] to the padded end.
+  [[nodiscard]] int block_entries(int b) const { return kBlockColumns * (padded(m_) - block_start_[b]); }
   // az_ = A x_ from a_blocks_ (padded rows: zeros).
   void multiply_row_blocks() {
     az_.setZero();
     const int rows = padded(m_);
+    const Scalar* p = a_blocks_.data();
     for (int b = 0; b < blocks(n_); ++b) {
       std::array<Scalar, kBlockColumns> xs{};
       for (int k = 0; k < kBlockColumns; ++k) {
@@ -1089,13 +1091,13 @@ class ActiveSetSolver {
       }
       const int start = block_start_[b];
       const int length = rows - start;
-      const Scalar* p = a_blocks_.data() + block_offset_[b];
       Scalar* out = az_.data() + start;
       for (int i = 0; i < length; ++i) {
         Scalar v = out[i];
         for (int k = 0; k < kBlockColumns; ++k) v += p[k * length + i] * xs[k];
         out[i] = v;
       }
+      p += block_entries(b);
     }
   }
 
@@ -1236,8 +1238,7 @@ class ActiveSetSolver {
   // compact layout).
   DefaultLayoutOnly<PaddedSquare> inverse_hessian_;
   DefaultLayoutOnly<RowBlocks> a_blocks_;
-  detail::QpArray<int, kLayoutBlocks> block_start_{};   // first stored row of each block
-  detail::QpArray<int, kLayoutBlocks> block_offset_{};  // where each block starts in a_blocks_
+  detail::QpArray<int, kLayoutBlocks> block_start_{};  // first stored row of each block
   DefaultLayoutOnly<PaddedRowVector> az_;  // verify: A z (padded)
   GramBounds gram_bounds_;  // G(:, bounds) = [H^{-1}; A H^{-1}] (update_gram)
   GramRows gram_rows_;      // G(:, rows) = [H^{-1} A'; A H^{-1} A'] (compact: A H^{-1} A' only)
