@@ -5,7 +5,9 @@
 // (AB_DRIVER). Each version replays the closed loops of bench/mpc_scenarios.hpp (S1 sin t,
 // S3 square, S4 kicked sine, and S3's states solved cold), passes alternating between the
 // versions, every step timed on its own; the report is the median, p99 and max per step, the
-// same over the steps that call the solver, and the candidate / baseline ratios.
+// same over the steps that call the solver, and the candidate / baseline ratios; also the mean
+// of the middle 80 % (p10 to p90), which resolves differences below the clock's granularity
+// (steady_clock steps of about 10 ns on the 2-vCPU EPYC, where a median moves only by whole steps).
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -23,7 +25,7 @@ constexpr int kSteps = 1000;
 
 namespace {
 struct Stats {
-  double median = 0, p99 = 0, max = 0;
+  double median = 0, p99 = 0, max = 0, mid_mean = 0;
 };
 Stats stats(std::vector<double> v) {
   Stats s;
@@ -33,6 +35,11 @@ Stats stats(std::vector<double> v) {
   s.median = q(0.5);
   s.p99 = q(0.99);
   s.max = v.back();
+  const auto lo = static_cast<std::size_t>(0.1 * static_cast<double>(v.size()));
+  const auto hi = std::max(lo + 1, static_cast<std::size_t>(0.9 * static_cast<double>(v.size())));
+  double sum = 0;
+  for (std::size_t i = lo; i < hi; ++i) sum += v[i];
+  s.mid_mean = sum / static_cast<double>(hi - lo);
   return s;
 }
 }  // namespace
@@ -56,12 +63,13 @@ int main(int argc, char** argv) {
       }
     }
     const Stats b = stats(all[0]), k = stats(all[1]), bs = stats(solver[0]), ks = stats(solver[1]);
-    std::printf("%-15s all steps   median %.3f -> %.3f (x%.2f)  p99 %.3f -> %.3f (x%.2f)  max %.1f -> %.1f us\n",
-                names[c], b.median, k.median, k.median / b.median, b.p99, k.p99, k.p99 / b.p99, b.max, k.max);
+    std::printf("%-15s all steps   median %.3f -> %.3f (x%.2f)  mid-mean %.4f -> %.4f (x%.3f)  p99 %.3f -> %.3f (x%.2f)  max %.1f -> %.1f us\n",
+                names[c], b.median, k.median, k.median / b.median, b.mid_mean, k.mid_mean, k.mid_mean / b.mid_mean, b.p99,
+                k.p99, k.p99 / b.p99, b.max, k.max);
     if (!solver[0].empty()) {
-      std::printf("%-15s solver steps median %.3f -> %.3f (x%.2f)  p99 %.3f -> %.3f (x%.2f)  max %.1f -> %.1f us (%zu steps)\n",
-                  "", bs.median, ks.median, ks.median / bs.median, bs.p99, ks.p99, ks.p99 / bs.p99, bs.max, ks.max,
-                  solver[1].size() / static_cast<std::size_t>(passes - 1));
+      std::printf("%-15s solver steps median %.3f -> %.3f (x%.2f)  mid-mean %.4f -> %.4f (x%.3f)  p99 %.3f -> %.3f (x%.2f)  max %.1f -> %.1f us (%zu steps)\n",
+                  "", bs.median, ks.median, ks.median / bs.median, bs.mid_mean, ks.mid_mean, ks.mid_mean / bs.mid_mean,
+                  bs.p99, ks.p99, ks.p99 / bs.p99, bs.max, ks.max, solver[1].size() / static_cast<std::size_t>(passes - 1));
     }
   }
 }

@@ -417,7 +417,6 @@ class Mpc {
   }
 
   Problem problem_;
-  Solver solver_{};
   ReferenceWindow reference_limits_ = ReferenceWindow::Zero();  // reference_limit per column
   bool bounds_finite_ = false;  // every input and soft state bound finite
   Vector f_ = Vector::Zero();
@@ -446,6 +445,11 @@ class Mpc {
   std::array<ConstraintState, kBounds> bound_guess_{};
   std::array<ConstraintState, kRows> row_guess_{};
   bool has_solution_ = false;
+  // Last: the fast path's vectors (plan_ above) keep their offsets from the problem's maps
+  // whatever the solver's size. Their distance modulo 4 KiB decides whether the maps' loads
+  // alias the plan's stores (x1.016 for the fast path after a 408-B solver member shifted them;
+  // docs/qp.md "Session 20").
+  Solver solver_{};
 };
 
 // The entry points are defined outside the class (not implicitly inline), so that a program

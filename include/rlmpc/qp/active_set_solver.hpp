@@ -145,6 +145,7 @@ class ActiveSetSolver {
     b_.setZero(n_);
     work_.setZero(n_);
     dir_.setZero(n_);
+    inverse_diagonal_.setZero(n_);
     x_.setZero(n_);
     rho_.setZero(n_);
     w_.setZero(padded(n_));
@@ -659,7 +660,7 @@ class ActiveSetSolver {
     Scalar squared = gram(c, c);
     for (int i = 0; i < q_; ++i) {
       const Scalar w = sign_[i] * sign * gram(active_[i], c);
-      const Scalar d = (w - R_.col(i).head(i).dot(work_.head(i))) / R_(i, i);
+      const Scalar d = (w - R_.col(i).head(i).dot(work_.head(i))) * inverse_diagonal_(i);
       work_(i) = d;
       squared -= d * d;
     }
@@ -674,6 +675,7 @@ class ActiveSetSolver {
   void push(int c, Scalar sign, Scalar bound, bool equality, Scalar squared, Scalar multiplier) {
     for (int i = 0; i < q_; ++i) R_(i, q_) = work_(i);
     R_(q_, q_) = std::sqrt(squared);
+    inverse_diagonal_(q_) = Scalar(1) / R_(q_, q_);
     active_[q_] = c;
     sign_[q_] = sign;
     b_(q_) = sign * bound;
@@ -712,19 +714,20 @@ class ActiveSetSolver {
         R_(j + 1, l) = c * t2 - s * t1;
       }
     }
+    for (int j = k; j < q_; ++j) inverse_diagonal_(j) = Scalar(1) / R_(j, j);
   }
 
   // Solves R'R v = rhs in place (v = rhs on entry, first q entries).
   template <typename V>
   void solve_dual_hessian(V& v) const {
-    for (int i = 0; i < q_; ++i) v(i) = (v(i) - R_.col(i).head(i).dot(v.head(i))) / R_(i, i);
+    for (int i = 0; i < q_; ++i) v(i) = (v(i) - R_.col(i).head(i).dot(v.head(i))) * inverse_diagonal_(i);
     back_substitute(v);
   }
   // Solves R v = rhs in place.
   template <typename V>
   void back_substitute(V& v) const {
     for (int i = q_ - 1; i >= 0; --i) {
-      v(i) /= R_(i, i);
+      v(i) *= inverse_diagonal_(i);
       v.head(i) -= v(i) * R_.col(i).head(i);
     }
   }
@@ -1271,6 +1274,9 @@ class ActiveSetSolver {
   PaddedVector w_;  // polish: H z, then the correction of z (padded for the products)
   Vector y_b_;
   RowVector y_c_;
+  // 1 / R(i, i), i < q (push, remove): the triangular solves multiply by it. A division's
+  // latency (13-15 cycles) would be on their dependency chain 2 q times per change.
+  ActiveVector inverse_diagonal_;
 };
 
 }  // namespace rlmpc
