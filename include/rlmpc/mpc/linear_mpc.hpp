@@ -446,9 +446,9 @@ class Mpc {
   std::array<ConstraintState, kRows> row_guess_{};
   bool has_solution_ = false;
   // Last: the fast path's vectors (plan_ above) keep their offsets from the problem's maps
-  // whatever the solver's size. Their distance modulo 4 KiB decides whether the maps' loads
-  // alias the plan's stores (x1.016 for the fast path after a 408-B solver member shifted them;
-  // docs/qp.md "Session 20").
+  // whatever the solver's size. Where they lie relative to the maps the step reads changes its
+  // speed: with the solver before them, a 408-B solver member made the fast path x1.02-1.03
+  // slower, the solver not even called (docs/qp.md "Session 20").
   Solver solver_{};
 };
 
