@@ -762,15 +762,18 @@ class ActiveSetSolver {
       // backward-stable stationary point already and H^{-1} rho would add rounding noise
       // (amplified by up to cond(H)), not a correction; the working set's residuals e are
       // still refined (docs/qp.md "Refinement").
-      if (stationarity_at_rounding_level(f)) {
+      const bool corrected = !stationarity_at_rounding_level(f);
+      if (!corrected) {
         w_.setZero();
       } else if constexpr (kCompactStorage) {
         w_.head(n_).noalias() = gram_bounds_.topRows(n_) * rho_;
       } else {
         w_.noalias() = inverse_hessian_ * rho_;
       }
+      // (a'w only for a correction: a'0 would add 0.)
       for (int j = 0; j < q_; ++j) {
-        work_(j) = b_(j) - sign_[j] * (normal_dot(active_[j], x_.data()) + normal_dot(active_[j], w_.data()));
+        const Scalar moved = corrected ? normal_dot(active_[j], w_.data()) : Scalar(0);
+        work_(j) = b_(j) - sign_[j] * (normal_dot(active_[j], x_.data()) + moved);
       }
       solve_dual_hessian(work_);
       for (int j = 0; j < q_; ++j) {
