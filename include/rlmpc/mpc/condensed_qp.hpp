@@ -212,13 +212,17 @@ class CondensedQp {
   // notes which are nonzero. Allocation-free.
   void gather_reference(const ReferenceWindow& window) {
     for (int c = 0; c < referenced_count_; ++c) {
-      bool nonzero = false;
-      for (int i = 1; i <= N; ++i) {
-        const Scalar v = window(referenced_[c], i);
-        reference_(c * N + i - 1) = v;
-        nonzero = nonzero || v != Scalar(0);
+      // Branch-free (one flag ORed over the row, not a short-circuit test per entry): a
+      // fast-path step spent about 15 % of its time here with `nonzero = nonzero || v != 0`.
+      const Scalar* row = window.data() + NX + referenced_[static_cast<std::size_t>(c)];  // column 1
+      Scalar* out = reference_.data() + c * N;
+      unsigned nonzero = 0;
+      for (int i = 0; i < N; ++i) {
+        const Scalar v = row[i * NX];
+        out[i] = v;
+        nonzero |= static_cast<unsigned>(v != Scalar(0));
       }
-      nonzero_[c] = nonzero;
+      nonzero_[static_cast<std::size_t>(c)] = nonzero != 0;
     }
   }
   // p's stored rows = K_x x0 + K_r R for the gathered reference (compact layout: the inputs;
