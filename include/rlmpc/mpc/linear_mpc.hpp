@@ -154,10 +154,16 @@ class Mpc {
     return (x.array().abs() <= problem_.settings().state_limit.array()).all();
   }
   [[nodiscard]] bool plausible_window(const ReferenceWindow& window) const noexcept {
-    // One vectorised reduction (a comparison's all() is a scalar loop): NaN propagates to the
-    // maximum and fails the test, +-inf exceeds every finite limit.
-    return (window.array().abs() - reference_limits_.array()).template maxCoeff<Eigen::PropagateNaN>() <=
-           Scalar(0);
+    // One branch-free pass, column by column against the NX limits (finite, checked at
+    // construction: NaN fails the comparison, +-inf exceeds them; a comparison's all() would be
+    // a scalar loop with an exit per entry).
+    const Scalar* w = window.data();
+    const State& limit = problem_.settings().reference_limit;
+    unsigned bad = 0;
+    for (int c = 0; c <= N; ++c) {
+      for (int i = 0; i < NX; ++i) bad |= static_cast<unsigned>(!(std::abs(w[c * NX + i]) <= limit(i)));
+    }
+    return bad == 0;
   }
 
   // Forgets the warm start (start of a new run).
