@@ -89,6 +89,32 @@ TEST(HostileMpc, ReferenceOf1e150IsRefusedByMpcAndDrmpcAlike) {
   EXPECT_EQ(p.drmpc->step(x, v).u(0), 0.0);
 }
 
+// Every entry of the window against its own row's limit: the limit itself is accepted, the next
+// value beyond it and NaN are refused, in every row and in the first, a middle and the last column.
+TEST(HostileMpc, EachWindowEntryIsCheckedAgainstItsRowsLimit) {
+  auto s = qube_paper_mpc_settings<double>();
+  s.reference_limit = PaperMpc::State(1.5, 2.5, 3.5, 4.5);  // a different limit per row
+  auto p = hostile_pair(s);
+  hostile_warm_up(p);
+  const PaperMpc::State x = PaperMpc::State::Zero();
+  for (int row = 0; row < 4; ++row) {
+    for (const int col : {0, 23, kN}) {
+      const double limit = s.reference_limit(row);
+      PaperMpc::ReferenceWindow w = PaperMpc::ReferenceWindow::Zero();
+      w(row, col) = -limit;
+      EXPECT_NE(p.mpc->step(x, w).status, MpcStatus::InvalidInput) << row << ", " << col;
+      w(row, col) = std::nextafter(limit, std::numeric_limits<double>::infinity());
+      const auto over = p.mpc->step(x, w);
+      EXPECT_EQ(over.status, MpcStatus::InvalidInput) << row << ", " << col;
+      EXPECT_EQ(over.u(0), 0.0) << row << ", " << col;
+      w(row, col) = std::numeric_limits<double>::quiet_NaN();
+      const auto nan = p.mpc->step(x, w);
+      EXPECT_EQ(nan.status, MpcStatus::InvalidInput) << row << ", " << col;
+      EXPECT_EQ(nan.u(0), 0.0) << row << ", " << col;
+    }
+  }
+}
+
 // The default range: 1e3 times the soft box of x1 (|x1| <= 2 rad), 1e6 for the states without
 // a box; the boundary is accepted, the next representable value beyond it refused.
 TEST(HostileMpc, DefaultRangeIsDerivedFromTheConstraintBox) {

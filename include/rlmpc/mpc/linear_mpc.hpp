@@ -423,7 +423,6 @@ class Mpc {
   }
 
   Problem problem_;
-  ReferenceWindow reference_limits_ = ReferenceWindow::Zero();  // reference_limit per column
   bool bounds_finite_ = false;  // every input and soft state bound finite
   Vector f_ = Vector::Zero();
   RowVector lower_rows_ = RowVector::Zero();
@@ -474,7 +473,6 @@ Mpc<NX, NU, N, ScalarType, NS, RateBounds>::Mpc(const Model& model, const Settin
           " is >= 1; set MpcSettings::require_stabilizable = false to accept it"));
     }
   }
-  for (int i = 0; i <= N; ++i) reference_limits_.col(i) = problem_.settings().reference_limit;
   bounds_finite_ = problem_.settings().input_lower.allFinite() &&
                    problem_.settings().input_upper.allFinite() &&
                    problem_.settings().state_lower.allFinite() &&
