@@ -34,6 +34,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -1007,16 +1008,33 @@ class ActiveSetSolver {
     // own value (a select on another comparison is left as branches), and the flag an integer
     // as wide as Scalar (a narrower one costs lane shuffles; a floating-point max reduction is
     // not vectorized without -ffinite-math-only).
-    Lane any = 0;
+    // The largest excess as its bit pattern: an excess is +0 or positive, and such values order
+    // as their bits read as signed integers, whose maximum the compiler vectorizes (a
+    // floating-point maximum it does not, see above).
+    using Bits = std::make_signed_t<Lane>;
+    Bits top = 0;
     for (int c = 0; c < items; ++c) {
       const Scalar lower = (lo[c] - y[c]) * inv[c];
       const Scalar upper = (y[c] - up[c]) * inv[c];
       const Scalar e = (lower > beyond_lo[c] ? lower : Scalar(0)) + (upper > beyond_up[c] ? upper : Scalar(0));
       excess[c] = e;
-      any |= static_cast<Lane>(e > Scalar(0));
+      const Bits bits = std::bit_cast<Bits>(e);
+      top = bits > top ? bits : top;
     }
     // Nothing above its threshold (the last scans of every solve): no masking, max or search.
-    if (any == 0) return v;
+    if (top == 0) return v;
+    // The first item with the largest excess, unless it is a member (members sit at their bounds,
+    // so their excess is 0 but for drift): then the members are masked and the maximum taken again.
+    {
+      const Scalar largest = std::bit_cast<Scalar>(top);
+      int c = 0;
+      while (excess[c] != largest) ++c;
+      if (in_set_[c] == 0) {
+        v.item = c;
+        v.side = (lo[c] - y[c]) * inv[c] == largest ? Scalar(1) : Scalar(-1);
+        return v;
+      }
+    }
     for (int j = 0; j < q_; ++j) excess[active_[j]] = Scalar(0);
     // (A run-time-sized view: Eigen vectorizes its max with unaligned loads; the fixed-size
     // odd-length vector's maxCoeff is a scalar loop.)
