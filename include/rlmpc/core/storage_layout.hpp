@@ -12,7 +12,7 @@
 //   RLMPC_COMPACT_STORAGE=1 (the Cortex-M build, embedded/cortex-m/CMakeLists.txt): they are
 //     not; X_c* = Phi_c x0 + Gamma_c U* is formed from the inputs, the reference part of f as a
 //     convolution over the Markov parameters, and H^{-1} A' is read transposed from A H^{-1}.
-//     For the paper's float Mpc<4, 1, 50, float> 204,240 B instead of 347,952 B (host sizeof, SSE2;
+//     For the paper's float Mpc<4, 1, 50, float> 203,632 B instead of 347,296 B (host sizeof, SSE2;
 //     docs/mpc.md "Storage layout", docs/qp.md "Gram storage", docs/embedded.md).
 //
 // Define it the same way in every translation unit of a program (the classes' layouts differ).
