@@ -10,6 +10,8 @@
 //                 calls rlmpc_error_handler instead, with the exception type, file and line;
 //   "bad-network" check_parameters on an Mlp with a NaN weight (the same, from nn/).
 // The ctest entries check each mode's output (PASS_REGULAR_EXPRESSION).
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdio>
 #include <cstdlib>
@@ -101,6 +103,27 @@ Mpc::Settings cart_settings() {
 // Where the objects live: static storage, as on a board (.bss), not on a small stack.
 alignas(Network) unsigned char g_network_storage[sizeof(Network)];
 alignas(Mpc) unsigned char g_mpc_storage[sizeof(Mpc)];
+alignas(Mpc::Problem) unsigned char g_problem_storage[sizeof(Mpc::Problem)];
+
+// The compact layout forms the plan's constrained states from its inputs (complete_plan:
+// Phi_c x0 + Gamma_c U*): against the model simulated from x with those inputs, the largest
+// difference relative to max(1, |x_i(s)|) over the horizon.
+float plan_states_error(Mpc::Problem& problem, const rlmpc::DiscreteLtiModel<2, 1, float>& model,
+                        const Eigen::Vector2f& x, const Mpc::ReferenceWindow& window) {
+  problem.gather_reference(window);
+  Mpc::Problem::Prediction plan;
+  problem.unconstrained_plan(x, plan);
+  problem.complete_plan(x, plan);
+  Eigen::Vector2f state = x;
+  float worst = 0.0f;
+  for (int i = 0; i < Mpc::kHorizon; ++i) {
+    state = model.A * state + model.B * plan.segment<1>(i);
+    const float simulated = state(cart_settings().constrained_states[0]);
+    const float error = std::abs(plan(Mpc::kHorizon + i) - simulated) / std::max(1.0f, std::abs(simulated));
+    worst = std::max(worst, error);
+  }
+  return worst;
+}
 
 int closed_loop() {
 #if RLMPC_FREESTANDING_COUNT_HEAP
@@ -117,6 +140,8 @@ int closed_loop() {
 #endif
   const auto model = cart();
   Mpc& mpc = *new (g_mpc_storage) Mpc(model, cart_settings());
+  Mpc::Problem& problem = *new (g_problem_storage) Mpc::Problem(model, cart_settings());
+  float plan_error = 0.0f;
   Eigen::Vector2f x = Eigen::Vector2f::Zero();
   Mpc::ReferenceWindow window = Mpc::ReferenceWindow::Zero();
   int solver_steps = 0;
@@ -127,6 +152,14 @@ int closed_loop() {
 #endif
   for (int k = 0; k < 200; ++k) {
     window.row(0).setConstant((k / 50) % 2 == 0 ? 2.0f : -2.0f);  // a square wave: |a| <= 2 and |v| <= 1 bind
+    plan_error = std::max(plan_error, plan_states_error(problem, model, x, window));
+    // Float rounding over 10 steps of the plan's maps: ~1e-7; a wrong map or product gives errors
+    // of the states' own size.
+    if (!(plan_error <= 1e-5f)) {
+      std::printf("step %d: the plan's constrained states against the simulated model: relative error %g\n", k,
+                  static_cast<double>(plan_error));
+      return 1;
+    }
     const Mpc::Step step = mpc.step(x, window);
     if (step.status != rlmpc::MpcStatus::Optimal) {
       std::printf("step %d: status %d\n", k, static_cast<int>(step.status));
@@ -140,14 +173,15 @@ int closed_loop() {
     std::printf("network sum %g, solver steps %d\n", static_cast<double>(network_sum), solver_steps);
     return 1;
   }
+
   Eigen::internal::set_is_malloc_allowed(true);
 #if RLMPC_FREESTANDING_COUNT_HEAP
   g_forbidden = nullptr;
   std::printf("heap: probe %d (wrappers live), network %d, Mpc %d allocations while constructing, 0 during the steps\n",
               probe_allocations, network_allocations, construction_allocations - network_allocations);
 #endif
-  std::printf("freestanding closed loop: 200 steps Ok, %d solver steps, final position %.4f\n", solver_steps,
-              static_cast<double>(x(0)));
+  std::printf("freestanding closed loop: 200 steps Ok, %d solver steps, final position %.4f, plan's states "
+              "against the model %.1e\n", solver_steps, static_cast<double>(x(0)), static_cast<double>(plan_error));
   return 0;
 }
 

@@ -985,8 +985,9 @@ class ActiveSetSolver {
   // The most violated item outside the working set at the values y_: the largest scaled
   // violation (l - a'z)/||a|| or (a'z - u)/||a|| above its threshold (fill_limits: the
   // feasibility or the verification tolerance); the first such item, its lower side first,
-  // on ties. One branch-free pass over all items (vectorized by the compiler) into below_, the
-  // working set masked in O(q), one max and a search up to the chosen item. The largest
+  // on ties. One branch-free pass over all items (vectorized by the compiler) into below_ that
+  // also finds the largest excess, then a search up to the first item holding it; only if that
+  // item is in the working set, the working set masked in O(q), one max and a search. The largest
   // violation without thresholds (the result's max_violation) is computed once, at the end
   // (largest_violation).
   // (The limits are chosen at compile time: through pointers the compiler cannot see that
@@ -1005,12 +1006,10 @@ class ActiveSetSolver {
     // -inf / +inf bounds give -inf here, never above a threshold. lo <= up (inputs_valid), so
     // at most one side of an item is violated and the excess is the sum of the two (one is 0).
     // g++ 12 vectorizes this loop only in this form: each side selected on a comparison of its
-    // own value (a select on another comparison is left as branches), and the flag an integer
-    // as wide as Scalar (a narrower one costs lane shuffles; a floating-point max reduction is
-    // not vectorized without -ffinite-math-only).
-    // The largest excess as its bit pattern: an excess is +0 or positive, and such values order
-    // as their bits read as signed integers, whose maximum the compiler vectorizes (a
-    // floating-point maximum it does not, see above).
+    // own value (a select on another comparison is left as branches), and the maximum taken over
+    // an integer as wide as Scalar (a narrower one costs lane shuffles; a floating-point max
+    // reduction is not vectorized without -ffinite-math-only): the excess's bit pattern, since
+    // an excess is +0 or positive and such values order as their bits read as signed integers.
     using Bits = std::make_signed_t<Lane>;
     Bits top = 0;
     for (int c = 0; c < items; ++c) {
