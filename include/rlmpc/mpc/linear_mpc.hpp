@@ -172,6 +172,7 @@ class Mpc {
     solution_.setZero();
     bound_multipliers_.setZero();
     row_multipliers_.setZero();
+    fast_path_multipliers_ = false;
     last_state_.setZero();
     last_input_.setZero();
     bound_set_.fill(ConstraintState::Inactive);
@@ -265,14 +266,19 @@ class Mpc {
       // -rho_1 (stationarity in eps: 2 rho_2 0 + rho_1 + y = 0).
       solution_.template head<Problem::kInputVariables>() =
           plan_.template head<Problem::kInputVariables>();
-      bound_multipliers_.setZero();
-      row_multipliers_.setZero();
-      bound_set_.fill(ConstraintState::Inactive);
-      row_set_.fill(ConstraintState::Inactive);
-      if constexpr (Problem::kSlacks > 0) {
-        solution_(Problem::kInputVariables) = Scalar(0);
-        bound_multipliers_(Problem::kInputVariables) = -problem_.settings().slack_linear_weight;
-        bound_set_[Problem::kInputVariables] = ConstraintState::AtLower;
+      if constexpr (Problem::kSlacks > 0) solution_(Problem::kInputVariables) = Scalar(0);
+      // The multipliers and states of every fast-path step are the same: written once after any
+      // other step (a fast-path step after another skips these 150 stores).
+      if (!fast_path_multipliers_) {
+        bound_multipliers_.setZero();
+        row_multipliers_.setZero();
+        bound_set_.fill(ConstraintState::Inactive);
+        row_set_.fill(ConstraintState::Inactive);
+        if constexpr (Problem::kSlacks > 0) {
+          bound_multipliers_(Problem::kInputVariables) = -problem_.settings().slack_linear_weight;
+          bound_set_[Problem::kInputVariables] = ConstraintState::AtLower;
+        }
+        fast_path_multipliers_ = true;
       }
       out.u = solution_.template head<NU>();
       out.status = MpcStatus::Optimal;
@@ -314,6 +320,7 @@ class Mpc {
       }
       bound_multipliers_ = solver_.bound_multipliers();
       row_multipliers_ = solver_.constraint_multipliers();
+      fast_path_multipliers_ = false;
       const auto bounds = solver_.bound_states();
       std::copy(bounds.begin(), bounds.end(), bound_set_.begin());
       if constexpr (kRows > 0) {
@@ -437,6 +444,7 @@ class Mpc {
   typename Solver::ItemValues unconstrained_values_ = Solver::ItemValues::Zero();  // [z0; A z0]
   std::array<ConstraintState, kBounds> bound_set_{};
   std::array<ConstraintState, kRows> row_set_{};
+  bool fast_path_multipliers_ = false;  // the four above hold a fast-path step's values
   State last_state_ = State::Zero();
   Input last_input_ = Input::Zero();  // u(-1) of the rate terms
   // The bounds in force (settings' or shifted, see use_settings_bounds / use_shifted_bounds).
