@@ -1022,30 +1022,26 @@ class ActiveSetSolver {
     }
     // Nothing above its threshold (the last scans of every solve): no masking, max or search.
     if (top == 0) return v;
-    // The first item with the largest excess, unless it is a member (members sit at their bounds,
-    // so their excess is 0 but for drift): then the members are masked and the maximum taken again.
-    {
-      const Scalar largest = std::bit_cast<Scalar>(top);
+    // The first item with the largest excess (an entry's value: the search ends at it), unless it
+    // is a member (members sit at their bounds, so their excess is 0 but for drift): then the
+    // members are masked and the maximum taken again.
+    const auto first_holding = [excess](Scalar value) {
       int c = 0;
-      while (excess[c] != largest) ++c;
-      if (in_set_[c] == 0) {
-        v.item = c;
-        v.side = (lo[c] - y[c]) * inv[c] == largest ? Scalar(1) : Scalar(-1);
-        return v;
-      }
+      while (excess[c] != value) ++c;
+      return c;
+    };
+    Scalar best = std::bit_cast<Scalar>(top);
+    int c = first_holding(best);
+    if (in_set_[c] != 0) {
+      for (int j = 0; j < q_; ++j) excess[active_[j]] = Scalar(0);
+      // (A run-time-sized view: Eigen vectorizes its max with unaligned loads; the fixed-size
+      // odd-length vector's maxCoeff is a scalar loop.)
+      best = Eigen::Map<const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>>(excess, items).maxCoeff();
+      if (!(best > Scalar(0))) return v;
+      c = first_holding(best);
     }
-    for (int j = 0; j < q_; ++j) excess[active_[j]] = Scalar(0);
-    // (A run-time-sized view: Eigen vectorizes its max with unaligned loads; the fixed-size
-    // odd-length vector's maxCoeff is a scalar loop.)
-    const Scalar best = Eigen::Map<const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>>(excess, items).maxCoeff();
-    if (!(best > Scalar(0))) return v;
-    for (int c = 0; c < items; ++c) {
-      if (excess[c] == best) {
-        v.item = c;
-        v.side = (lo[c] - y[c]) * inv[c] == best ? Scalar(1) : Scalar(-1);
-        break;
-      }
-    }
+    v.item = c;
+    v.side = (lo[c] - y[c]) * inv[c] == best ? Scalar(1) : Scalar(-1);
     return v;
   }
 
